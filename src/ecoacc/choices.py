@@ -5,4 +5,4 @@ from __future__ import annotations
 CONTROLLERS = ("eco-acc", "acc-only", "eco-offline")  # controllers of the closed loop (ecoacc.sim.loop)
 EXTERNAL_CONTROLLERS = ("glosa",)  # baselines driven by the simulator itself (SUMO's GLOSA device)
 TRAFFIC_MODES = ("none", "builtin", "sumo")  # environments of ecoacc.experiments.runs.make_env
-CAMPAIGN_TRAFFIC_MODES = ("builtin", "none")  # the reliability campaign runs on the built-in environment
+CAMPAIGN_TRAFFIC_MODES = ("builtin", "none", "sumo")  # the reliability campaign: built-in environment or SUMO

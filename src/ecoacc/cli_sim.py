@@ -131,14 +131,19 @@ def add_campaign_parser(subparsers: argparse._SubParsersAction) -> None:
         "campaign", help="Monte Carlo safety campaign over random corridors, timings, traffic and faults",
         description="Randomised runs (corridors, signal timings, traffic, SPaT/radar/solver faults) on the "
         "sweep machinery (local pool or Dask); writes DIR/campaign.json, one record per run in DIR/runs/ and "
-        "a replay file per failing run in DIR/replays/ (re-run with `ecoacc run --replay FILE`). Resumes.",
+        "a replay file per failing run in DIR/replays/ (re-run with `ecoacc run --replay FILE`). Resumes. "
+        "With --traffic sumo the runs drive the shipped SUMO network (SCENARIO must fit it, e.g. arcadia_sumo): "
+        "random signal timings and offsets, fixed-time or actuated programs, demand, seed, controller and faults "
+        "on the full corridor; each local worker process runs one SUMO at a time.",
     )
     add_scenario_argument(p)
     p.add_argument("--runs", required=True, metavar="N", help="number of randomised runs")
     add_number_option(p, "--seed", default=0, ge=0, le=2**31 - 1, integer=True, metavar="S",
                       help="campaign seed (default 0)")
     p.add_argument("--traffic", default="builtin", choices=CAMPAIGN_TRAFFIC_MODES,
-                   help="traffic of the runs (default builtin)")
+                   help="builtin: random short corridors on the built-in environment with its traffic; none: the "
+                   "same without traffic; sumo: the SUMO corridor (libsumo) with random timings and demand "
+                   "(default builtin)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler address")
     add_number_option(p, "--workers", default=None, ge=1, le=1024, integer=True, metavar="N",
                       help="local pool size (default: the CPU count)")

@@ -36,7 +36,7 @@ def test_specs_are_deterministic_and_prefix_stable(base):
     json.dumps(a)  # plain JSON
 
 
-@pytest.mark.parametrize("kw,match", [({"runs": 0}, "runs"), ({"seed": -1}, "seed"), ({"traffic": "sumo"}, "traffic")])
+@pytest.mark.parametrize("kw,match", [({"runs": 0}, "runs"), ({"seed": -1}, "seed"), ({"traffic": "vr"}, "traffic")])
 def test_bad_campaign_options(base, kw, match):
     args = {"runs": 1, "seed": 0, **kw}
     with pytest.raises(ConfigError, match=match):

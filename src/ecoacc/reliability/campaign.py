@@ -1,12 +1,34 @@
 """Monte Carlo reliability campaign: random corridors x signal timings x traffic x faults.
 
 :func:`campaign_specs` draws ``runs`` run specifications from ``seed`` (each from its own
-``SeedSequence([seed, i])``, so run ``i`` does not depend on ``runs``): a corridor derived from
-the base scenario (length ``ROAD_LENGTH_M``, 2-3 signals with random positions, cycles, reds,
-yellows and offsets, some adaptive), a speed limit, an initial speed, a traffic density and a
-random cut-in rate, a controller, and faults (:data:`FAULT_MENU`: each family joins a run with
-``FAULT_FAMILY_PROB``). Shorter roads than the paper's 2.6 km keep a run near one second; every
-signal approach, queue and cut-in mechanism is the same.
+``SeedSequence([seed, i])``, so run ``i`` does not depend on ``runs``). Traffic modes
+(:data:`~ecoacc.choices.CAMPAIGN_TRAFFIC_MODES`):
+
+``builtin`` / ``none`` (the built-in environment)
+    a corridor derived from the base scenario (length ``ROAD_LENGTH_M``, 2-3 signals with
+    random positions, cycles, reds, yellows and offsets, some adaptive), a speed limit, an
+    initial speed, a traffic density and a random cut-in rate, a controller, and faults
+    (:data:`FAULT_MENU`: each family joins a run with ``FAULT_FAMILY_PROB``). Shorter roads
+    than the paper's 2.6 km keep a run near one second; every signal approach, queue and cut-in
+    mechanism is the same.
+``sumo`` (:class:`~ecoacc.envs.sumo.SumoCorridorEnv`, libsumo)
+    SUMO drives the shipped Live Oak network, whose stop lines are fixed: the base scenario
+    must fit it (``arcadia`` or ``arcadia_sumo``; checked up front) and the road stays the
+    full corridor (every stop line must lie before ``road.length_m``, so the road cannot be
+    shortened). What is randomised is what the environment takes from the scenario and its
+    options (:func:`random_sumo_corridor`): each signal's cycle, red, yellow and offset (SUMO's
+    programs are written from them at reset; positions, names and queue-delay PMFs stay the
+    base's, cycles are lengthened where needed to keep the green longer than the worst queue
+    delay), fixed-time or actuated programs (``SUMO_ACTUATED_PROB``; actuated signals are
+    marked adaptive with ``SUMO_RED_EXTENSION_S``, SUMO's red runs ``red_s`` to ``red_s +``
+    ``ACTUATED_MAX_EXTENSION_S``), the demand (``--scale``, ``SUMO_DEMAND_SCALE``), the seed
+    (SUMO's random arrivals, turns and lane changes), the controller and the same faults. The
+    ego always starts standing (SUMO inserts it at rest). A run is one full 2.6 km trip: about
+    5-10 s of wall time (SUMO's 240 s warm-up included). ``env_options`` holds
+    :class:`~ecoacc.envs.sumo.SumoOptions` fields there (``signals``, ``demand_scale``).
+    libsumo runs one simulation per process: the local pool's workers are spawned processes,
+    recycled after each SUMO run; Dask workers must run one thread each (``--nthreads 1``),
+    otherwise a second SUMO run in the same process is refused and recorded as an error.
 
 A spec is a plain JSON-able dict and is at the same time the run's **replay document**:
 :func:`campaign_run` (a pure top-level function, ``spec -> record``) runs it anywhere (local
@@ -20,7 +42,9 @@ Layout of ``out_dir``::
 
 A run *fails* when it has an avoidable collision, a red-light violation, a stranding (the road
 end not reached within the time limit), a comfort exceedance outside emergency braking, or
-an error (recorded with its traceback; the campaign goes on).
+an error (recorded with its traceback; the campaign goes on). On SUMO, collisions that SUMO
+reports for the ego but the true gap does not show (a follower or crossing vehicle hitting it)
+are counted too (:func:`~ecoacc.reliability.episode.evaluate`).
 """
 
 from __future__ import annotations
@@ -47,6 +71,7 @@ from ecoacc.config.scenario import (
     scenario_from_mapping,
     scenario_to_toml,
 )
+from ecoacc.envs import sumo_net
 from ecoacc.envs.builtin import EnvOptions
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.runs import atomic_write_text, to_json
@@ -72,6 +97,13 @@ ECO_ACC_PROB = 0.7  # [-] probability of the eco-acc controller (else acc-only)
 FAULT_FAMILY_PROB = 0.35  # [-] probability that a fault family joins a run
 FAULT_START_S = (0.0, 45.0)  # [s] range of outage / burst start times
 TIME_LIMIT_MARGIN_S = 90.0  # [s] time limit = free-flow time + every red + this
+SUMO_ACTUATED_PROB = 0.3  # [-] probability that a SUMO run has actuated (else fixed-time) programs
+SUMO_DEMAND_SCALE = (0.25, 1.25)  # [-] range of SUMO's demand factor (--scale) on the evening peak
+SUMO_RED_EXTENSION_S = Pmf(values=(0.0, 5.0, 10.0, 15.0), probs=(0.4, 0.3, 0.2, 0.1))  # assumed
+# red extension of SUMO's actuated signals as the planner models it (the bound is SUMO's
+# ACTUATED_MAX_EXTENSION_S; the actual extension depends on the side-street arrivals)
+GREEN_SLACK_S = 1.0  # [s] SUMO signals: green >= worst queue delay (+ red extension) + this
+SUMO_FIXED_OPTIONS = ("net_file", "route_file", "ego")  # SumoOptions a spec cannot set
 FAULT_MENU = {
     "spat_latency": {"spat_latency_s": (0.0015, 0.07, 0.15)},
     "spat_loss": {"spat_loss_prob": (0.1, 0.3, 0.5)},
@@ -142,6 +174,49 @@ def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario,
     return sc, t_limit
 
 
+def random_sumo_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario, float, dict]:
+    """Random timings, program kind and demand on the SUMO corridor; ``(scenario, time limit, env_options)``.
+
+    The stop lines, the road and the speed limit are the base scenario's (the network's).
+    """
+    actuated = bool(rng.random() < SUMO_ACTUATED_PROB)
+    ext = SUMO_RED_EXTENSION_S if actuated else Pmf()
+    signals = []
+    reds = 0.0
+    for sig in base.signals:
+        red_frac = _u(rng, RED_FRACTION)
+        yellow = round(_u(rng, YELLOW_S), 1)
+        worst = sig.queue_delay_s.max + ext.max
+        need = (worst + GREEN_SLACK_S + yellow) / (1.0 - red_frac)  # the shortest cycle with a long enough green
+        cycle = max(round(float(rng.uniform(max(CYCLE_S[0], need), max(CYCLE_S[1], need))), 1),
+                    math.ceil(need * 10.0) / 10.0)
+        red = round(cycle * red_frac, 1)
+        signals.append(
+            dataclasses.replace(
+                sig,
+                cycle_s=cycle,
+                red_s=red,
+                yellow_s=yellow,
+                offset_s=round(float(rng.uniform(0.0, cycle)), 1),
+                adaptive=actuated,
+                red_extension_s=ext,
+            )
+        )
+        reds += red + yellow + (sumo_net.ACTUATED_MAX_EXTENSION_S if actuated else 0.0)
+    limit = base.road.speed_limit_mps
+    t_limit = round(base.road.length_m / limit + reds + TIME_LIMIT_MARGIN_S, 1)
+    sc = base.replace(
+        name=f"{base.name}-random",
+        signals=tuple(signals),
+        eco=dataclasses.replace(base.eco, max_travel_time_s=t_limit),
+    )
+    env_options = {
+        "signals": "actuated" if actuated else "fixed",
+        "demand_scale": round(_u(rng, SUMO_DEMAND_SCALE), 3),
+    }
+    return sc, t_limit, env_options
+
+
 def random_faults(rng: np.random.Generator) -> tuple[list[str], FaultSpec]:
     families = [name for name in FAULT_MENU if rng.random() < FAULT_FAMILY_PROB]
     kw: dict = {}
@@ -157,33 +232,49 @@ def random_faults(rng: np.random.Generator) -> tuple[list[str], FaultSpec]:
     return families, FaultSpec(**kw)
 
 
+def _traffic_error(field: str, value) -> ConfigError:
+    return ConfigError(
+        field, value, "one of " + ", ".join(map(repr, CAMPAIGN_TRAFFIC_MODES))
+        + " (the built-in environment, with or without traffic, or SUMO)",
+    )
+
+
 def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "builtin") -> list[dict]:
     """The run specifications (replay documents) of a campaign (module docstring)."""
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise ConfigError("runs", runs, "an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
         raise ConfigError("seed", seed, "an integer in [0, 2^31)")
-    if traffic not in CAMPAIGN_TRAFFIC_MODES:
-        raise ConfigError("traffic", traffic, "'builtin' or 'none' (the campaign runs on the built-in environment)")
+    if not isinstance(traffic, str) or traffic not in CAMPAIGN_TRAFFIC_MODES:
+        raise _traffic_error("traffic", traffic)
+    if traffic == "sumo":  # the shipped network's stop lines are fixed: the base scenario must fit them
+        sumo_net.check_scenario_fits(sumo_net.load_corridor(), scenario)
     specs = []
     for i in range(runs):
         rng = np.random.default_rng(np.random.SeedSequence([seed, i]))
-        sc, t_limit = random_corridor(scenario, rng)
+        if traffic == "sumo":
+            sc, t_limit, env_options = random_sumo_corridor(scenario, rng)
+        else:
+            sc, t_limit = random_corridor(scenario, rng)
         families, faults = random_faults(rng)
+        run_seed = int(rng.integers(0, 2**31 - 1))
+        controller = "eco-acc" if rng.random() < ECO_ACC_PROB else "acc-only"
+        if traffic != "sumo":
+            env_options = {
+                "initial_v_mps": round(float(rng.uniform(0.0, sc.road.speed_limit_mps)), 2),
+                "density_veh_per_km": round(_u(rng, DENSITY_VEH_PER_KM), 2),
+            }
         specs.append(
             {
                 "format": REPLAY_FORMAT,
                 "key": f"run{i:06d}",
                 "index": i,
                 "campaign_seed": int(seed),
-                "seed": int(rng.integers(0, 2**31 - 1)),
+                "seed": run_seed,
                 "traffic": traffic,
-                "controller": "eco-acc" if rng.random() < ECO_ACC_PROB else "acc-only",
+                "controller": controller,
                 "max_time_s": t_limit,
-                "env_options": {
-                    "initial_v_mps": round(float(rng.uniform(0.0, sc.road.speed_limit_mps)), 2),
-                    "density_veh_per_km": round(_u(rng, DENSITY_VEH_PER_KM), 2),
-                },
+                "env_options": env_options,
                 "fault_families": families,
                 "faults": faults.to_dict(),
                 "guard": True,
@@ -191,6 +282,28 @@ def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "
             }
         )
     return specs
+
+
+def _env_options(traffic: str, eo: dict):
+    """``EnvOptions`` (built-in) or ``SumoOptions`` (sumo) from a spec's ``env_options``."""
+    if traffic == "sumo":
+        from ecoacc.envs.sumo import SumoOptions  # no libsumo import here
+
+        cls, fixed = SumoOptions, set(SUMO_FIXED_OPTIONS)
+    else:
+        cls, fixed = EnvOptions, {"events"}
+    if not isinstance(eo, dict):
+        raise ConfigError("replay.env_options", eo, f"a table of {cls.__name__} fields")
+    known = {f.name for f in dataclasses.fields(cls)} - fixed
+    bad = sorted(set(eo) - known)
+    if bad:
+        raise ConfigError(
+            f"replay.env_options.{bad[0]}", eo[bad[0]], f"{cls.__name__} fields: " + ", ".join(sorted(known))
+        )
+    try:
+        return cls(**eo)
+    except TypeError as exc:
+        raise ConfigError("replay.env_options", eo, f"valid {cls.__name__} ({exc})") from None
 
 
 # -- one run ---------------------------------------------------------------------------------------------
@@ -207,17 +320,10 @@ def _spec_parts(spec: dict) -> tuple[Scenario, dict]:
         sc = scenario_from_mapping(tomllib.loads(spec["scenario_toml"]))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("replay.scenario_toml", "...", f"valid TOML ({exc})") from None
-    eo = spec["env_options"]
-    if not isinstance(eo, dict):
-        raise ConfigError("replay.env_options", eo, "a table of EnvOptions fields")
-    known = {f.name for f in dataclasses.fields(EnvOptions)} - {"events"}
-    bad = sorted(set(eo) - known)
-    if bad:
-        raise ConfigError(f"replay.env_options.{bad[0]}", eo[bad[0]], "EnvOptions fields: " + ", ".join(sorted(known)))
-    try:
-        env_options = EnvOptions(**eo)
-    except TypeError as exc:
-        raise ConfigError("replay.env_options", eo, f"valid EnvOptions ({exc})") from None
+    traffic = spec["traffic"]
+    if not isinstance(traffic, str) or traffic not in CAMPAIGN_TRAFFIC_MODES:
+        raise _traffic_error("replay.traffic", traffic)
+    env_options = _env_options(traffic, spec["env_options"])
     seed = spec["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError("replay.seed", seed, "an integer >= 0")
@@ -233,12 +339,10 @@ def _spec_parts(spec: dict) -> tuple[Scenario, dict]:
         "seed": seed,
         "faults": FaultSpec.from_dict(spec["faults"]),
         "env_options": env_options,
-        "traffic": spec["traffic"],
+        "traffic": traffic,
         "loop_options": LoopOptions(controller=spec["controller"], max_time_s=float(mt)),
         "guard": guard,
     }
-    if parts["traffic"] not in ("builtin", "none"):
-        raise ConfigError("replay.traffic", parts["traffic"], "'builtin' or 'none'")
     return sc, parts
 
 

@@ -1,6 +1,8 @@
 """One closed-loop episode with faults and the observation guard, evaluated on ground truth.
 
-Stack: ``BuiltinCorridorEnv`` -> :class:`~ecoacc.reliability.faults.FaultyEnv` (corrupts the
+Stack: ``BuiltinCorridorEnv`` (``traffic`` ``builtin`` / ``none``) or
+:class:`~ecoacc.envs.sumo.SumoCorridorEnv` (``traffic="sumo"``, closed in ``finally``: libsumo
+holds one simulation per process) -> :class:`~ecoacc.reliability.faults.FaultyEnv` (corrupts the
 observations, logs the truth) -> the loop (:func:`ecoacc.sim.loop.run_episode`) with a
 :class:`~ecoacc.reliability.faults.GuardedAccController` on a
 :class:`~ecoacc.reliability.faults.FaultyMpc`.
@@ -14,6 +16,14 @@ Integration note: ``run_episode`` builds its own ``AccController``. When it acce
 controller (keyword ``acc``), an ``AccController`` on a :class:`FaultyMpc` is passed in; until
 then injected MPC failures cannot reach the loop and the result says so
 (``mpc_faults_applied`` false): nothing is silently skipped.
+
+Collisions (:func:`evaluate`): a contact is a true gap <= 0 in the ground-truth log, classified
+by kinematic avoidability. On SUMO the environment also logs the collisions SUMO reports for the
+ego (:attr:`~ecoacc.envs.sumo.SumoCorridorEnv.ego_collisions`); one the truth log does not show
+(another vehicle hit the ego: a follower, crossing traffic) is added once per contact: as
+unavoidable only when a follower on the ego's lane hit it (a rear-end), otherwise as avoidable
+(conservative: crossing traffic hitting an ego still in the junction, or the ego hitting
+something its radar gap did not show; the run fails and gets a replay file).
 """
 
 from __future__ import annotations
@@ -26,11 +36,13 @@ import numpy as np
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.envs.builtin import BuiltinCorridorEnv, EnvOptions
+from ecoacc.errors import ConfigError
 from ecoacc.reliability.faults import FaultSpec, FaultyEnv, FaultyMpc, GuardedEnv
 from ecoacc.reliability.metrics import collision_avoidable, episode_metrics
 from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
 
 STOP_SPEED_MPS = 0.1  # [m/s] standing below this
+TIME_EPS_S = 1e-6  # [s] float slack when matching step times
 
 
 def loop_accepts_controller() -> bool:
@@ -52,40 +64,113 @@ def run_faulty_episode(
     *,
     seed: int,
     faults: FaultSpec | None = None,
-    env_options: EnvOptions | None = None,
+    env_options=None,
     traffic: str = "builtin",
     loop_options: LoopOptions | None = None,
     guard: bool = True,
 ) -> FaultyEpisode:
-    """Run one episode of the built-in corridor under ``faults`` and evaluate it."""
+    """Run one episode under ``faults`` and evaluate it on ground truth.
+
+    ``traffic`` ``builtin`` / ``none``: the built-in corridor with ``env_options`` an
+    :class:`EnvOptions`; ``sumo``: :class:`~ecoacc.envs.sumo.SumoCorridorEnv` with ``env_options``
+    a :class:`~ecoacc.envs.sumo.SumoOptions` (the scenario must fit the SUMO network).
+    """
     faults = faults or FaultSpec()
     loop_options = loop_options or LoopOptions()
-    opt = env_options or EnvOptions()
-    fenv = FaultyEnv(BuiltinCorridorEnv(scenario, traffic=traffic, options=opt), faults)
-    env = GuardedEnv(fenv) if guard else fenv
+    if traffic == "sumo":
+        from ecoacc.envs.sumo import SumoCorridorEnv, SumoOptions  # libsumo is imported at reset
+
+        opt = env_options if env_options is not None else SumoOptions()
+        if not isinstance(opt, SumoOptions):
+            raise ConfigError("env_options", type(opt).__name__, "SumoOptions with traffic='sumo'")
+        t0_s = 0.0  # SUMO environment time starts at 0 after the warm-up
+        base_env = SumoCorridorEnv(scenario, options=opt)
+    else:
+        opt = env_options if env_options is not None else EnvOptions()
+        if not isinstance(opt, EnvOptions):
+            raise ConfigError("env_options", type(opt).__name__, f"EnvOptions with traffic={traffic!r}")
+        t0_s = opt.initial_t_s
+        base_env = BuiltinCorridorEnv(scenario, traffic=traffic, options=opt)
     kwargs = {}
     mpc_applied = not faults.mpc_faults
-    if loop_accepts_controller():
-        from ecoacc.control.controller import AccController
-
-        mpc = FaultyMpc(scenario, faults, seed=seed, t0_s=opt.initial_t_s, enforce_deadline=loop_options.realtime)
-        kwargs["acc"] = AccController(scenario, mpc=mpc, realtime=loop_options.realtime)
-        mpc_applied = True
+    env_collisions = None
     try:
+        fenv = FaultyEnv(base_env, faults)
+        env = GuardedEnv(fenv) if guard else fenv
+        if loop_accepts_controller():
+            from ecoacc.control.controller import AccController
+
+            mpc = FaultyMpc(scenario, faults, seed=seed, t0_s=t0_s, enforce_deadline=loop_options.realtime)
+            kwargs["acc"] = AccController(scenario, mpc=mpc, realtime=loop_options.realtime)
+            mpc_applied = True
         result = run_episode(scenario, env, seed=seed, options=loop_options, traffic=traffic, **kwargs)
+        if traffic == "sumo":
+            env_collisions = list(base_env.ego_collisions)
+            sumo_counts = {
+                "collisions_all_vehicles": int(base_env.collisions),
+                "ego_collision_reports": len(base_env.ego_collisions),
+                "junction_false_alarms": int(base_env.junction_false_alarms),
+            }
     finally:
-        env.close()
-    evaluation = evaluate(scenario, result, fenv.truth)
+        base_env.close()
+    evaluation = evaluate(scenario, result, fenv.truth, env_collisions=env_collisions)
     evaluation["faults_injected"] = dict(fenv.injected)
     if "acc" in kwargs:
         evaluation["faults_injected"]["mpc_failures"] = kwargs["acc"].mpc.injected
     evaluation["mpc_faults_applied"] = bool(mpc_applied)
     evaluation["guard"] = "environment" if guard else "none"
+    if traffic == "sumo":
+        evaluation["sumo"] = sumo_counts
     return FaultyEpisode(result=result, truth=fenv.truth, evaluation=evaluation)
 
 
-def evaluate(scenario: Scenario, result: EpisodeResult, truth: list) -> dict:
-    """Safety and comfort of an episode from the ground-truth log (``truth[k+1]``: after step k)."""
+def _env_contacts(env_collisions: list[dict], gap_hits: list[dict], dt_s: float) -> list[dict]:
+    """SUMO's ego collision reports not seen in the truth log, one per contact.
+
+    A report within a step of a gap-based contact is the same contact; consecutive reports
+    against the same vehicle (SUMO reports an overlap every step it lasts) are one contact.
+    """
+    out = []
+    last_seen: dict[str, float] = {}
+    for rep in env_collisions:
+        t, other = float(rep["t_s"]), str(rep.get("other", ""))
+        prev = last_seen.get(other)
+        last_seen[other] = t
+        if prev is not None and t - prev <= dt_s + TIME_EPS_S:
+            continue  # the same contact, still overlapping
+        if any(abs(c["t_s"] - t) <= dt_s + TIME_EPS_S for c in gap_hits):
+            continue  # the truth log shows it (classified kinematically)
+        collider = rep.get("ego_role") == "collider"
+        rear_ended = not collider and bool(rep.get("same_lane"))
+        if collider:
+            reason = "the ego hit a vehicle the true gap did not show"
+        elif rear_ended:
+            reason = "a follower on the ego's lane hit the ego"
+        else:
+            reason = "crossing or merging traffic hit the ego (e.g. still in the junction)"
+        out.append({
+            "t_s": t,
+            "source": "sumo",
+            "avoidable": not rear_ended,
+            "ego_role": rep.get("ego_role"),
+            "type": rep.get("type"),
+            "other": other,
+            "same_lane": bool(rep.get("same_lane")),
+            "s_m": float(rep.get("s_m", math.nan)),
+            "v_mps": float(rep.get("v_mps", math.nan)),
+            "reason": reason,
+        })
+    return out
+
+
+def evaluate(
+    scenario: Scenario, result: EpisodeResult, truth: list, *, env_collisions: list[dict] | None = None
+) -> dict:
+    """Safety and comfort of an episode from the ground-truth log (``truth[k+1]``: after step k).
+
+    ``env_collisions``: the environment's own ego collision reports (SUMO's, see the module
+    docstring), added where the truth log does not show them.
+    """
     rows = truth[1 : len(result.trace) + 1]
     t = np.array([r.t_s for r in rows])
     s = np.array([r.s_m for r in rows])
@@ -102,6 +187,9 @@ def evaluate(scenario: Scenario, result: EpisodeResult, truth: list) -> dict:
         if hit and not k_prev_hit:
             collisions.append({"t_s": float(t[k]), **collision_avoidable(scenario, t, s, v, gap, vl, k)})
         k_prev_hit = hit
+    if env_collisions:
+        collisions = sorted(collisions + _env_contacts(env_collisions, collisions, scenario.acc.dt_s),
+                            key=lambda c: c["t_s"])
     summ = result.summary
     standing = v < STOP_SPEED_MPS
     longest = 0.0

@@ -1,0 +1,166 @@
+"""The campaign on SUMO: replayable specs on the shipped network, a tiny campaign, exact replay."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import tomllib
+
+import pytest
+
+from ecoacc.cli import main
+from ecoacc.config.scenario import load_scenario, scenario_from_mapping
+from ecoacc.envs import sumo_net
+from ecoacc.envs.sumo import SumoOptions
+from ecoacc.errors import ConfigError
+from ecoacc.experiments.runs import to_json
+from ecoacc.reliability.campaign import (
+    CYCLE_S,
+    GREEN_SLACK_S,
+    RED_FRACTION,
+    REPLAY_FORMAT,
+    SUMO_DEMAND_SCALE,
+    _spec_parts,
+    campaign_specs,
+    replay_episode,
+    run_spec,
+)
+from ecoacc.reliability.episode import _env_contacts
+
+HAVE_LIBSUMO = importlib.util.find_spec("libsumo") is not None
+needs_sumo = (
+    pytest.mark.sumo,
+    pytest.mark.skipif(not HAVE_LIBSUMO, reason="libsumo is not installed: pip install 'ecoacc[sumo]'"),
+)
+REQUIRED = (
+    "runs",
+    "collisions_avoidable",
+    "collisions_unavoidable",
+    "red_light_violations",
+    "strandings",
+    "fallback_activations",
+    "comfort_exceedances",
+    "min_time_gap_s",
+)
+SEED = 1244  # its first two runs: acc-only, fixed-time programs, light demand (about 5-8 s each); run 1 with faults
+SUMMARY_KEYS = ("completed", "travel_time_s", "stops", "collisions", "red_light_violations", "fallback_steps",
+                "control_sources", "min_gap_m", "steps")
+
+
+@pytest.fixture(scope="module")
+def base():
+    return load_scenario("arcadia_sumo")
+
+
+def _scenario(spec):
+    return scenario_from_mapping(tomllib.loads(spec["scenario_toml"]))
+
+
+def test_sumo_specs_are_deterministic_replayable_and_fit_the_network(base):
+    a = campaign_specs(base, runs=6, seed=SEED, traffic="sumo")
+    assert a == campaign_specs(base, runs=6, seed=SEED, traffic="sumo")
+    assert a[:3] == campaign_specs(base, runs=3, seed=SEED, traffic="sumo")
+    assert a != campaign_specs(base, runs=6, seed=SEED + 1, traffic="sumo")
+    assert json.loads(json.dumps(a)) == a  # plain JSON: the spec is the replay document
+    net = sumo_net.load_corridor()
+    for sp in a:
+        assert sp["format"] == REPLAY_FORMAT and sp["traffic"] == "sumo"
+        assert set(sp["env_options"]) == {"signals", "demand_scale"}
+        assert sp["env_options"]["signals"] in sumo_net.SIGNAL_MODES
+        assert SUMO_DEMAND_SCALE[0] <= sp["env_options"]["demand_scale"] <= SUMO_DEMAND_SCALE[1]
+        sc = _scenario(sp)
+        sumo_net.check_scenario_fits(net, sc)  # the shipped network's stop lines: no random corridors
+        assert [s.position_m for s in sc.signals] == [s.position_m for s in base.signals]
+        assert sc.road == base.road
+        actuated = sp["env_options"]["signals"] == "actuated"
+        for sig, orig in zip(sc.signals, base.signals, strict=True):
+            assert sig.queue_delay_s == orig.queue_delay_s and sig.adaptive == actuated
+            assert RED_FRACTION[0] - 0.01 <= sig.red_s / sig.cycle_s <= RED_FRACTION[1] + 0.01
+            assert sig.cycle_s >= CYCLE_S[0] and 0.0 <= sig.offset_s < sig.cycle_s
+            worst = sig.queue_delay_s.max + (sig.red_extension_s.max if actuated else 0.0)
+            assert sig.green_s >= worst + GREEN_SLACK_S - 0.1
+            assert sumo_net.side_green_s(sig) > 0.0  # SUMO's program can be written
+        reds = sum(s.red_s + s.yellow_s for s in sc.signals)
+        assert sp["max_time_s"] == sc.eco.max_travel_time_s > base.road.length_m / base.road.speed_limit_mps + reds
+        scen, parts = _spec_parts(sp)
+        assert parts["traffic"] == "sumo" and isinstance(parts["env_options"], SumoOptions)
+        assert parts["env_options"].signals == sp["env_options"]["signals"]
+        assert parts["loop_options"].max_time_s == sp["max_time_s"] and scen == sc
+    cycles = {tuple(s.cycle_s for s in _scenario(sp).signals) for sp in a}
+    offsets = {tuple(s.offset_s for s in _scenario(sp).signals) for sp in a}
+    assert len(cycles) == len(offsets) == len(a)  # the timings are randomised per run
+    assert len({sp["seed"] for sp in a}) == len(a)
+
+
+def test_bad_traffic_and_unfitting_scenarios_are_config_errors(base, capsys):
+    with pytest.raises(ConfigError, match="traffic") as exc:
+        campaign_specs(base, runs=1, seed=0, traffic="vissim")
+    assert exc.value.field == "traffic" and "'sumo'" in str(exc.value)
+    spec = campaign_specs(base, runs=1, seed=0, traffic="sumo")[0]
+    with pytest.raises(ConfigError, match="replay.traffic"):
+        run_spec(dict(spec, traffic="vissim"))
+    with pytest.raises(ConfigError, match=r"replay\.env_options\.initial_v_mps"):  # an EnvOptions field
+        run_spec(dict(spec, env_options={"initial_v_mps": 3.0}))
+    with pytest.raises(ConfigError, match=r"replay\.env_options\.ego"):  # the campaign drives our plant
+        run_spec(dict(spec, env_options={"ego": "glosa"}))
+    with pytest.raises(ConfigError, match=r"options\.signals"):
+        run_spec(dict(spec, env_options={"signals": "adaptive"}))
+    builtin_corridor = _scenario(campaign_specs(load_scenario("arcadia"), runs=1, seed=0, traffic="builtin")[0])
+    with pytest.raises(ConfigError, match="signals"):  # a random built-in corridor does not fit SUMO's network
+        campaign_specs(builtin_corridor, runs=1, seed=0, traffic="sumo")
+    assert main(["campaign", "--traffic", "vissim", "--runs", "1", "--out", "unused"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--traffic" in err[0] and "sumo" in err[0]
+
+
+def test_sumo_collision_reports_are_counted_once_per_contact_and_classified():
+    dt = 0.2
+    reports = [
+        {"t_s": 10.0, "other": "f1", "ego_role": "victim", "type": "collision", "same_lane": True},
+        {"t_s": 10.2, "other": "f1", "ego_role": "victim", "type": "collision", "same_lane": True},  # same contact
+        {"t_s": 50.0, "other": "s7", "ego_role": "victim", "type": "junction", "same_lane": False},
+        {"t_s": 80.0, "other": "l3", "ego_role": "collider", "type": "collision", "same_lane": True},
+        {"t_s": 90.0, "other": "l4", "ego_role": "collider", "type": "collision", "same_lane": True},
+    ]
+    gap_hits = [{"t_s": 90.2, "avoidable": False}]  # the truth log saw the last one (classified kinematically)
+    out = _env_contacts(reports, gap_hits, dt)
+    assert [(c["t_s"], c["other"], c["avoidable"]) for c in out] == [
+        (10.0, "f1", False),  # rear-ended by a follower on the ego's lane
+        (50.0, "s7", True),  # crossing traffic hit the ego in the junction: counted against it
+        (80.0, "l3", True),  # the ego hit something its gap did not show
+    ]
+    assert all(c["source"] == "sumo" for c in out)
+
+
+@needs_sumo[0]
+@needs_sumo[1]
+def test_sumo_campaign_writes_counts_and_a_replay_reruns_a_run_exactly(base, tmp_path, capsys):
+    out = tmp_path / "camp"
+    argv = ["campaign", "arcadia_sumo", "--traffic", "sumo", "--runs", "2", "--seed", str(SEED), "--workers", "2",
+            "--out", str(out)]
+    assert main(argv) == 0  # two SUMO runs at once: each in its own spawned worker process
+    data = json.loads((out / "campaign.json").read_text("utf-8"))
+    assert all(k in data for k in REQUIRED)
+    assert data["runs"] == 2 and data["errors"] == 0 and data["traffic"] == "sumo"
+    assert sorted(p.stem for p in (out / "replays").glob("*.json")) == sorted(data["failing_keys"])
+    recs = {k: json.loads((out / "runs" / f"{k}.json").read_text("utf-8")) for k in ("run000000", "run000001")}
+    for rec in recs.values():
+        assert rec["status"] == "ok" and rec["traffic"] == "sumo"
+        ev = rec["evaluation"]
+        assert set(ev["sumo"]) == {"collisions_all_vehicles", "ego_collision_reports", "junction_false_alarms"}
+        assert ev["collisions_avoidable"] + ev["collisions_unavoidable"] == len(ev["collisions"])
+        assert (rec["summary"]["collisions"] == 0) == (ev["collisions"] == [])  # SUMO's reports counted too
+        assert ev["min_gap_m"] == pytest.approx(rec["summary"]["min_gap_m"])  # truth rows = the loop's truth
+    assert recs["run000001"]["fault_families"] and recs["run000001"]["evaluation"]["faults_injected"]
+    # the spec is the replay document: `ecoacc run --replay` re-runs it to the same trip (faults included)
+    spec = campaign_specs(base, runs=2, seed=SEED, traffic="sumo")[1]
+    path = tmp_path / "replay.json"
+    path.write_text(json.dumps(spec), "utf-8")
+    capsys.readouterr()
+    assert main(["run", "--replay", str(path), "--out", str(tmp_path / "rep")]) == 0
+    replayed = json.loads((tmp_path / "rep" / "summary.json").read_text("utf-8"))
+    assert replayed["traffic"] == "sumo"
+    assert {k: replayed[k] for k in SUMMARY_KEYS} == recs["run000001"]["summary"]
+    again = replay_episode(path)  # and a second time, in this process
+    assert {k: again.result.summary[k] for k in SUMMARY_KEYS} == recs["run000001"]["summary"]
+    assert json.loads(to_json(again.evaluation)) == recs["run000001"]["evaluation"]
