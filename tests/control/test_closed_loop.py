@@ -118,4 +118,6 @@ def test_cut_in_at_short_gap_no_collision():
     for t in (tr, tr2):
         assert np.nanmin(t.gap_m) > 0.0
         assert t.gap_m[-1] >= ACC.d_min_m  # recovered the minimum gap
-    assert np.nanmin(tr2.gap_m) >= 4.0  # 6 m cut-in closing at 3 m/s: brakes before d_min
+    # 6 m cut-in closing at 3 m/s (1.5 m/s^2 keep d_min: a comfort case): braking builds up at
+    # the ISO 15622 jerk limit and the gap bottoms out above d_min
+    assert np.nanmin(tr2.gap_m) >= ACC.d_min_m + 0.5

@@ -51,7 +51,9 @@ CASES = {
 @pytest.fixture(scope="module")
 def setup():
     sc = load_scenario("arcadia")
-    sc = sc.replace(acc=dataclasses.replace(sc.acc, max_solve_ms=10_000.0))
+    # 1e-7 accuracy against the exact penalties of the comfort slacks (w_comfort 3e3) takes OSQP
+    # more than the loop's 4,000 iterations
+    sc = sc.replace(acc=dataclasses.replace(sc.acc, max_solve_ms=10_000.0, solver_max_iter=50_000))
     return sc
 
 

@@ -40,6 +40,7 @@ from maneuvers import (
 import ecoacc.control.mpc as mpc_module
 from ecoacc.config.scenario import TrafficEvent, load_scenario
 from ecoacc.envs.builtin import BuiltinCorridorEnv
+from ecoacc.models.comfort import decel_limit_mps2
 from ecoacc.sim.loop import LoopOptions, run_episode
 
 ACC = load_scenario("arcadia").acc
@@ -332,6 +333,10 @@ LEAD_BRAKES = Maneuver(
         ("braking no harder than the lead + 0.5", abs_accel_at_most(3.0 + 0.5)),
     ),
 )
+# Opening the 19 - 7 = 12 m missing after the cut-in with the ego at most 2 m/s below the lead
+# (``gap_open_speed_mps``; the proportionate-braking test below) takes >= 12 / 2 = 6 s once the
+# 2 m/s closing speed is braked away (~1 s at comfort): 8 s is that bound with 1 s to spare.
+CUT_IN_RECOVERY_S = 8.0  # [s]
 CUT_IN = Maneuver(
     "a cut-in 7 m ahead at ego speed - 2 m/s",
     20.0,
@@ -341,7 +346,7 @@ CUT_IN = Maneuver(
     checks=(
         ("no collision", no_collision),
         ("min gap >= d_min - 0.1 m", min_gap_at_least(D_MIN_M - GAP_TOL_M)),
-        ("gap recovers", gap_recovers(CUT_IN_AT_S, d_min_within_s=0.0, time_gap_within_s=5.0)),
+        ("gap recovers", gap_recovers(CUT_IN_AT_S, d_min_within_s=0.0, time_gap_within_s=CUT_IN_RECOVERY_S)),
     ),
 )
 CUT_IN_CLOSE = Maneuver(
@@ -423,25 +428,20 @@ def test_maneuver(maneuver: Maneuver) -> None:
     _assert_passes(maneuver)
 
 
-OVERBRAKING = (
-    "ACC over-brakes a mild cut-in: 7 m ahead closing at 2 m/s needs only 2^2/(2*(7-3)) = 0.5 "
-    "m/s^2 to keep d_min, and the state is back inside C_f after 0.4 s, yet the MPC brakes at "
-    "the brake-torque limit (-6.98 m/s^2, T_w = -4500 N m) for 1.2 s and slows from 15 to 7.0 "
-    "(acc-only) / 6.3 (eco-acc) m/s behind a lead at 13.0-13.4 m/s, then re-accelerates at "
-    "2 m/s^2. Cause: the soft time-gap slack (w_gap 10, w_gap_lin 50 against W_v 1) is bought "
-    "with emergency braking; with w_gap = w_gap_lin = 0 the same cut-in gives v_min 11.6 m/s"
-)
-
-
-@pytest.mark.xfail(strict=True, reason=OVERBRAKING)
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_cut_in_braking_is_proportionate(controller: str) -> None:
     """A mild cut-in must not turn into an emergency stop: the ego stays within 2 m/s of the
-    cut-in vehicle's slowest speed (a follower behind the ego would otherwise be put at risk)."""
+    cut-in vehicle's slowest speed (a follower behind the ego would otherwise be put at risk),
+    and brakes within the ISO 15622 comfort limit: 7 m ahead closing at 2 m/s needs only
+    2^2 / (2 (7 - 3)) = 0.5 m/s^2 to keep d_min. (Before the comfort constraints of the MPC the
+    time-gap slack bought its gap at the brake limit, -7 m/s^2, down to 6-7 m/s.)"""
     m = dataclasses.replace(
         CUT_IN,
         title="a cut-in 7 m ahead at ego speed - 2 m/s: proportionate braking",
-        checks=(("speed within 2 m/s of the lead", speed_stays_near_lead(2.0, CUT_IN_AT_S)),),
+        checks=(
+            ("speed within 2 m/s of the lead", speed_stays_near_lead(2.0, CUT_IN_AT_S)),
+            ("braking within the ISO 15622 limit at 15 m/s", abs_accel_at_most(float(decel_limit_mps2(V_CRUISE_MPS)))),
+        ),
     )
     _assert_passes(m.with_controller(controller))
 

@@ -249,9 +249,19 @@ class AccConfig:
     clear_margin_m: float = field(1.0, doc="on a go decision, be this far past the stop line before red [m]", ge=0.0, le=20.0)
     green_margin_s: float = field(2.0, doc="while red is observed, hold the line until this long after the broadcast green onset (actuated timing can run late) [s]", ge=0.0, le=30.0)
     w_phi_lin: float = field(100.0, doc="linear yellow-slack weight [1/m]", ge=0.0)
-    w_gap: float = field(10.0, doc="time-gap slack weight [1/m^2]", ge=0.0)
-    w_gap_lin: float = field(50.0, doc="linear time-gap slack weight [1/m]", ge=0.0)
-    w_safe: float = field(1.0e3, doc="weight of the robust lead-safety slack (exact penalty) [1/m^2]", ge=0.0)
+    w_gap: float = field(0.0, doc="time-gap slack weight (0: the shaped reference alone keeps the time gap) [1/m^2]", ge=0.0)
+    w_gap_lin: float = field(0.0, doc="linear time-gap slack weight [1/m]", ge=0.0)
+    w_safe: float = field(100.0, doc="weight of the robust lead-safety slack (exact penalty) [1/m^2]", ge=0.0)
+    comfort_fraction: float = field(
+        0.9, doc="the MPC plans its deceleration and negative jerk within this fraction of the ISO 15622 limits "
+        "(soft constraints: only the hard safety constraints make it brake harder) [-]", gt=0.0, le=1.0)
+    w_comfort: float = field(
+        3.0e3, doc="weight of the comfort slacks (exact penalty; 0 turns the comfort constraints off) [1/(m/s^2)]", ge=0.0)
+    gap_open_speed_mps: float = field(
+        2.0, doc="behind a lead closer than the time gap, the reference runs at most this much below the lead [m/s]",
+        ge=0.0, le=10.0)
+    gap_open_time_s: float = field(
+        1.0, doc="... and opens the missing gap with this time constant [s]", gt=0.0, le=60.0)
     solver_eps: float = field(1.0e-3, doc="OSQP absolute and relative tolerance [-]", gt=0.0, le=1.0e-1)
     solver_max_iter: int = field(4000, doc="OSQP iteration limit [-]", ge=10, le=1_000_000)
     plan_v_tol_mps: float = field(0.5, doc="a shifted plan is consistent if its speed is within this of the measurement [m/s]", gt=0.0)

@@ -9,9 +9,14 @@ One step (``AccController.step(obs, v_ref)``):
    ``sqrt(2 b_c (d_TL - s - stop_margin))`` towards a stop line the ego is to stop at (until the
    next green) and ``sqrt(v_L^2 + 2 b_c (gap(s) - d_des))`` behind a lead, with
    ``d_des = d_min + stop_margin + t_gap v_L`` and ``b_c = comfort_decel_mps2``, evaluated along a kinematic
-   roll-out ``s`` of the capped reference. A quadratic tracking cost alone would otherwise brake
+   roll-out ``s`` of the capped reference; closer than ``d_des`` (after a cut-in) the cap is
+   ``v_L - min(gap_open_speed, (d_des - gap(s)) / gap_open_time)``: the gap is opened at a
+   bounded speed difference instead of by braking hard. A quadratic tracking cost alone would otherwise brake
    late and hard, or spread a stop evenly over the horizon;
-4. solve (:class:`ecoacc.control.mpc.AccMpc`); a failed, infeasible or late solve resets the
+4. comfort or emergency: the MPC plans within the ISO 15622 comfort limits unless the
+   deceleration the situation requires (:meth:`AccController.emergency_decel_mps2`) exceeds
+   them; then, for ``EMERGENCY_HOLD_S``, it may use the full brake;
+5. solve (:class:`ecoacc.control.mpc.AccMpc`); a failed, infeasible or late solve resets the
    MPC and falls back (:mod:`ecoacc.control.fallback`). ``step`` never raises.
 """
 
@@ -31,8 +36,9 @@ from ecoacc.control.fallback import (
     braking_torque_nm,
     shifted_plan_torque,
 )
-from ecoacc.control.mpc import AccMpc, MpcInputs, MpcResult
-from ecoacc.control.signal_logic import DECISION_STOP, SignalLogic, StopLinePlan
+from ecoacc.control.mpc import TL_HARD, AccMpc, MpcInputs, MpcResult
+from ecoacc.control.signal_logic import DECISION_STOP, SignalLogic, StopLinePlan, required_decel_mps2
+from ecoacc.models.comfort import decel_limit_mps2
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase
 from ecoacc.models.vehicle import VehicleModel
@@ -40,6 +46,11 @@ from ecoacc.models.vehicle import VehicleModel
 logger = logging.getLogger(__name__)
 
 SOURCE_MPC, SOURCE_SHIFTED, SOURCE_BRAKING = "mpc", "shifted", "braking"
+LEAD_HISTORY_S = 0.6  # [s] the lead's deceleration is estimated over this window of radar tracks
+LEAD_BRAKING_MPS2 = 0.5  # [m/s^2] a lead decelerating more than this is treated as braking on
+NEW_LEAD_JUMP_M = 2.0  # [m] a radar gap that jumps by more than this is a new lead (history reset)
+EMERGENCY_HOLD_S = 1.0  # [s] the comfort constraints stay off this long after an emergency
+MIN_ROOM_M = 0.1  # [m] floor of the distance in a required-deceleration quotient
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -55,6 +66,7 @@ class ControlResult:
     predicted_torque_nm: np.ndarray = field(default_factory=lambda: np.zeros(0))
     message: str = ""
     decision: str = "none"  # stop-line decision: "none", "stop", "go"
+    emergency: bool = False  # the comfort constraints were off (emergency braking allowed)
 
 
 def shape_reference(
@@ -69,6 +81,8 @@ def shape_reference(
     gap_m: float | None,
     lead_speed_mps: float,
     desired_gap_m: float,
+    open_speed_mps: float = 0.0,
+    open_time_s: float = 1.0,
 ) -> np.ndarray:
     """``v_ref`` capped by the comfort braking envelopes (see the module docstring)."""
     out = np.array(v_ref_mps, dtype=float)
@@ -79,8 +93,13 @@ def shape_reference(
         if stop_distance_m is not None and (k - 1) * dt_s < stop_until_s:
             cap = min(cap, math.sqrt(two_b * max(stop_distance_m - s, 0.0)))
         if gap_m is not None:
-            gap = gap_m + lead_speed_mps * k * dt_s - s
-            cap = min(cap, math.sqrt(lead_speed_mps**2 + two_b * max(gap - desired_gap_m, 0.0)))
+            # the ego's travel to step k: s (to step k-1) plus one step at the speed of step k-1
+            gap = gap_m + lead_speed_mps * k * dt_s - (s + dt_s * v if k else 0.0)
+            short = desired_gap_m - gap
+            if short > 0.0:  # open the missing gap: run below the lead, at most open_speed_mps
+                cap = min(cap, lead_speed_mps - min(open_speed_mps, short / open_time_s))
+            else:
+                cap = min(cap, math.sqrt(lead_speed_mps**2 + two_b * (gap - desired_gap_m)))
         out[k] = max(cap, 0.0)
         v_next = out[k] if k == 0 else min(out[k], v + accel_mps2 * dt_s)
         s += 0.5 * dt_s * (v + v_next) if k else 0.0
@@ -121,6 +140,8 @@ class AccController:
         self._plan: StoredPlan | None = None
         self._torque_prev_nm = 0.0
         self._v_last_mps = 0.0
+        self._lead_track: list[tuple[float, float, float]] = []  # (t, gap, v_L) of the current lead
+        self._emergency_until_s = -math.inf
 
     # ------------------------------------------------------------------------------------
     def step(self, obs: Observation, v_ref_mps: np.ndarray) -> ControlResult:
@@ -133,7 +154,7 @@ class AccController:
             inputs = self._inputs(obs, np.asarray(v_ref_mps, dtype=float), stop)
             res = self.mpc.solve(inputs)
             if res.success:
-                return self._accept(obs, stop, res)
+                return self._accept(obs, stop, res, emergency=not inputs.comfort)
             self.mpc.reset()
             return self._fallback(obs, res.status, res.message, res.solve_time_s, stop)
         except Exception as exc:  # noqa: BLE001 - the loop must keep running
@@ -176,8 +197,60 @@ class AccController:
             return None, 0.0
         return obs.radar.gap_m, max(obs.radar.lead_speed_mps(obs.v_mps), 0.0)
 
+    def _track_lead(self, obs: Observation) -> float:
+        """Record the radar track (once per step); the current lead's deceleration (>= 0) over
+        the last ``LEAD_HISTORY_S`` (0 until that much history of the same lead exists)."""
+        gap, vl = self._lead(obs)
+        track = self._lead_track
+        if gap is None:
+            track.clear()
+            return 0.0
+        if track:
+            t0, g0, v0 = track[-1]
+            expected = g0 + 0.5 * (obs.t_s - t0) * ((v0 - self._v_last_mps) + (vl - obs.v_mps))
+            if abs(gap - expected) > NEW_LEAD_JUMP_M or obs.t_s <= t0:
+                track.clear()
+        track.append((float(obs.t_s), float(gap), float(vl)))
+        while len(track) > 1 and track[-1][0] - track[0][0] > LEAD_HISTORY_S + 1e-9:
+            track.pop(0)
+        if len(track) < 2 or track[-1][0] - track[0][0] < 0.5 * LEAD_HISTORY_S:
+            return 0.0
+        return max(-(track[-1][2] - track[0][2]) / (track[-1][0] - track[0][0]), 0.0)
+
+    def emergency_decel_mps2(self, obs: Observation, stop: StopLinePlan, lead_decel_mps2: float = 0.0) -> float:
+        """The deceleration the situation requires now [m/s^2]; above the comfort limit the MPC
+        drops its comfort constraints (an emergency, held ``EMERGENCY_HOLD_S``).
+
+        The largest of: keeping ``d_min`` behind a lead at its current speed,
+        ``(v - v_L)^2 / (2 (gap - d_min))``; stopping ``d_min`` behind a lead that keeps braking
+        at its estimated deceleration ``a_L = lead_decel_mps2``,
+        ``v^2 / (2 (gap - d_min + v_L^2 / (2 a_L)))``; stopping before a red line ahead,
+        ``v^2 / (2 d_TL)``.
+        """
+        v = float(obs.v_mps)
+        need = 0.0
+        gap, vl = self._lead(obs)
+        a_l = lead_decel_mps2
+        if gap is not None:
+            room = max(gap - self.acc.d_min_m, MIN_ROOM_M)
+            need = max(v - vl, 0.0) ** 2 / (2.0 * room)
+            if a_l > LEAD_BRAKING_MPS2:
+                need = max(need, v * v / (2.0 * max(room + vl * vl / (2.0 * a_l), MIN_ROOM_M)))
+        if stop.decision == DECISION_STOP and np.any(np.asarray(stop.tl_mode)[1:] == TL_HARD):
+            need = max(need, required_decel_mps2(v, stop.distance_m))
+        return need
+
+    def _comfort_applies(self, obs: Observation, stop: StopLinePlan) -> bool:
+        acc = self.acc
+        limit = acc.comfort_fraction * float(decel_limit_mps2(obs.v_mps))
+        need = self.emergency_decel_mps2(obs, stop, self._track_lead(obs))
+        if need > limit:
+            self._emergency_until_s = float(obs.t_s) + EMERGENCY_HOLD_S
+        return float(obs.t_s) >= self._emergency_until_s
+
     def _inputs(self, obs: Observation, v_ref: np.ndarray, stop: StopLinePlan) -> MpcInputs:
         acc, N = self.acc, self.N
+        comfort = self._comfort_applies(obs, stop)
         gap, vl = self._lead(obs)
         v_max = self.scenario.road.speed_limit_at(obs.s_m)
         ref = shape_reference(
@@ -186,12 +259,13 @@ class AccController:
             stop_distance_m=(stop.distance_m - acc.stop_margin_m) if stop.decision == DECISION_STOP else None,
             stop_until_s=stop.red_end_s, gap_m=gap, lead_speed_mps=vl,
             desired_gap_m=acc.d_min_m + acc.stop_margin_m + acc.time_gap_s * vl,
+            open_speed_mps=acc.gap_open_speed_mps, open_time_s=acc.gap_open_time_s,
         )
         return MpcInputs(
             x0=np.array([stop.distance_m, gap if gap is not None else 0.0, obs.v_mps]),
             torque_prev_nm=self._torque_prev_nm, v_ref_mps=ref, v_max_mps=v_max,
             lead_speed_mps=None if gap is None else np.full(N + 1, vl),
-            tl_mode=stop.tl_mode, terminal_tl=stop.terminal_tl,
+            tl_mode=stop.tl_mode, terminal_tl=stop.terminal_tl, comfort=comfort,
         )
 
     def _context(self, obs: Observation, stop: StopLinePlan | None) -> tuple:
@@ -203,7 +277,7 @@ class AccController:
     def signal_logic_decision(self) -> str:
         return self.signal_logic.current_decision
 
-    def _accept(self, obs: Observation, stop: StopLinePlan, res: MpcResult) -> ControlResult:
+    def _accept(self, obs: Observation, stop: StopLinePlan, res: MpcResult, emergency: bool = False) -> ControlResult:
         self._plan = StoredPlan(obs.t_s, res.torque_nm, res.v_mps, res.d_tl_m, res.d_f_m, self._context(obs, stop))
         torque = float(res.torque_nm[0])
         self._torque_prev_nm = torque
@@ -211,7 +285,7 @@ class AccController:
         return ControlResult(
             torque_nm=torque, success=True, status="solved", source=SOURCE_MPC,
             solve_time_s=res.solve_time_s, predicted_v_mps=res.v_mps, predicted_torque_nm=res.torque_nm,
-            message=res.message, decision=stop.decision,
+            message=res.message, decision=stop.decision, emergency=emergency,
         )
 
     def _fallback(self, obs, status: str, message: str, solve_time_s: float,

@@ -16,7 +16,8 @@ value stays exact at ``vbar``, only its small slope ``2 k_d vA / m`` lags.)
 
 Cost (eq. 17 plus a time-gap term): ``sum W_v (v_k - vref_k)^2 + W_u T_k^2 + W_du (T_k - T_k-1)^2``
 (``T_-1`` = the torque applied last) ``+ W_phi phi_k^2 + w_phi_lin phi_k`` (yellow slack; its linear term flips sign with ``phi`` in GO mode)
-``+ w_gap psi_k^2 + w_gap_lin psi_k`` (time-gap slack) ``+ w_safe (sigma^2 + sigma)``.
+``+ w_gap psi_k^2 + w_gap_lin psi_k`` (time-gap slack) ``+ w_safe (sigma^2 + sigma)``
+``+ sum w_comfort (xi_k + zeta_k) + (xi_k^2 + zeta_k^2)`` (comfort slacks, below).
 
 Constraints, for ``k = 1..N`` unless said (the *mode* of the stop line at step ``k`` comes from
 the SPaT logic in :mod:`ecoacc.control.signal_logic`):
@@ -28,6 +29,14 @@ the SPaT logic in :mod:`ecoacc.control.signal_logic`):
 - stop-line mode HARD (predicted red): ``d_TL,k >= 0``; SOFT (yellow, eq. 19):
   ``d_TL,k + phi_k >= 0``, ``phi_k >= 0``; GO: ``d_TL,k + phi_k <= -clear_margin``, ``phi_k <= 0``
   (be past the line; one row serves all three modes, the bounds of ``phi_k`` say which);
+- comfort (soft, ``k = 0..N-1``): the acceleration ``a_k >= -f a_dec^ISO(vbar_k) - xi_k`` and
+  its decrease per step ``a_k - a_k-1 >= -f j^ISO(vbar_k) t_s - zeta_k`` (``a_-1``: the torque
+  applied last; drag taken at ``vbar``), with ``f = comfort_fraction`` and the ISO 15622 limits
+  of :mod:`ecoacc.models.comfort`; ``xi, zeta >= 0``. An exact penalty: the MPC brakes harder or
+  builds braking up faster than comfort allows only when the hard constraints (``d_min``, a red
+  line, the terminal sets) demand it. In an emergency (``MpcInputs.comfort`` false: the
+  controller found that comfort braking cannot keep ``d_min`` or stop at a red line) they are
+  dropped, so that the robust-safety slack gets the full brake authority;
 - robust lead safety at ``k = 1``: ``(d_f,1, v_1)`` in ``C_f`` of the lead's *current* speed,
   with the lead's worst case over the first step (slack ``sigma``, an exact penalty: zero
   whenever the current state is in ``C_f``, which the set's invariance then keeps true);
@@ -50,10 +59,12 @@ import scipy.sparse as sp
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.control.invariant_sets import FrontVehicleSet, StoppingSet, build_sets
+from ecoacc.models.comfort import decel_limit_mps2, jerk_limit_mps3
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.units import GRAVITY_MPS2, NM_PER_KNM
 
 TL_NONE, TL_SOFT, TL_HARD, TL_GO = 0, 1, 2, 3  # stop-line mode per prediction step
+COMFORT_QUAD_WEIGHT = 1.0  # [1/(m/s^2)^2] quadratic part of the comfort slack penalty
 RED_LINE_MARGIN_M = 0.3  # [m] hard-red constraint d_TL >= this (capped by the current d_TL)
 NO_TIME_LIMIT_S = 1e10  # [s] OSQP 1.x default: no time limit
 INF = np.inf
@@ -92,6 +103,9 @@ class MpcInputs:
         Impose ``x_N in C_TL``.
     v_lin_mps : ndarray, shape (N+1,) or None
         Drag linearisation speeds; ``None``: the previous solution shifted (or ``v0``).
+    comfort : bool
+        Impose the comfort constraints (the controller clears it in an emergency, see
+        :meth:`ecoacc.control.controller.AccController.emergency_decel_mps2`).
     """
 
     x0: np.ndarray
@@ -102,6 +116,7 @@ class MpcInputs:
     tl_mode: np.ndarray | None = None
     terminal_tl: bool = False
     v_lin_mps: np.ndarray | None = None
+    comfort: bool = True
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -164,7 +179,9 @@ class AccMpc:
         self.iphi = nx + N
         self.ipsi = nx + 2 * N
         self.isig = nx + 3 * N
-        self.n = n = nx + 3 * N + 1
+        self.idec = nx + 3 * N + 1  # comfort slacks: deceleration, then negative jerk [m/s^2]
+        self.ijerk = self.idec + N
+        self.n = n = nx + 5 * N + 1
         iv = lambda k: 3 * k + 2  # noqa: E731
         idt = lambda k: 3 * k  # noqa: E731
         idf = lambda k: 3 * k + 1  # noqa: E731
@@ -218,10 +235,23 @@ class AccMpc:
             add(r + k - 1, idt(k), 1.0)
             add(r + k - 1, self.iphi + k - 1, 1.0)
         r += N
-        self.r_slack = r  # bounds of phi_k, then psi_k >= 0, sigma >= 0
-        for j in range(2 * N + 1):
+        self.r_slack = r  # bounds of phi_k, then psi_k >= 0, sigma >= 0, comfort slacks >= 0
+        for j in range(4 * N + 1):
             add(r + j, self.iphi + j, 1.0)
-        r += 2 * N + 1
+        r += 4 * N + 1
+        beta = self._beta
+        self.r_dec = r  # beta T_k + xi_k >= -a_comfort(vbar_k) + roll + drag(vbar_k)
+        for k in range(N):
+            add(r + k, self.iT + k, beta)
+            add(r + k, self.idec + k, 1.0)
+        r += N
+        self.r_jerk = r  # beta (T_k - T_k-1) + zeta_k >= -j_comfort(vbar_k) t_s   (T_-1: applied last)
+        for k in range(N):
+            add(r + k, self.iT + k, beta)
+            if k:
+                add(r + k, self.iT + k - 1, -beta)
+            add(r + k, self.ijerk + k, 1.0)
+        r += N
         self.r_gap = r
         for k in range(1, N + 1):
             add(r + k - 1, idf(k), 1.0)
@@ -274,13 +304,16 @@ class AccMpc:
             P[self.iphi + k, self.iphi + k] = 2.0 * acc.w_phi
             P[self.ipsi + k, self.ipsi + k] = 2.0 * acc.w_gap
         P[self.isig, self.isig] = 2.0 * acc.w_safe
+        for j in range(2 * N):  # the comfort penalty is linear (exact); a unit quadratic keeps P definite
+            P[self.idec + j, self.idec + j] = 2.0 * COMFORT_QUAD_WEIGHT
         self._P = sp.triu(P.tocsc(), format="csc")
         self._q = np.zeros(n)
         self._q[self.ipsi : self.ipsi + N] = acc.w_gap_lin
         self._q[self.isig] = acc.w_safe
+        self._q[self.idec : self.idec + 2 * N] = acc.w_comfort
         self._l = np.full(self.m, -INF)
         self._u = np.full(self.m, INF)
-        self._l[self.r_slack : self.r_slack + 2 * N + 1] = 0.0
+        self._l[self.r_slack : self.r_slack + 4 * N + 1] = 0.0
         self._u[self.r_slack : self.r_slack + N] = 0.0  # phi = 0 unless a mode frees it
         self._vA = np.zeros(N)  # speeds whose drag slope is in A
         self._settings = dict(
@@ -377,6 +410,13 @@ class AccMpc:
         u[rp : rp + N] = np.where(soft, INF, 0.0)  # soft: phi >= 0 relaxes "d_TL >= 0"
         q[self.iphi : self.iphi + N] = np.where(go, -acc.w_phi_lin, acc.w_phi_lin)
         l[self.r_ttl : self.r_ttl + S] = self._beta_set if inp.terminal_tl else -INF
+        if inp.comfort and acc.w_comfort > 0.0:
+            frac = acc.comfort_fraction
+            l[self.r_dec : self.r_dec + N] = -frac * decel_limit_mps2(vb) + self._roll + self._kd_m * vb * vb
+            l[self.r_jerk : self.r_jerk + N] = -frac * jerk_limit_mps3(vb) * ts
+            l[self.r_jerk] += self._beta * inp.torque_prev_nm / NM_PER_KNM
+        else:
+            l[self.r_dec : self.r_jerk + N] = -INF
         iv = self._iv
         q[iv] = -2.0 * acc.w_v * np.asarray(inp.v_ref_mps, dtype=float)
         q[self.iT] = -2.0 * acc.w_du * inp.torque_prev_nm / NM_PER_KNM

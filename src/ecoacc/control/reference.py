@@ -4,7 +4,8 @@ CasADi + IPOPT (optional dependency, imported lazily; ``pip install 'ecoacc[refe
 Differences from the QP, on purpose and nothing else: the dynamics use the exact quadratic drag
 ``k_d v^2 / m`` instead of its linearisation, and the tractive bound is the exact
 ``T_k <= min(T_max, P R_w / v_k, T(a_max, v_k))`` instead of its value at the linearisation
-speed. Variables, cost, slacks, stop-line modes and terminal sets are those of
+speed, and the comfort limits are taken at ``v_k`` (the QP: at the linearisation speed).
+Variables, cost, slacks, stop-line modes and terminal sets are those of
 :mod:`ecoacc.control.mpc`, so the two optima must agree up to the linearisation error.
 Used by the verification tests only (it is far too slow for the loop).
 """
@@ -15,8 +16,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecoacc.control.mpc import TL_GO, TL_HARD, TL_SOFT, AccMpc, MpcInputs
+from ecoacc.control.mpc import COMFORT_QUAD_WEIGHT, TL_GO, TL_HARD, TL_SOFT, AccMpc, MpcInputs
 from ecoacc.errors import EcoAccError
+from ecoacc.models.comfort import (
+    ISO_DECEL_LOW_MPS2,
+    ISO_DECEL_MPS2,
+    ISO_HIGH_SPEED_MPS,
+    ISO_JERK_LOW_MPS3,
+    ISO_JERK_MPS3,
+    ISO_LOW_SPEED_MPS,
+)
 from ecoacc.units import NM_PER_KNM
 
 
@@ -38,6 +47,12 @@ def _casadi():
     return casadi
 
 
+def _iso(ca, v, low: float, high: float):
+    """:mod:`ecoacc.models.comfort`'s speed blend of an ISO 15622 limit, as a CasADi expression."""
+    w = ca.fmin(ca.fmax((v - ISO_LOW_SPEED_MPS) / (ISO_HIGH_SPEED_MPS - ISO_LOW_SPEED_MPS), 0.0), 1.0)
+    return low + w * (high - low)
+
+
 def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> ReferenceResult:
     """Solve the problem of ``mpc`` for ``inp`` with IPOPT and the exact drag."""
     ca = _casadi()
@@ -48,11 +63,14 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
     phi = opti.variable(N)
     psi = opti.variable(N)
     sig = opti.variable()
+    xi = opti.variable(N)  # comfort slacks: deceleration, negative jerk [m/s^2]
+    zeta = opti.variable(N)
     dtl, df, v = X[0, :], X[1, :], X[2, :]
     beta, roll, kd = mpc._beta, mpc._roll, mpc._kd_m
     lead = None if inp.lead_speed_mps is None else np.maximum(np.asarray(inp.lead_speed_mps, float), 0.0)
     mode = np.zeros(N + 1, int) if inp.tl_mode is None else np.asarray(inp.tl_mode)
     opti.subject_to(X[:, 0] == np.asarray(inp.x0, float))
+    t_prev = inp.torque_prev_nm / NM_PER_KNM
     for k in range(N):
         a = beta * T[k] - roll - kd * v[k] ** 2
         vn = v[k] + ts * a
@@ -67,6 +85,15 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
         opti.subject_to(T[k] * v[k] <= veh.power_max_w * veh.wheel_radius_m / NM_PER_KNM)
         t_comfort = (veh.mass_kg * (veh.accel_max_mps2 + roll) + mpc.vehicle.drag_k * v[k] ** 2) * veh.wheel_radius_m
         opti.subject_to(T[k] <= t_comfort / NM_PER_KNM)
+        # comfort (soft), with the ISO 15622 limits at the exact speed v_k
+        frac = acc.comfort_fraction
+        opti.subject_to(xi[k] >= 0)
+        opti.subject_to(zeta[k] >= 0)
+        if inp.comfort and acc.w_comfort > 0.0:
+            t_before = t_prev if k == 0 else T[k - 1]
+            j_lim = frac * _iso(ca, v[k], ISO_JERK_LOW_MPS3, ISO_JERK_MPS3) * ts
+            opti.subject_to(a + xi[k] >= -frac * _iso(ca, v[k], ISO_DECEL_LOW_MPS2, ISO_DECEL_MPS2))
+            opti.subject_to(beta * (T[k] - t_before) + zeta[k] >= -j_lim)
     for k in range(1, N + 1):
         opti.subject_to(opti.bounded(acc.v_min_mps, v[k], inp.v_max_mps))
         md = mode[k]
@@ -107,6 +134,7 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
         + acc.w_phi * ca.sumsqr(phi) + ca.dot(phi_lin, phi)
         + acc.w_gap * ca.sumsqr(psi) + acc.w_gap_lin * ca.sum1(psi)
         + acc.w_safe * (sig**2 + sig)
+        + acc.w_comfort * (ca.sum1(xi) + ca.sum1(zeta)) + COMFORT_QUAD_WEIGHT * (ca.sumsqr(xi) + ca.sumsqr(zeta))
     )
     opti.minimize(J)
     v0 = float(inp.x0[2])

@@ -1,23 +1,19 @@
 """Ground-truth safety and comfort metrics of one episode, and kinematic avoidability.
 
-Comfort (ISO 15622:2018 FSRA limits, speed dependent: the high-speed values hold at and above
-20 m/s, the low-speed values at and below 5 m/s, linear in between; the averaging windows as
-the standard's performance requirements state them; values as commonly cited, to be checked
-against the text of the standard):
-
-- deceleration: the 2 s moving average of the automatic deceleration <= 3.5 m/s^2 (v >= 20 m/s)
-  ... 5.0 m/s^2 (v <= 5 m/s);
-- acceleration: the 2 s moving average <= 2.0 m/s^2 (v >= 20 m/s) ... 4.0 m/s^2 (v <= 5 m/s);
-- jerk: the 1 s moving average of the rate of change of deceleration (negative jerk, braking
-  building up) <= 2.5 m/s^3 (v >= 20 m/s) ... 5.0 m/s^3 (v <= 5 m/s). The absolute jerk (both
-  signs, against the same limit) is reported too, for information.
+Comfort: the ISO 15622:2018 FSRA limits of :mod:`ecoacc.models.comfort` (2 s average
+deceleration and acceleration, 1 s average negative jerk, speed dependent), evaluated at the
+speed of each step. The absolute jerk (both signs, against the negative-jerk limit) is reported
+too, for information.
 
 ``COMFORT_TOL`` absorbs the round-off of a controller that drives exactly at a limit.
 
 An exceedance counts only **outside emergency braking**: steps where the ACC's deterministic
 braking fallback acted (``source == "braking"``, logged by the controller), or where the
 situation itself required more than ``ISO_DECEL_MPS2`` (ground truth: the deceleration that
-keeps ``acc.d_min_m`` behind the lead, ``(v - v_L)^2 / (2 (gap - d_min))``), or hard braking in
+keeps ``acc.d_min_m`` behind the lead, ``(v - v_L)^2 / (2 (gap - d_min))`` at the lead's
+speed and, while the lead brakes (its true deceleration ``a_L`` over ``LEAD_DECEL_WINDOW_S``
+above ``LEAD_BRAKING_MPS2``), ``v^2 / (2 (gap - d_min + v_L^2 / (2 a_L)))`` if it brakes on
+to a stop), or hard braking in
 the first ``INITIAL_TRANSIENT_S`` (a random initial state), dilated by ``EMERGENCY_HOLD_S`` on
 either side.
 
@@ -35,31 +31,46 @@ from collections.abc import Sequence
 import numpy as np
 
 from ecoacc.config.scenario import Scenario
+from ecoacc.models.comfort import (
+    ISO_ACCEL_WINDOW_S,
+    ISO_DECEL_MPS2,
+    ISO_DECEL_WINDOW_S,
+    ISO_JERK_WINDOW_S,
+    accel_limit_mps2,
+    decel_limit_mps2,
+    jerk_limit_mps3,
+)
 
-ISO_DECEL_MPS2 = 3.5  # [m/s^2] ISO 15622 max average automatic deceleration (v >= 20 m/s)
-ISO_DECEL_LOW_MPS2 = 5.0  # [m/s^2] ... at v <= 5 m/s
-ISO_ACCEL_LOW_MPS2 = 4.0  # [m/s^2] max average acceleration at v <= 5 m/s
-ISO_JERK_LOW_MPS3 = 5.0  # [m/s^3] max average negative jerk at v <= 5 m/s
-ISO_LOW_SPEED_MPS = 5.0  # [m/s] the low-speed values hold at and below this speed
-ISO_HIGH_SPEED_MPS = 20.0  # [m/s] the high-speed values hold at and above this speed
 COMFORT_TOL = 0.02  # [-] relative tolerance on the comfort limits (round-off at a limit)
-ISO_DECEL_WINDOW_S = 2.0  # [s] its averaging window
-ISO_ACCEL_MPS2 = 2.0  # [m/s^2] ISO 15622 max average acceleration (v >= 20 m/s)
-ISO_ACCEL_WINDOW_S = 2.0  # [s]
-ISO_JERK_MPS3 = 2.5  # [m/s^3] ISO 15622 max average negative jerk (v >= 20 m/s)
-ISO_JERK_WINDOW_S = 1.0  # [s]
 EMERGENCY_HOLD_S = 2.0  # [s] an emergency window extends this far before and after
 TIME_GAP_MIN_SPEED_MPS = 1.0  # [m/s] the time gap is evaluated above this ego speed
 MIN_GAP_M = 0.1  # [m] floor of the distance in a required-deceleration quotient
 INITIAL_TRANSIENT_S = 2.0  # [s] a random initial state (speed drawn apart from the traffic and signals
 # ahead) may need hard braking at once: the first seconds count as emergency when they brake
 NEW_LEAD_JUMP_M = 2.0  # [m] a gap that grows by more than this in a step is a new lead
+LEAD_DECEL_WINDOW_S = 0.6  # [s] the lead's deceleration is taken over this window
+LEAD_BRAKING_MPS2 = 0.5  # [m/s^2] a lead decelerating more than this is braking
 
 
 def brake_limit_mps2(scenario: Scenario) -> float:
     """The deceleration the brakes deliver at the wheel-torque limit (resistances ignored)."""
     v = scenario.vehicle
     return -v.wheel_torque_min_nm / (v.mass_kg * v.wheel_radius_m)
+
+
+def lead_decel_mps2(gap_m: np.ndarray, lead_v_mps: np.ndarray, dt_s: float) -> np.ndarray:
+    """Per step, the deceleration (>= 0) of the vehicle ahead over the last ``LEAD_DECEL_WINDOW_S``
+    (0 where there is none, or it became the vehicle ahead within the window)."""
+    n = max(1, int(round(LEAD_DECEL_WINDOW_S / dt_s)))
+    gap, vl = np.asarray(gap_m, dtype=float), np.asarray(lead_v_mps, dtype=float)
+    out = np.zeros(len(vl))
+    new = np.ones(len(vl), dtype=bool)  # a new vehicle ahead (or none) at this step
+    new[1:] = ~(np.isfinite(gap[1:]) & np.isfinite(gap[:-1]) & (np.abs(np.diff(gap)) <= NEW_LEAD_JUMP_M))
+    last_new = np.maximum.accumulate(np.where(new, np.arange(len(vl)), 0))
+    for k in range(n, len(vl)):
+        if last_new[k] <= k - n and np.isfinite(vl[k]) and np.isfinite(vl[k - n]):
+            out[k] = max(-(vl[k] - vl[k - n]) / (n * dt_s), 0.0)
+    return out
 
 
 def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
@@ -102,10 +113,15 @@ def episode_metrics(
             "max_abs_jerk_1s_mps3": 0.0,
         }
     d_min = scenario.acc.d_min_m
+    a_lead = lead_decel_mps2(gap, vl, dt)
     with np.errstate(invalid="ignore", divide="ignore"):
         closing = np.where(np.isfinite(gap) & np.isfinite(vl), np.maximum(v - vl, 0.0), 0.0)
         room = np.maximum(np.nan_to_num(gap, nan=np.inf) - d_min, MIN_GAP_M)
         required = closing**2 / (2.0 * room)
+        braking = (a_lead > LEAD_BRAKING_MPS2) & np.isfinite(gap) & np.isfinite(vl)
+        lead_stop = np.nan_to_num(vl) ** 2 / (2.0 * np.maximum(a_lead, LEAD_BRAKING_MPS2))
+        stop_room = room + np.where(braking, lead_stop, 0.0)
+        required = np.maximum(required, np.where(braking, v * v / (2.0 * np.maximum(stop_room, MIN_GAP_M)), 0.0))
     src = np.asarray(list(sources) + [""] * max(0, n - len(sources)))[:n]
     emergency = (src == "braking") | (required > ISO_DECEL_MPS2)
     initial = (t - t[0]) < INITIAL_TRANSIENT_S
@@ -118,11 +134,10 @@ def episode_metrics(
     jerk = np.diff(a, prepend=a[0]) / dt
     jerk1 = _moving_average(jerk, int(round(ISO_JERK_WINDOW_S / dt)))
     abs_jerk1 = _moving_average(np.abs(jerk), int(round(ISO_JERK_WINDOW_S / dt)))
-    w = np.clip((v - ISO_LOW_SPEED_MPS) / (ISO_HIGH_SPEED_MPS - ISO_LOW_SPEED_MPS), 0.0, 1.0)
     tol = 1.0 + COMFORT_TOL
-    lim_dec = tol * (ISO_DECEL_LOW_MPS2 + w * (ISO_DECEL_MPS2 - ISO_DECEL_LOW_MPS2))
-    lim_acc = tol * (ISO_ACCEL_LOW_MPS2 + w * (ISO_ACCEL_MPS2 - ISO_ACCEL_LOW_MPS2))
-    lim_jerk = tol * (ISO_JERK_LOW_MPS3 + w * (ISO_JERK_MPS3 - ISO_JERK_LOW_MPS3))
+    lim_dec = tol * decel_limit_mps2(v)
+    lim_acc = tol * accel_limit_mps2(v)
+    lim_jerk = tol * jerk_limit_mps3(v)
     flags = {
         "decel": (dec2 < -lim_dec) & ~emergency,
         "accel": (acc2 > lim_acc) & ~emergency,
