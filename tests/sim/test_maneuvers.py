@@ -550,3 +550,26 @@ def test_scenario_builder_keeps_only_scripted_traffic() -> None:
     sources = (t.density_veh_per_km, t.side_inflow_veh_per_h, t.turn_prob, t.cut_in_rate_per_km)
     assert sources == (0.0, 0.0, 0.0, 0.0)
     assert sc.road.length_m == FOLLOW.road_length_m and sc.signals == ()
+
+
+def test_negative_position_at_reset_keeps_the_loop_running() -> None:
+    """A corrupted reset observation (s = -1 m, e.g. an injected sensor fault) must not reach the
+    eco planner (it rejects a negative position with ConfigError): the loop keeps running."""
+
+    class NegativeStart:
+        def __init__(self, env):
+            self.env = env
+
+        def __getattr__(self, name):
+            return getattr(self.env, name)
+
+        def reset(self, *a, **k):
+            return dataclasses.replace(self.env.reset(*a, **k), s_m=-1.0)
+
+    sc = load_scenario("arcadia")
+    env = NegativeStart(BuiltinCorridorEnv(sc, traffic="none"))
+    try:
+        res = run_episode(sc, env, seed=0, options=LoopOptions(controller="eco-acc", max_time_s=20.0), traffic="none")
+    finally:
+        env.close()
+    assert res.trace.array("s_m")[-1] > 100.0  # drove on (20 s at up to 15 m/s)

@@ -287,8 +287,8 @@ def _stats_ms(values: list[float]) -> dict:
 
 
 def _valid_state(obs: Observation) -> bool:
-    """Ego state usable by the planner: finite position, speed and time, speed >= 0."""
-    return all(math.isfinite(x) for x in (obs.s_m, obs.v_mps, obs.t_s)) and obs.v_mps >= 0.0
+    """Ego state usable by the planner: finite position, speed and time; position and speed >= 0."""
+    return all(math.isfinite(x) for x in (obs.s_m, obs.v_mps, obs.t_s)) and obs.v_mps >= 0.0 and obs.s_m >= 0.0
 
 
 def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: LoopOptions | None = None,
@@ -298,7 +298,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
 
     ``progress(s_m, length_m)`` is called about every 10 simulated seconds. ``acc`` replaces
     the default ``AccController`` (e.g. one whose MPC injects failures, for fault campaigns).
-    An observation with an invalid ego state (NaN, inf, negative speed) is passed to the ACC,
+    An observation with an invalid ego state (NaN, inf, negative speed or position) is passed to the ACC,
     whose fallback chain handles it, while the planner keeps its last policy and reference.
     """
     options = options or LoopOptions()
