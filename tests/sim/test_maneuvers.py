@@ -573,3 +573,22 @@ def test_negative_position_at_reset_keeps_the_loop_running() -> None:
     finally:
         env.close()
     assert res.trace.array("s_m")[-1] > 100.0  # drove on (20 s at up to 15 m/s)
+
+
+def test_infeasible_plan_falls_back_to_the_cruise_reference() -> None:
+    """A deadline of 180 s (free flow at 15 m/s: 173 s) that no schedule through arcadia's
+    crossing windows meets: the eco planner reports the plan infeasible, and eco-acc must then
+    drive on the ACC-only cruise reference (and say so) instead of following the penalised policy
+    (which crawled at the minimum speed on SUMO's actuated programs)."""
+    sc = load_scenario("arcadia")
+    sc = sc.with_eco(max_travel_time_s=180.0)
+    env = BuiltinCorridorEnv(sc, traffic="none")
+    try:
+        res = run_episode(sc, env, seed=0, options=LoopOptions(controller="eco-acc", max_time_s=600.0), traffic="none")
+    finally:
+        env.close()
+    s = res.summary
+    assert s["initial_plan_feasible"] is False
+    assert s["completed"], f"stopped at {res.trace.array('s_m')[-1]:.0f} m"
+    assert s["planner_infeasible_steps"] > 0
+    assert s["red_light_violations"] == 0

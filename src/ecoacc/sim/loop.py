@@ -11,8 +11,12 @@ Two tasks run against one environment:
   forward-simulated over the MPC horizon, and the **ACC** (MPC + fallbacks) computes the wheel
   torque that the environment applies.
 
-Controllers: ``eco-acc`` (the above), ``acc-only`` (the same ACC with a constant reference
-equal to the speed limit) and ``eco-offline`` (plan once at the start; the reference is the
+Controllers: ``eco-acc`` (the above; while its current plan is infeasible, i.e. no crossing
+schedule meets every chance constraint and the deadline, as when actuated signals run far from
+the programmed timing, it falls back to the cruise reference of ``acc-only`` and counts the steps
+in ``planner_infeasible_steps``: an infeasible, penalised policy can crawl at the minimum speed
+for minutes), ``acc-only`` (the same ACC with a constant reference equal to the speed limit)
+and ``eco-offline`` (plan once at the start; the reference is the
 planned speed *as a function of time*, open loop, never re-planned, so delays are not absorbed).
 
 ``realtime=True`` runs the eco-driving task in a worker thread (the numba kernels release the
@@ -319,6 +323,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
     metrics = EpisodeMetrics(scenario)
     mpc_ms: list[float] = []
     fallback_steps = 0
+    cruise_steps = 0  # eco-acc steps on the cruise reference (the current plan is infeasible)
     sources: dict[str, int] = {}
     deadline_misses = 0
     wall0 = time.perf_counter()
@@ -343,7 +348,11 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                 v_ref = last_v_ref if last_v_ref is not None else np.zeros(n_h + 1)
             elif options.controller == "eco-acc":
                 eco.on_step(obs)
-                v_ref = eco.reference(obs, dt, n_h)
+                if eco.result.feasible:
+                    v_ref = eco.reference(obs, dt, n_h)
+                else:  # an infeasible plan is not followed: the cruise reference until a feasible one
+                    cruise_steps += 1
+                    v_ref = np.full(n_h + 1, scenario.road.speed_limit_at(min(max(obs.s_m, 0.0), length)))
             elif options.controller == "eco-offline":
                 v_ref = offline_reference(initial_plan, obs.t_s, obs.v_mps, dt, n_h)
             else:
@@ -392,6 +401,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
         "mpc_solve_ms": _stats_ms(mpc_ms),
         "planner_solve_ms": _stats_ms(eco.solve_ms if eco else []),
         "planner_solves": len(eco.solve_ms) if eco else 0,
+        "planner_infeasible_steps": int(cruise_steps),
         "planner_reused_stages_mean": float(np.mean(eco.reused)) if eco and eco.reused else None,
         "planner_recomputed_stages": int(np.sum(eco.computed[1:])) if eco else 0,
         "fallback_steps": int(fallback_steps), "control_sources": sources,
