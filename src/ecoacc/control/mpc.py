@@ -65,6 +65,8 @@ from ecoacc.units import GRAVITY_MPS2, NM_PER_KNM
 
 TL_NONE, TL_SOFT, TL_HARD, TL_GO = 0, 1, 2, 3  # stop-line mode per prediction step
 COMFORT_QUAD_WEIGHT = 1.0  # [1/(m/s^2)^2] quadratic part of the comfort slack penalty
+COMFORT_MIN_SPEED_MPS = 1.0  # [m/s] below this (creeping to a stop) the comfort rows are off: the
+# braking needed is far below the limits, and with them OSQP took > 1,000 iterations there
 RED_LINE_MARGIN_M = 0.3  # [m] hard-red constraint d_TL >= this (capped by the current d_TL)
 NO_TIME_LIMIT_S = 1e10  # [s] OSQP 1.x default: no time limit
 INF = np.inf
@@ -410,7 +412,7 @@ class AccMpc:
         u[rp : rp + N] = np.where(soft, INF, 0.0)  # soft: phi >= 0 relaxes "d_TL >= 0"
         q[self.iphi : self.iphi + N] = np.where(go, -acc.w_phi_lin, acc.w_phi_lin)
         l[self.r_ttl : self.r_ttl + S] = self._beta_set if inp.terminal_tl else -INF
-        if inp.comfort and acc.w_comfort > 0.0:
+        if inp.comfort and acc.w_comfort > 0.0 and x0[2] >= COMFORT_MIN_SPEED_MPS:
             frac = acc.comfort_fraction
             l[self.r_dec : self.r_dec + N] = -frac * decel_limit_mps2(vb) + self._roll + self._kd_m * vb * vb
             l[self.r_jerk : self.r_jerk + N] = -frac * jerk_limit_mps3(vb) * ts

@@ -12,7 +12,11 @@ The ACC fallback chain under test (``ecoacc.control.controller`` / ``ecoacc.cont
 ---------------------------------------------------------------------------------------------
 Every 200 ms the ACC tries, in order:
 
-1. **MPC** (``source="mpc"``): the QP of eq. 17 solved successfully;
+1. **MPC** (``source="mpc"``): the QP of eq. 17 solved successfully; within the ISO 15622
+   comfort limits (soft deceleration and negative-jerk constraints) unless the situation
+   requires more (:meth:`ecoacc.control.controller.AccController.emergency_decel_mps2`: keeping
+   ``d_min`` behind the lead, stopping behind a braking lead, stopping at a red line), when
+   they are dropped for ``EMERGENCY_HOLD_S`` (``ControlResult.emergency``);
 2. **shifted previous plan** (``source="shifted"``): when the solve failed (or was late), the
    last successful plan advanced by the steps since it was computed, if it still has steps left
    and is consistent with the measurement (same stop-line context and lead presence, speed within
