@@ -230,19 +230,17 @@ class AccController:
         v = float(obs.v_mps)
         need = 0.0
         gap, vl = self._lead(obs)
-        a_l = lead_decel_mps2
         if gap is not None:
             room = max(gap - self.acc.d_min_m, MIN_ROOM_M)
             need = max(v - vl, 0.0) ** 2 / (2.0 * room)
-            if a_l > LEAD_BRAKING_MPS2:
-                need = max(need, v * v / (2.0 * max(room + vl * vl / (2.0 * a_l), MIN_ROOM_M)))
+            if lead_decel_mps2 > LEAD_BRAKING_MPS2:
+                need = max(need, v * v / (2.0 * max(room + vl * vl / (2.0 * lead_decel_mps2), MIN_ROOM_M)))
         if stop.decision == DECISION_STOP and np.any(np.asarray(stop.tl_mode)[1:] == TL_HARD):
             need = max(need, required_decel_mps2(v, stop.distance_m))
         return need
 
     def _comfort_applies(self, obs: Observation, stop: StopLinePlan) -> bool:
-        acc = self.acc
-        limit = acc.comfort_fraction * float(decel_limit_mps2(obs.v_mps))
+        limit = self.acc.comfort_fraction * float(decel_limit_mps2(obs.v_mps))
         need = self.emergency_decel_mps2(obs, stop, self._track_lead(obs))
         if need > limit:
             self._emergency_until_s = float(obs.t_s) + EMERGENCY_HOLD_S

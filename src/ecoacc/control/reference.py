@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecoacc.control.mpc import COMFORT_QUAD_WEIGHT, TL_GO, TL_HARD, TL_SOFT, AccMpc, MpcInputs
+from ecoacc.control.mpc import COMFORT_MIN_SPEED_MPS, COMFORT_QUAD_WEIGHT, TL_GO, TL_HARD, TL_SOFT, AccMpc, MpcInputs
 from ecoacc.errors import EcoAccError
 from ecoacc.models.comfort import (
     ISO_DECEL_LOW_MPS2,
@@ -71,6 +71,8 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
     mode = np.zeros(N + 1, int) if inp.tl_mode is None else np.asarray(inp.tl_mode)
     opti.subject_to(X[:, 0] == np.asarray(inp.x0, float))
     t_prev = inp.torque_prev_nm / NM_PER_KNM
+    frac = acc.comfort_fraction
+    comfort = inp.comfort and acc.w_comfort > 0.0 and float(inp.x0[2]) >= COMFORT_MIN_SPEED_MPS  # as the QP
     for k in range(N):
         a = beta * T[k] - roll - kd * v[k] ** 2
         vn = v[k] + ts * a
@@ -86,10 +88,9 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
         t_comfort = (veh.mass_kg * (veh.accel_max_mps2 + roll) + mpc.vehicle.drag_k * v[k] ** 2) * veh.wheel_radius_m
         opti.subject_to(T[k] <= t_comfort / NM_PER_KNM)
         # comfort (soft), with the ISO 15622 limits at the exact speed v_k
-        frac = acc.comfort_fraction
         opti.subject_to(xi[k] >= 0)
         opti.subject_to(zeta[k] >= 0)
-        if inp.comfort and acc.w_comfort > 0.0:
+        if comfort:
             t_before = t_prev if k == 0 else T[k - 1]
             j_lim = frac * _iso(ca, v[k], ISO_JERK_LOW_MPS3, ISO_JERK_MPS3) * ts
             opti.subject_to(a + xi[k] >= -frac * _iso(ca, v[k], ISO_DECEL_LOW_MPS2, ISO_DECEL_MPS2))

@@ -64,12 +64,15 @@ def lead_decel_mps2(gap_m: np.ndarray, lead_v_mps: np.ndarray, dt_s: float) -> n
     n = max(1, int(round(LEAD_DECEL_WINDOW_S / dt_s)))
     gap, vl = np.asarray(gap_m, dtype=float), np.asarray(lead_v_mps, dtype=float)
     out = np.zeros(len(vl))
+    if len(vl) <= n:
+        return out
     new = np.ones(len(vl), dtype=bool)  # a new vehicle ahead (or none) at this step
     new[1:] = ~(np.isfinite(gap[1:]) & np.isfinite(gap[:-1]) & (np.abs(np.diff(gap)) <= NEW_LEAD_JUMP_M))
     last_new = np.maximum.accumulate(np.where(new, np.arange(len(vl)), 0))
-    for k in range(n, len(vl)):
-        if last_new[k] <= k - n and np.isfinite(vl[k]) and np.isfinite(vl[k - n]):
-            out[k] = max(-(vl[k] - vl[k - n]) / (n * dt_s), 0.0)
+    k = np.arange(n, len(vl))
+    same = (last_new[k] <= k - n) & np.isfinite(vl[k]) & np.isfinite(vl[k - n])
+    with np.errstate(invalid="ignore"):
+        out[k] = np.where(same, np.maximum(-(vl[k] - vl[k - n]) / (n * dt_s), 0.0), 0.0)
     return out
 
 

@@ -346,18 +346,16 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                 # the planner cannot use this state: keep the last reference (or hold still);
                 # the ACC's own checks and fallback chain handle the invalid observation
                 v_ref = last_v_ref if last_v_ref is not None else np.zeros(n_h + 1)
-            elif options.controller == "eco-acc":
-                eco.on_step(obs)
-                if eco.result.feasible:
-                    v_ref = eco.reference(obs, dt, n_h)
-                else:  # an infeasible plan is not followed: the cruise reference until a feasible one
-                    cruise_steps += 1
-                    v_ref = np.full(n_h + 1, scenario.road.speed_limit_at(min(max(obs.s_m, 0.0), length)))
             elif options.controller == "eco-offline":
                 v_ref = offline_reference(initial_plan, obs.t_s, obs.v_mps, dt, n_h)
             else:
-                limit = scenario.road.speed_limit_at(min(max(obs.s_m, 0.0), length))
-                v_ref = np.full(n_h + 1, limit)
+                if options.controller == "eco-acc":
+                    eco.on_step(obs)
+                if options.controller == "eco-acc" and eco.result.feasible:
+                    v_ref = eco.reference(obs, dt, n_h)
+                else:  # acc-only; eco-acc while its plan is infeasible (not followed): the cruise reference
+                    cruise_steps += options.controller == "eco-acc"
+                    v_ref = np.full(n_h + 1, scenario.road.speed_limit_at(min(max(obs.s_m, 0.0), length)))
             last_v_ref = v_ref
             res = acc.step(obs, v_ref)
             if res.solve_time_s > 0:
