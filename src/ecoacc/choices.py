@@ -6,3 +6,4 @@ CONTROLLERS = ("eco-acc", "acc-only", "eco-offline")  # controllers of the close
 EXTERNAL_CONTROLLERS = ("glosa",)  # baselines driven by the simulator itself (SUMO's GLOSA device)
 TRAFFIC_MODES = ("none", "builtin", "sumo")  # environments of ecoacc.experiments.runs.make_env
 CAMPAIGN_TRAFFIC_MODES = ("builtin", "none", "sumo")  # the reliability campaign: built-in environment or SUMO
+RED_EXTENSION_MODELS = ("fixed-cycle", "stretch")  # how an adaptive signal's red extension moves its schedule

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ecoacc.config.scenario import Pmf, SignalConfig, load_scenario
+from ecoacc.errors import ConfigError
 from ecoacc.models.signals import (
     Phase,
     SignalForecast,
@@ -311,3 +313,67 @@ def test_forecast_signature_changes_with_knowledge() -> None:
     )
     assert a != b
     assert a == SignalForecast(cfg).signature(0.0, 500.0, 0.9)
+
+
+# -- stretch model (uncoordinated actuated controllers) ----------------------------------------------
+def stretch_signal(ext: Pmf | None = None) -> SignalConfig:
+    return dataclasses.replace(adaptive_signal(), red_extension_model="stretch",
+                               red_extension_s=ext or adaptive_signal().red_extension_s)
+
+
+@HYP
+@given(seed=st.integers(0, 2**16))
+def test_stretch_timeline_keeps_the_green_and_stretches_the_cycle(seed: int) -> None:
+    cfg = stretch_signal()
+    tl = SignalTimeline.sample(cfg, np.random.default_rng(seed), horizon_s=3000.0)
+    for n in range(-3, 25):
+        x = tl.extensions_s.get(n, 0.0)
+        on, end = tl.green_onset_s(n), tl.green_end_s(n)
+        assert end - on == pytest.approx(cfg.green_s, abs=1e-9)  # the green is never shortened
+        assert tl.cycle_start_s(n + 1) - tl.cycle_start_s(n) == pytest.approx(cfg.cycle_s + x, abs=1e-9)
+        assert tl.cycle_index(on + EPS_S) == n and tl.cycle_index(tl.cycle_start_s(n)) == n
+        assert tl.phase_at(on - EPS_S) is Phase.RED and tl.phase_at(on + EPS_S) is Phase.GREEN
+        assert tl.phase_at(end + EPS_S) is Phase.YELLOW
+        assert tl.phase_at(end + cfg.yellow_s + EPS_S) is Phase.RED
+    # the drift accumulates: cycle 20 starts the sum of the extensions of cycles 0..19 late
+    drift = sum(tl.extensions_s.get(n, 0.0) for n in range(20))
+    assert tl.cycle_start_s(20) - (cfg.offset_s + 20 * cfg.cycle_s) == pytest.approx(drift, abs=1e-9)
+
+
+@HYP
+@given(t_s=st.floats(min_value=-500.0, max_value=2000.0), seed=st.integers(0, 2**16))
+def test_stretch_time_to_change_is_consistent_with_phase_at(t_s: float, seed: int) -> None:
+    cfg = stretch_signal()
+    tl = SignalTimeline.sample(cfg, np.random.default_rng(seed), horizon_s=2500.0)
+    ttc = tl.time_to_change_s(t_s)
+    now = tl.phase_at(t_s)
+    assert 0.0 < ttc <= cfg.red_s + cfg.red_extension_s.max + 1e-9 or now is not Phase.RED
+    if ttc > 2 * EPS_S:
+        assert tl.phase_at(t_s + 0.5 * ttc) is now
+    assert tl.phase_at(t_s + ttc + EPS_S) is not now
+
+
+def test_stretch_forecast_re_anchors_on_the_latest_observed_onset() -> None:
+    cfg = stretch_signal()
+    eta = 0.9
+    q_known = pmf_quantile(cfg.queue_delay_s, eta)
+    q_unknown = pmf_quantile(cfg.alpha_pmf(), eta)
+    mean_x = float(np.dot(cfg.red_extension_s.values, cfg.red_extension_s.probs))
+    last = 1234.5  # far off the offset grid (7 + n * 100)
+    fc = SignalForecast(cfg, ((3, 1000.0), (5, last)))
+    w = fc.crossing_windows(last - 1.0, last + 3.5 * cfg.cycle_s, eta)
+    g, c = cfg.green_s, cfg.cycle_s
+    expect = [(last + q_known, last + g)]
+    for k in (1, 2, 3):
+        on = last + k * c + (k - 1) * mean_x
+        expect.append((on + q_unknown, on + g))
+    np.testing.assert_allclose(w, np.asarray(expect), atol=1e-9)
+    # without any observed onset the forecast is the nominal program (as for fixed-cycle signals)
+    nominal = SignalForecast(dataclasses.replace(cfg, red_extension_model="fixed-cycle"))
+    np.testing.assert_allclose(SignalForecast(cfg).crossing_windows(0.0, 500.0, eta),
+                               nominal.crossing_windows(0.0, 500.0, eta))
+
+
+def test_unknown_red_extension_model_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match="red_extension_model"):
+        dataclasses.replace(adaptive_signal(), red_extension_model="coordinated")

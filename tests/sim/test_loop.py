@@ -48,6 +48,67 @@ def test_spat_tracker_ignores_programmed_onsets_and_records_extensions(arcadia):
     assert tracker.update(_obs(t + 0.2, [dataclasses.replace(late, time_to_change_s=8.8, timestamp_s=t + 0.2)])) is False
 
 
+def _stretch_corridor(arcadia, ext: Pmf):
+    sc = short_corridor(arcadia, adaptive=True)
+    sig = dataclasses.replace(sc.signals[0], red_extension_s=ext, red_extension_model="stretch")
+    return sc.replace(signals=(sig,))
+
+
+def _feed(tracker, tl, t0, t1, dt=0.2):
+    for t in np.arange(t0, t1, dt):
+        msg = SpatMessage(signal_index=0, position_m=200.0, phase=tl.phase_at(t),
+                          time_to_change_s=tl.time_to_change_s(t), timestamp_s=float(t))
+        tracker.update(_obs(float(t), [msg]))
+
+
+def test_spat_tracker_follows_a_signal_that_drifts_off_its_grid(arcadia):
+    """An uncoordinated actuated signal: every red is extended by 10 s, so after 5 cycles the
+    schedule is 50 s (more than half a cycle) off the program. The tracker keys the onsets it
+    sees in order, and every crossing window it forecasts (observed cycle and the next two)
+    lies inside a true green, which the fixed-cycle forecast of the same messages does not."""
+    ext = Pmf(values=(10.0,), probs=(1.0,))
+    sc = _stretch_corridor(arcadia, ext)
+    cfg = sc.signals[0]
+    tl = SignalTimeline(cfg, {n: 10.0 for n in range(-2, 40)})
+    tracker = SpatTracker(sc)
+    eta = sc.eco.reliability
+    for n in range(1, 9):  # observe the signal up to just after the green onset of cycle n
+        _feed(tracker, tl, tl.green_onset_s(n) - cfg.red_s, tl.green_onset_s(n) + 1.0)
+        fc = tracker.forecasts()[0]
+        known = dict(fc.known_onsets_s)
+        assert known[max(known)] == pytest.approx(tl.green_onset_s(n), abs=1e-9)
+        w = fc.crossing_windows(tl.green_onset_s(n), tl.green_onset_s(n + 2) + cfg.green_s, eta)
+        greens = tl.green_windows(tl.green_onset_s(n) - 1.0, tl.green_onset_s(n + 3))
+        assert len(w) == 3
+        for a, b in w:
+            assert any(g0 - 1e-9 <= a < b <= g1 + 1e-9 for g0, g1 in greens), (n, a, b, greens)
+    drift = tl.green_onset_s(8) - SignalTimeline(cfg).green_onset_s(8)
+    assert drift > 0.5 * cfg.cycle_s
+    # the same messages under the paper's fixed-cycle model: a forecast window now lies in a red
+    fixed = SpatTracker(sc.replace(signals=(dataclasses.replace(cfg, red_extension_model="fixed-cycle"),)))
+    _feed(fixed, tl, tl.green_onset_s(8) - 3 * cfg.cycle_s, tl.green_onset_s(8) + 1.0)
+    w = fixed.forecasts()[0].crossing_windows(tl.green_onset_s(8), tl.green_onset_s(10), eta)
+    greens = tl.green_windows(tl.green_onset_s(8) - 1.0, tl.green_onset_s(11))
+    assert not all(any(g0 <= a < b <= g1 for g0, g1 in greens) for a, b in w)
+
+
+def test_spat_tracker_anchors_a_stretch_signal_first_heard_on_green(arcadia):
+    sc = _stretch_corridor(arcadia, Pmf(values=(0.0, 10.0), probs=(0.5, 0.5)))
+    cfg = sc.signals[0]
+    tracker = SpatTracker(sc)
+    onset = 733.3  # off the grid
+    t = onset + 7.0
+    msg = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.GREEN,
+                      time_to_change_s=cfg.green_s - 7.0, timestamp_s=t)
+    assert tracker.update(_obs(t, [msg])) is True
+    (_, got), = tracker.forecasts()[0].known_onsets_s
+    assert got == pytest.approx(onset, abs=1e-9)
+    # later green and yellow messages of the same cycle are not news
+    y = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.YELLOW, time_to_change_s=1.0,
+                    timestamp_s=onset + cfg.green_s + cfg.yellow_s - 1.0 + 0.3)
+    assert tracker.update(_obs(y.timestamp_s, [y])) is False
+
+
 def test_resolves_reuse_the_value_function(arcadia):
     env = BuiltinCorridorEnv(arcadia, traffic="none")
     res = run_episode(arcadia, env, seed=0, options=LoopOptions(controller="eco-acc"), traffic="none")

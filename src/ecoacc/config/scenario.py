@@ -26,6 +26,7 @@ from typing import Any
 
 import tomli_w
 
+from ecoacc.choices import RED_EXTENSION_MODELS
 from ecoacc.config.schema import field, from_mapping, to_mapping
 from ecoacc.errors import ConfigError
 
@@ -145,9 +146,20 @@ class SignalConfig:
     name: str = field("", doc="label, e.g. the cross street")
     adaptive: bool = field(False, doc="if true the red is extended by a random red_extension_s per cycle")
     red_extension_s: Pmf = field(Pmf(), doc="PMF of the per-cycle red extension of an adaptive signal [s]")
+    red_extension_model: str = field(
+        "fixed-cycle",
+        doc="how a red extension moves an adaptive signal's schedule: 'fixed-cycle' (the paper's model: "
+            "cycle starts stay on the offset + n cycle_s grid, the extension delays the green onset and "
+            "shortens that green) or 'stretch' (an uncoordinated actuated controller such as SUMO's: the "
+            "green keeps its length and every later cycle starts later by the extension)",
+        choices=RED_EXTENSION_MODELS,
+    )
     source: str = field("", doc="where the numbers come from")
 
     def __post_init__(self) -> None:
+        if self.red_extension_model not in RED_EXTENSION_MODELS:
+            raise ConfigError("red_extension_model", self.red_extension_model,
+                              "one of " + ", ".join(map(repr, RED_EXTENSION_MODELS)))
         if self.red_s + self.yellow_s >= self.cycle_s:
             raise ConfigError(
                 "red_s", self.red_s,

@@ -105,6 +105,10 @@ _LIBSUMO_LOCK = threading.Lock()
 _libsumo_owner: list[int] = []  # id() of the environment holding the process's libsumo
 
 
+class _InsertionFailed(SimulatorError):
+    """The standing ego could not be inserted (reset retries once with a wider clearing)."""
+
+
 class SumoFatalError(SimulatorError):
     """SUMO itself failed (process died, fatal error); the simulation was closed."""
 
@@ -333,6 +337,7 @@ class SumoCorridorEnv:
         self._closed = False
         self.collisions = 0  # SUMO collisions of the current episode (all vehicles)
         self.junction_false_alarms = 0  # SUMO junction reports dismissed (_overlaps_on_route)
+        self.start_cleared_every_lane = False  # the last reset needed the start cleared on every lane
         self.ego_collisions: list[dict] = []  # SUMO collisions involving the ego (see _log_hit)
         self.backend = _Sumo.resolve(opt.backend)
 
@@ -345,13 +350,25 @@ class SumoCorridorEnv:
         sumo_ss, sensor_ss = np.random.SeedSequence(seed).spawn(N_STREAMS)
         sumo_seed = int(np.random.default_rng(sumo_ss).integers(0, SUMO_SEED_MAX))
         t0 = self.options.warmup_s
-        sim = _Sumo(self.backend, id(self), self._command(sumo_seed, t0))
-        try:
-            self._ep = self._start_episode(sim, t0, np.random.default_rng(sensor_ss))
-        except BaseException:
-            sim.close()
-            self._ep = None
-            raise
+        # a vehicle changing into the cleared slot from the next lane can block the insertion:
+        # then the same (deterministic) start is redone with the slot cleared on every lane
+        for every_lane in (False, True):
+            sim = _Sumo(self.backend, id(self), self._command(sumo_seed, t0))
+            try:
+                self._ep = self._start_episode(sim, t0, np.random.default_rng(sensor_ss),
+                                               every_lane=every_lane)
+                break
+            except _InsertionFailed:
+                sim.close()
+                self._ep = None
+                if every_lane:
+                    raise SimulatorError("SUMO could not insert the ego at the route start "
+                                         "(even with the start cleared on every lane)") from None
+            except BaseException:
+                sim.close()
+                self._ep = None
+                raise
+        self.start_cleared_every_lane = every_lane
         obs, _ = self._observe(())
         return obs
 
@@ -512,7 +529,7 @@ class SumoCorridorEnv:
             "--device.glosa.max-speedfactor", f"{opt.glosa_max_speedfactor}",
         ]
 
-    def _start_episode(self, sim: _Sumo, t0: float, sensor_rng) -> _Episode:
+    def _start_episode(self, sim: _Sumo, t0: float, sensor_rng, *, every_lane: bool = False) -> _Episode:
         api, dt = sim.api, self.dt_s
         net = self.net
         for links in net.tls:
@@ -527,7 +544,7 @@ class SumoCorridorEnv:
             sim.call(api.simulationStep, t0 - dt)
         while sim.call(api.simulation.getTime) < t0 - dt - CLOCK_TOL_S:
             sim.call(api.simulationStep)
-        self._clear_start(sim)
+        self._clear_start(sim, every_lane=every_lane)
         sim.call(api.vehicletype.copy, "DEFAULT_VEHTYPE", EGO_TYPE)
         for fn, val in self._ego_type(api):
             sim.call(fn, EGO_TYPE, val)
@@ -542,7 +559,7 @@ class SumoCorridorEnv:
             sim.call(api.vehicle.setSpeedFactor, EGO_ID, 1.0)
         sim.call(api.simulationStep)
         if EGO_ID not in sim.call(api.vehicle.getIDList):
-            raise SimulatorError("SUMO could not insert the ego at the route start")
+            raise _InsertionFailed("SUMO could not insert the ego at the route start")
         n = len(self.scenario.signals)
         self.collisions = 0
         self.junction_false_alarms = 0
@@ -573,16 +590,23 @@ class SumoCorridorEnv:
                 (api.vehicletype.setImperfection, GLOSA_SIGMA),
                 (api.vehicletype.setTau, acc.time_gap_s)]
 
-    def _clear_start(self, sim: _Sumo) -> None:
-        """Remove the vehicles where the standing ego is inserted (deterministic)."""
+    def _clear_start(self, sim: _Sumo, *, every_lane: bool = False) -> None:
+        """Remove the vehicles where the standing ego is inserted (deterministic): on the ego's
+        lane, or with ``every_lane`` on every lane of the first edge (no lane changer can then
+        move into the slot during the insertion step)."""
         api = sim.api
         start = self.net.ego_start_pos_m
         first_lane = self.net.route_lanes[0].lane_id
-        for vid in sim.call(api.lane.getLastStepVehicleIDs, first_lane):
-            pos = sim.call(api.vehicle.getLanePosition, vid)
-            ahead = CLEAR_AHEAD_M + self.scenario.vehicle.length_m
-            if start - CLEAR_BEHIND_M <= pos <= start + ahead:
-                sim.call(api.vehicle.remove, vid)
+        lanes = [first_lane]
+        if every_lane:
+            edge = sim.call(api.lane.getEdgeID, first_lane)
+            lanes = [f"{edge}_{k}" for k in range(int(sim.call(api.edge.getLaneNumber, edge)))]
+        ahead = CLEAR_AHEAD_M + self.scenario.vehicle.length_m
+        for lane in lanes:
+            for vid in sim.call(api.lane.getLastStepVehicleIDs, lane):
+                pos = sim.call(api.vehicle.getLanePosition, vid)
+                if start - CLEAR_BEHIND_M <= pos <= start + ahead:
+                    sim.call(api.vehicle.remove, vid)
 
     # -- per step -------------------------------------------------------------------------------
     def _t(self, ep: _Episode) -> float:

@@ -203,9 +203,15 @@ def estimate_distributions(
 
 
 def scenario_with_distributions(
-    scenario: Scenario, dists: Sequence[IntersectionDistributions], *, source: str = ""
+    scenario: Scenario, dists: Sequence[IntersectionDistributions], *, source: str = "",
+    red_extension_model: str = "fixed-cycle",
 ) -> Scenario:
-    """The scenario with each signal's ``queue_delay_s`` (and ``adaptive``/``red_extension_s``)."""
+    """The scenario with each signal's ``queue_delay_s`` (and ``adaptive``/``red_extension_s``).
+
+    ``red_extension_model`` is written for the adaptive signals: ``"stretch"`` for logs of an
+    uncoordinated actuated controller (SUMO's ``actuated`` programs), whose extensions stretch
+    the cycle, ``"fixed-cycle"`` (the paper's model) for a coordinated one.
+    """
     if len(dists) != len(scenario.signals):
         raise ConfigError("dists", len(dists), f"{len(scenario.signals)} intersections")
     signals = []
@@ -215,6 +221,7 @@ def scenario_with_distributions(
             signals.append(dataclasses.replace(
                 sig, queue_delay_s=d.queue_delay_s, adaptive=d.adaptive,
                 red_extension_s=d.red_extension_s if d.adaptive else Pmf(),
+                red_extension_model=red_extension_model if d.adaptive else "fixed-cycle",
                 source=f"{sig.source}; queue delay{' and red extension' if d.adaptive else ''} "
                        f"{note} ({d.n_cycles} cycles)".lstrip("; "),
             ))

@@ -172,7 +172,10 @@ def learn_history(
         dists, clipped = clip_overflow_cycles(scenario, dists)
     check_fits_green(scenario, dists)
     source = f"learned from {hours:g} h of SUMO history (seed {seed}, {signals}, lanes={lanes})"
-    learned = scenario_with_distributions(scenario, dists, source=source)
+    # SUMO's actuated programs are uncoordinated: an extension stretches the cycle
+    learned = scenario_with_distributions(
+        scenario, dists, source=source,
+        red_extension_model="stretch" if signals == "actuated" else "fixed-cycle")
     if any(clipped):
         learned = learned.replace(signals=tuple(
             dataclasses.replace(s, source=f"{s.source}; {n} overflow cycle(s) clipped to "

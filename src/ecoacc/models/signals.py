@@ -4,7 +4,14 @@ Convention (see :mod:`ecoacc.config.scenario`): cycle ``n`` starts at
 ``T_n = offset_s + n * cycle_s``. Its green runs over ``[T_n + X_n, T_n + G)``, its yellow over
 ``[T_n + G, T_n + G + Y)`` and its red over ``[T_n + G + Y, T_{n+1} + X_{n+1})``, where
 ``G = cycle_s - yellow_s - red_s`` and ``X_n`` is the red extension of cycle ``n`` (0 for a
-fixed-time signal; drawn from ``red_extension_s`` per cycle for an adaptive one).
+fixed-time signal; drawn from ``red_extension_s`` per cycle for an adaptive one). That is the
+paper's ``red_extension_model = "fixed-cycle"``.
+
+With ``red_extension_model = "stretch"`` (an uncoordinated actuated controller, e.g. SUMO's
+``actuated`` programs) an extension stretches its cycle instead: cycle ``n`` starts at
+``T_n = offset_s + n * cycle_s + sum_{0 <= j < n} X_j`` (minus the sum over ``n <= j < 0`` for
+``n < 0``), its green runs over ``[T_n + X_n, T_n + X_n + G)`` (full length) and the next cycle
+starts ``cycle_s + X_n`` later, so the schedule drifts away from the offset grid for good.
 
 Chance constraint (paper eq. 10-11)
 -----------------------------------
@@ -69,6 +76,27 @@ class SignalTimeline:
 
     config: SignalConfig
     extensions_s: dict[int, float] = field(default_factory=dict)
+    _shift_s: dict[int, float] = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.config.red_extension_model == "stretch" and self.extensions_s:
+            # T_n - (offset + n cycle) for every n the draws cover (+1: the cycle after the last)
+            lo, hi = min(self.extensions_s), max(self.extensions_s)
+            shift, acc = self._shift_s, 0.0
+            for n in range(0, hi + 2):
+                shift[n] = acc
+                acc += self.extensions_s.get(n, 0.0)
+            acc = 0.0
+            for n in range(-1, lo - 1, -1):
+                acc -= self.extensions_s.get(n, 0.0)
+                shift[n] = acc
+
+    def _shift(self, n: int) -> float:
+        if not self._shift_s:
+            return 0.0
+        if n in self._shift_s:
+            return self._shift_s[n]
+        return self._shift_s[max(self._shift_s)] if n > 0 else self._shift_s[min(self._shift_s)]
 
     @classmethod
     def sample(cls, config: SignalConfig, rng: np.random.Generator, horizon_s: float) -> SignalTimeline:
@@ -89,19 +117,27 @@ class SignalTimeline:
         """
         c = self.config
         n = int(math.floor((t_s - c.offset_s) / c.cycle_s))
-        if t_s < self.cycle_start_s(n):
+        if not self._shift_s:
+            if t_s < self.cycle_start_s(n):
+                n -= 1
+            elif t_s >= self.cycle_start_s(n + 1):
+                n += 1
+            return n
+        while t_s < self.cycle_start_s(n):  # stretched cycles: the grid index is an upper bound
             n -= 1
-        elif t_s >= self.cycle_start_s(n + 1):
+        while t_s >= self.cycle_start_s(n + 1):
             n += 1
         return n
 
     def cycle_start_s(self, n: int) -> float:
-        return self.config.offset_s + n * self.config.cycle_s
+        return self.config.offset_s + n * self.config.cycle_s + self._shift(n)
 
     def green_onset_s(self, n: int) -> float:
         return self.cycle_start_s(n) + self.extensions_s.get(n, 0.0)
 
     def green_end_s(self, n: int) -> float:
+        if self._shift_s:  # stretch: the green keeps its full length
+            return self.green_onset_s(n) + self.config.green_s
         return self.cycle_start_s(n) + self.config.green_s
 
     def _boundaries(self, n: int) -> tuple[float, float, float, float]:
@@ -161,6 +197,15 @@ class SignalForecast:
 
     ``known_onsets_s`` maps cycle index to an *observed* green onset (so that cycle's red
     extension is no longer uncertain; only the queue delay is).
+
+    A ``"stretch"`` signal (an uncoordinated actuated controller) drifts off its offset grid
+    for good, so once an onset is known the schedule is re-anchored on the latest one, ``L``:
+    a known onset's green ends ``G`` after it, and the ``k``-th cycle after ``L`` is forecast
+    to start at ``L + k cycle_s + (k - 1) E[X]`` (the extensions of the cycles in between at
+    their mean; the cycle's own one is in ``alpha``), its green ending ``G`` after that (its
+    own extension taken as 0: the earliest end). Only the next cycle's chance constraint is
+    then exact; the planner re-solves as the signal's SPaT comes in. The cycle indices of a
+    stretch signal are only labels in observation order (see ``SpatTracker``).
     """
 
     config: SignalConfig
@@ -172,6 +217,8 @@ class SignalForecast:
         known = dict(self.known_onsets_s)
         q_unknown = pmf_quantile(c.alpha_pmf(), eta)  # extension (if adaptive) still random
         q_known = pmf_quantile(c.queue_delay_s, eta)
+        if c.adaptive and c.red_extension_model == "stretch" and known:
+            return self._stretch_windows(known, t0_s, t1_s, q_known, q_unknown)
         nominal = SignalTimeline(c)
         n0 = nominal.cycle_index(t0_s) - 1
         n1 = nominal.cycle_index(t1_s) + 1
@@ -181,6 +228,28 @@ class SignalForecast:
             start = known[n] + q_known if n in known else nominal.green_onset_s(n) + q_unknown
             if end > start and end > t0_s and start < t1_s:
                 out.append((start, end))
+        return np.asarray(out, dtype=float).reshape(-1, 2)
+
+    def _stretch_windows(self, known: dict[int, float], t0_s: float, t1_s: float,
+                         q_known: float, q_unknown: float) -> np.ndarray:
+        c = self.config
+        green = c.green_s
+        mean_x = float(np.dot(c.red_extension_s.values, c.red_extension_s.probs))
+        out = []
+        for n in sorted(known):
+            start, end = known[n] + q_known, known[n] + green
+            if end > start and end > t0_s and start < t1_s:
+                out.append((start, end))
+        last = known[max(known)]
+        k = 1
+        while True:
+            onset = last + k * c.cycle_s + (k - 1) * mean_x
+            if onset + q_unknown >= t1_s:
+                break
+            start, end = onset + q_unknown, onset + green
+            if end > start and end > t0_s:
+                out.append((start, end))
+            k += 1
         return np.asarray(out, dtype=float).reshape(-1, 2)
 
     def signature(self, t0_s: float, t1_s: float, eta: float) -> bytes:

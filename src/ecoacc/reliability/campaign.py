@@ -200,6 +200,7 @@ def random_sumo_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scen
                 offset_s=round(float(rng.uniform(0.0, cycle)), 1),
                 adaptive=actuated,
                 red_extension_s=ext,
+                red_extension_model="stretch" if actuated else "fixed-cycle",  # SUMO: uncoordinated
             )
         )
         reds += red + yellow + (sumo_net.ACTUATED_MAX_EXTENSION_S if actuated else 0.0)

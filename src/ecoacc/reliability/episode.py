@@ -110,6 +110,7 @@ def run_faulty_episode(
                 "collisions_all_vehicles": int(base_env.collisions),
                 "ego_collision_reports": len(base_env.ego_collisions),
                 "junction_false_alarms": int(base_env.junction_false_alarms),
+                "start_cleared_every_lane": bool(base_env.start_cleared_every_lane),
             }
     finally:
         base_env.close()

@@ -114,7 +114,13 @@ class SpatTracker:
         """Record what ``obs`` reveals; True when a forecast changed."""
         changed = False
         for msg in obs.spat:
-            if msg.phase != Phase.RED or not math.isfinite(msg.time_to_change_s):
+            if not math.isfinite(msg.time_to_change_s):
+                continue
+            cfg = self._configs[msg.signal_index]
+            if cfg.adaptive and cfg.red_extension_model == "stretch":
+                changed |= self._update_stretch(msg, cfg)
+                continue
+            if msg.phase != Phase.RED:
                 continue
             onset = msg.timestamp_s + msg.time_to_change_s
             tl = self._nominal[msg.signal_index]
@@ -126,6 +132,39 @@ class SpatTracker:
                 known[n] = onset
                 changed = True
         return changed
+
+    def _update_stretch(self, msg, cfg) -> bool:
+        """A stretch signal drifts off its grid: onsets are keyed in observation order.
+
+        A red message gives the coming onset (it moves while the red is extended); a green or
+        yellow one gives the current cycle's onset (its end minus the fixed green, and yellow),
+        used only to anchor a cycle no red message has shown (e.g. green when first heard).
+        """
+        end = msg.timestamp_s + msg.time_to_change_s
+        if msg.phase == Phase.RED:
+            onset = end
+        elif msg.phase == Phase.GREEN:
+            onset = end - cfg.green_s
+        else:
+            onset = end - cfg.yellow_s - cfg.green_s
+        known = self._known[msg.signal_index]
+        if not known:
+            n = self._nominal[msg.signal_index].cycle_index(onset + ONSET_TOL_S)
+        else:
+            last_n = max(known)
+            d = onset - known[last_n]
+            if abs(d) < 0.5 * cfg.cycle_s:
+                if msg.phase != Phase.RED:
+                    return False
+                n = last_n
+            elif d > 0.0:
+                n = last_n + max(1, round(d / cfg.cycle_s))
+            else:
+                return False  # an older cycle
+        if n in known and abs(known[n] - onset) <= ONSET_TOL_S:
+            return False
+        known[n] = onset
+        return True
 
     def forecasts(self) -> list[SignalForecast]:
         pairs = zip(self._configs, self._known, strict=True)

@@ -1,0 +1,78 @@
+"""SUMO cases found by the 200-run campaign (seed 2019), re-run without their faults.
+
+* run 23: actuated programs drift off their offset grid (SUMO's actuated controller is not
+  coordinated: a red extension stretches the cycle). Under the fixed-cycle forecast the
+  planner saw an empty window for the green the signal was showing, crawled towards the next
+  one at 0.7 m/s for 70 s on a green with a free road, and ran out of time 141 m short.
+* run 28: a car changing into the ego's cleared start slot from the next lane blocked the
+  insertion ("SUMO could not insert the ego at the route start").
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+
+import numpy as np
+import pytest
+
+from ecoacc.config.scenario import load_scenario
+
+pytest.importorskip("libsumo")
+pytestmark = pytest.mark.sumo
+
+from ecoacc.envs.sumo import SumoCorridorEnv  # noqa: E402
+from ecoacc.models.signals import Phase  # noqa: E402
+from ecoacc.reliability.campaign import _spec_parts, campaign_specs, run_spec  # noqa: E402
+
+CAMPAIGN_SEED = 2019
+CRAWL_SPEED_MPS = 2.0  # [m/s] slower than this ...
+FREE_ROAD_M = 50.0  # [m] ... with no vehicle this close ahead and the next signal green ...
+MAX_CRAWL_S = 5.0  # [s] ... for longer than this is a crawl (run 23 crawled 70 s before the fix)
+
+
+@functools.cache
+def _spec(index: int) -> dict:
+    specs = campaign_specs(load_scenario("arcadia_sumo"), runs=index + 1, seed=CAMPAIGN_SEED, traffic="sumo")
+    spec = copy.deepcopy(specs[index])
+    spec["faults"] = {}
+    return spec
+
+
+def _longest_run_s(mask: np.ndarray, dt_s: float) -> float:
+    best = cur = 0
+    for m in mask:
+        cur = cur + 1 if m else 0
+        best = max(best, cur)
+    return best * dt_s
+
+
+def test_eco_acc_follows_a_drifting_actuated_corridor_without_crawling():
+    spec = _spec(23)
+    assert spec["env_options"]["signals"] == "actuated" and spec["controller"] == "eco-acc"
+    sc, _ = _spec_parts(spec)
+    assert all(s.red_extension_model == "stretch" for s in sc.signals)
+    res = run_spec(spec).result
+    s, tr = res.summary, res.trace
+    assert s["completed"], (s["travel_time_s"], spec["max_time_s"])
+    assert s["red_light_violations"] == 0
+    gap = np.nan_to_num(tr.array("gap_m"), nan=np.inf)
+    crawl = (tr.array("v_mps") < CRAWL_SPEED_MPS) & (gap > FREE_ROAD_M) & (
+        tr.array("next_signal_state") == int(Phase.GREEN))
+    assert _longest_run_s(crawl, sc.acc.dt_s) <= MAX_CRAWL_S
+    # the planner's forecast was feasible throughout (it was infeasible for 550 steps before)
+    assert s["planner_infeasible_steps"] == 0
+
+
+def test_ego_insertion_blocked_by_a_lane_changer_is_redone_with_every_lane_cleared():
+    spec = _spec(28)
+    sc, parts = _spec_parts(spec)
+    env = SumoCorridorEnv(sc, options=parts["env_options"])
+    try:
+        obs = env.reset(spec["seed"])
+        assert env.start_cleared_every_lane
+        assert obs.t_s == 0.0 and obs.s_m == 0.0 and obs.v_mps == 0.0
+        again = env.reset(spec["seed"])  # deterministic: the same start again
+        assert again == obs
+    finally:
+        env.close()
