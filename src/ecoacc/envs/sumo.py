@@ -113,6 +113,33 @@ class SumoFatalError(SimulatorError):
     """SUMO itself failed (process died, fatal error); the simulation was closed."""
 
 
+def _body_corners(x: float, y: float, angle_deg: float, length: float, width: float) -> np.ndarray:
+    """Corners of a vehicle body from SUMO's front-bumper centre and heading (degrees
+    clockwise from north)."""
+    a = math.radians(angle_deg)
+    fwd = np.array([math.sin(a), math.cos(a)])
+    left = np.array([-fwd[1], fwd[0]])
+    front = np.array([x, y])
+    rear = front - length * fwd
+    h = 0.5 * width * left
+    return np.array([front + h, front - h, rear - h, rear + h])
+
+
+def bodies_overlap(a: tuple[float, float, float, float, float],
+                   b: tuple[float, float, float, float, float], tol_m: float = 1e-3) -> bool:
+    """Whether two vehicle bodies ``(x, y, angle_deg, length, width)`` (SUMO's front-bumper
+    centre and heading) overlap by more than ``tol_m`` [m] (separating-axis test)."""
+    ca, cb = _body_corners(*a), _body_corners(*b)
+    for corners in (ca, cb):
+        for k in range(2):
+            edge = corners[k + 1] - corners[k]
+            axis = np.array([-edge[1], edge[0]]) / max(float(np.hypot(*edge)), 1e-12)
+            pa, pb = ca @ axis, cb @ axis
+            if min(pa.max(), pb.max()) - max(pa.min(), pb.min()) <= tol_m:
+                return False  # a separating axis
+    return True
+
+
 def _phase(ch: str) -> Phase:
     return _PHASE_OF_CHAR.get(ch, Phase.RED)
 
@@ -670,12 +697,15 @@ class SumoCorridorEnv:
         })
 
     def _overlaps_on_route(self, ep: _Episode, vid: str) -> bool:
-        """Whether ``vid`` overlaps the ego, when both are on the ego's lane sequence.
+        """Whether ``vid``'s body overlaps the ego's (a SUMO junction report is checked).
 
         SUMO 1.28's junction check reports the vehicle that follows the ego into a junction
-        as colliding with it although the two are metres apart on the same internal lane;
-        such reports are counted in ``junction_false_alarms``. A vehicle on any other lane
-        (crossing or merging traffic) is taken at SUMO's word.
+        as colliding with it although the two are metres apart, on the same internal lane or
+        on the parallel one (campaign seed 2019, run 72: a follower 8 m behind, one lane
+        over); such reports are counted in ``junction_false_alarms``. On the ego's lane
+        sequence the check is along the route; on any other lane (crossing, merging or
+        parallel traffic) it is on the two bodies' rectangles in the plane
+        (:func:`bodies_overlap`).
         """
         api, sim = ep.sim.api, ep.sim
         try:
@@ -686,7 +716,13 @@ class SumoCorridorEnv:
             return True  # gone already: trust SUMO
         idx = next((i for i, ls in enumerate(self.net.route_lanes) if ls.lane_id == lane), None)
         if idx is None:
-            return True
+            try:
+                bodies = [(*sim.call(api.vehicle.getPosition, v), float(sim.call(api.vehicle.getAngle, v)),
+                           float(sim.call(api.vehicle.getLength, v)), float(sim.call(api.vehicle.getWidth, v)))
+                          for v in (EGO_ID, vid)]
+            except SimulatorError:
+                return True
+            return bodies_overlap(*bodies)
         front = self.net.route_lanes[idx].s_start_m + pos
         ego_rear = ep.s_m - self.scenario.vehicle.length_m
         return front > ego_rear and front - length < ep.s_m
