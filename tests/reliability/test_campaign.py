@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import tomllib
 
 import pytest
 
 import ecoacc.reliability.campaign as campaign
-from ecoacc.config.scenario import load_scenario
+from ecoacc.config.scenario import load_scenario, scenario_from_mapping
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.sweep import strip_timing
 from ecoacc.reliability.campaign import campaign_specs, replay, replay_episode, run_campaign
@@ -34,6 +35,19 @@ def test_specs_are_deterministic_and_prefix_stable(base):
     b = campaign_specs(base, runs=2, seed=7)
     assert a[:2] == b and a != campaign_specs(base, runs=4, seed=8)
     json.dumps(a)  # plain JSON
+
+
+def test_builtin_corridors_fit_a_base_scenario_with_long_queue_delays():
+    """arcadia_sumo's learned queue delays reach 47 s: a drawn cycle too short for them is
+    stretched (green >= worst delay + extension + slack) instead of failing the scenario."""
+    base = load_scenario("arcadia_sumo")
+    worst_qd = max(s.queue_delay_s.max for s in base.signals[:1])
+    for spec in campaign_specs(base, runs=60, seed=7):
+        sc = scenario_from_mapping(tomllib.loads(spec["scenario_toml"]))
+        for sig in sc.signals:
+            worst = worst_qd + (sig.red_extension_s.max if sig.adaptive else 0.0)
+            assert sig.green_s >= worst + campaign.GREEN_SLACK_S - 0.15  # (red rounded to 0.1 s)
+            assert campaign.CYCLE_S[0] <= sig.cycle_s
 
 
 @pytest.mark.parametrize("kw,match", [({"runs": 0}, "runs"), ({"seed": -1}, "seed"), ({"traffic": "vr"}, "traffic")])

@@ -139,9 +139,16 @@ def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario,
     reds = 0.0
     for k, pos in enumerate(positions):
         cycle = round(_u(rng, CYCLE_S), 1)
-        red = round(cycle * _u(rng, RED_FRACTION), 1)
+        red_frac = _u(rng, RED_FRACTION)
         yellow = round(_u(rng, YELLOW_S), 1)
         adaptive = bool(rng.random() < ADAPTIVE_PROB)
+        # the green must outlast the worst queue delay (+ extension): stretch a short cycle
+        # (never binding on the built-in arcadia, so its campaigns keep their draws)
+        worst = qd.max + (RED_EXTENSION_S.max if adaptive else 0.0)
+        need = (worst + GREEN_SLACK_S + yellow) / (1.0 - red_frac)
+        if cycle < need:
+            cycle = math.ceil(need * 10.0) / 10.0
+        red = round(cycle * red_frac, 1)
         signals.append(
             SignalConfig(
                 position_m=pos,
