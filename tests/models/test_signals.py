@@ -374,6 +374,14 @@ def test_stretch_forecast_re_anchors_on_the_latest_observed_onset() -> None:
                                nominal.crossing_windows(0.0, 500.0, eta))
 
 
+def test_stretch_timeline_with_only_negative_cycle_extensions_keeps_cycle_0_on_its_offset() -> None:
+    cfg = stretch_signal()
+    tl = SignalTimeline(cfg, {-3: 5.0})
+    assert tl.cycle_start_s(0) == pytest.approx(cfg.offset_s, abs=1e-12)
+    assert tl.cycle_start_s(-3) == pytest.approx(cfg.offset_s - 3 * cfg.cycle_s - 5.0, abs=1e-12)
+    assert tl.cycle_start_s(-2) - tl.cycle_start_s(-3) == pytest.approx(cfg.cycle_s + 5.0, abs=1e-12)
+
+
 def test_unknown_red_extension_model_is_a_config_error() -> None:
     with pytest.raises(ConfigError, match="red_extension_model"):
         dataclasses.replace(adaptive_signal(), red_extension_model="coordinated")

@@ -103,10 +103,44 @@ def test_spat_tracker_anchors_a_stretch_signal_first_heard_on_green(arcadia):
     assert tracker.update(_obs(t, [msg])) is True
     (_, got), = tracker.forecasts()[0].known_onsets_s
     assert got == pytest.approx(onset, abs=1e-9)
-    # later green and yellow messages of the same cycle are not news
-    y = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.YELLOW, time_to_change_s=1.0,
-                    timestamp_s=onset + cfg.green_s + cfg.yellow_s - 1.0 + 0.3)
-    assert tracker.update(_obs(y.timestamp_s, [y])) is False
+    # later green and yellow messages of the same cycle that agree are not news
+    t = onset + cfg.green_s + cfg.yellow_s - 1.0
+    y = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.YELLOW, time_to_change_s=1.0, timestamp_s=t)
+    assert tracker.update(_obs(t, [y])) is False
+    g = dataclasses.replace(msg, time_to_change_s=cfg.green_s - 9.0, timestamp_s=onset + 9.0)
+    assert tracker.update(_obs(g.timestamp_s, [g])) is False
+    assert len(tracker.forecasts()[0].known_onsets_s) == 1
+
+
+def test_spat_tracker_corrects_a_wrong_red_onset_of_a_stretch_signal_from_its_green(arcadia):
+    """A red message whose onset is wrong (its end was lost while the red was still being
+    extended, or a timing error) is corrected by the next green message: end - G is exact."""
+    sc = _stretch_corridor(arcadia, Pmf(values=(0.0, 10.0), probs=(0.5, 0.5)))
+    cfg = sc.signals[0]
+    tracker = SpatTracker(sc)
+    true_onset, t = 500.0, 480.0
+    wrong = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.RED, time_to_change_s=30.0, timestamp_s=t)
+    assert tracker.update(_obs(t, [wrong]))
+    t = true_onset + 5.0
+    green = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.GREEN,
+                        time_to_change_s=cfg.green_s - 5.0, timestamp_s=t)
+    assert tracker.update(_obs(t, [green])) is True
+    (_, got), = tracker.forecasts()[0].known_onsets_s
+    assert got == pytest.approx(true_onset, abs=1e-9)
+    w = tracker.forecasts()[0].crossing_windows(t, t + 1.0, sc.eco.reliability)
+    assert w[0, 1] == pytest.approx(true_onset + cfg.green_s, abs=1e-9)  # not the wrong onset + G
+
+
+@pytest.mark.parametrize("adaptive, model", [(True, "stretch"), (True, "fixed-cycle"), (False, "fixed-cycle")])
+def test_spat_tracker_learns_nothing_from_a_guards_synthetic_red(arcadia, adaptive, model):
+    sc = short_corridor(arcadia, adaptive=adaptive)
+    sc = sc.replace(signals=(dataclasses.replace(sc.signals[0], red_extension_model=model),))
+    tracker = SpatTracker(sc)
+    made_up = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.RED, time_to_change_s=9.0,
+                          timestamp_s=33.3, synthetic=True)
+    for k in range(20):
+        assert tracker.update(_obs(33.3 + 0.2 * k, [dataclasses.replace(made_up, timestamp_s=33.3 + 0.2 * k)])) is False
+    assert tracker.forecasts()[0].known_onsets_s == ()
 
 
 def test_resolves_reuse_the_value_function(arcadia):

@@ -20,6 +20,9 @@ class SpatMessage:
     phase: Phase  # current phase
     time_to_change_s: float  # time to the next phase change [s]
     timestamp_s: float  # simulation time the message describes [s]
+    # made up by an observation guard (stale or expired SPaT: "treat as red"), not broadcast:
+    # the ACC obeys it, the planner's SPaT tracker learns nothing from it
+    synthetic: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)

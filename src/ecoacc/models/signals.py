@@ -96,7 +96,7 @@ class SignalTimeline:
             return 0.0
         if n in self._shift_s:
             return self._shift_s[n]
-        return self._shift_s[max(self._shift_s)] if n > 0 else self._shift_s[min(self._shift_s)]
+        return self._shift_s[max(self._shift_s)] if n >= 0 else self._shift_s[min(self._shift_s)]
 
     @classmethod
     def sample(cls, config: SignalConfig, rng: np.random.Generator, horizon_s: float) -> SignalTimeline:
@@ -203,8 +203,11 @@ class SignalForecast:
     a known onset's green ends ``G`` after it, and the ``k``-th cycle after ``L`` is forecast
     to start at ``L + k cycle_s + (k - 1) E[X]`` (the extensions of the cycles in between at
     their mean; the cycle's own one is in ``alpha``), its green ending ``G`` after that (its
-    own extension taken as 0: the earliest end). Only the next cycle's chance constraint is
-    then exact; the planner re-solves as the signal's SPaT comes in. The cycle indices of a
+    own extension taken as 0). For ``k = 1`` that is the exact chance constraint and the
+    earliest end; for ``k >= 2`` it is an approximation (the in-between extensions can move
+    the window either way by up to their spread), kept rather than a conservative bound,
+    which could leave no window at all two cycles out. The planner re-solves as the signal's
+    SPaT comes in, and the ACC stops for any red whatever the plan. The cycle indices of a
     stretch signal are only labels in observation order (see ``SpatTracker``).
     """
 

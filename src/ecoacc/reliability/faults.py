@@ -476,6 +476,7 @@ class ObservationGuard:
                         phase=Phase.RED,
                         time_to_change_s=self.unknown_red_s,
                         timestamp_s=t,
+                        synthetic=True,
                     )
                 )
             elif m is not None:

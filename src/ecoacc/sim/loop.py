@@ -114,8 +114,8 @@ class SpatTracker:
         """Record what ``obs`` reveals; True when a forecast changed."""
         changed = False
         for msg in obs.spat:
-            if not math.isfinite(msg.time_to_change_s):
-                continue
+            if msg.synthetic or not math.isfinite(msg.time_to_change_s):
+                continue  # a guard's "treat as red" reveals nothing about the program
             cfg = self._configs[msg.signal_index]
             if cfg.adaptive and cfg.red_extension_model == "stretch":
                 changed |= self._update_stretch(msg, cfg)
@@ -137,8 +137,9 @@ class SpatTracker:
         """A stretch signal drifts off its grid: onsets are keyed in observation order.
 
         A red message gives the coming onset (it moves while the red is extended); a green or
-        yellow one gives the current cycle's onset (its end minus the fixed green, and yellow),
-        used only to anchor a cycle no red message has shown (e.g. green when first heard).
+        yellow one gives the current cycle's onset exactly (its end minus the fixed green, and
+        yellow): it anchors a cycle no red message has shown (e.g. green when first heard) and
+        corrects one a red message got wrong (a lost end of the red, a timing error).
         """
         end = msg.timestamp_s + msg.time_to_change_s
         if msg.phase == Phase.RED:
@@ -154,8 +155,6 @@ class SpatTracker:
             last_n = max(known)
             d = onset - known[last_n]
             if abs(d) < 0.5 * cfg.cycle_s:
-                if msg.phase != Phase.RED:
-                    return False
                 n = last_n
             elif d > 0.0:
                 n = last_n + max(1, round(d / cfg.cycle_s))
