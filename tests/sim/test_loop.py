@@ -27,6 +27,11 @@ def short_corridor(arcadia, *, adaptive: bool = False):
     return arcadia.replace(road=road, signals=(sig,)).with_eco(max_travel_time_s=120.0)
 
 
+def _msg(phase, ttc_s, t_s, **kw):
+    """A SPaT message of the short corridor's one signal (stop line at 200 m)."""
+    return SpatMessage(signal_index=0, position_m=200.0, phase=phase, time_to_change_s=ttc_s, timestamp_s=t_s, **kw)
+
+
 def _obs(t, msgs):
     return Observation(t_s=t, s_m=0.0, v_mps=0.0, a_mps2=0.0, radar=None, spat=tuple(msgs), done=False)
 
@@ -38,10 +43,10 @@ def test_spat_tracker_ignores_programmed_onsets_and_records_extensions(arcadia):
     n = 1
     onset = tl.green_onset_s(n)
     t = onset - 5.0
-    as_programmed = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.RED, time_to_change_s=5.0, timestamp_s=t)
+    as_programmed = _msg(Phase.RED, 5.0, t)
     assert tracker.update(_obs(t, [as_programmed])) is False
     assert tracker.forecasts()[0].known_onsets_s == ()
-    late = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.RED, time_to_change_s=9.0, timestamp_s=t)
+    late = _msg(Phase.RED, 9.0, t)
     assert tracker.update(_obs(t, [late])) is True
     assert tracker.forecasts()[0].known_onsets_s == ((n, onset + 4.0),)
     # the same news again is not news
@@ -56,8 +61,7 @@ def _stretch_corridor(arcadia, ext: Pmf):
 
 def _feed(tracker, tl, t0, t1, dt=0.2):
     for t in np.arange(t0, t1, dt):
-        msg = SpatMessage(signal_index=0, position_m=200.0, phase=tl.phase_at(t),
-                          time_to_change_s=tl.time_to_change_s(t), timestamp_s=float(t))
+        msg = _msg(tl.phase_at(t), tl.time_to_change_s(t), float(t))
         tracker.update(_obs(float(t), [msg]))
 
 
@@ -98,14 +102,13 @@ def test_spat_tracker_anchors_a_stretch_signal_first_heard_on_green(arcadia):
     tracker = SpatTracker(sc)
     onset = 733.3  # off the grid
     t = onset + 7.0
-    msg = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.GREEN,
-                      time_to_change_s=cfg.green_s - 7.0, timestamp_s=t)
+    msg = _msg(Phase.GREEN, cfg.green_s - 7.0, t)
     assert tracker.update(_obs(t, [msg])) is True
     (_, got), = tracker.forecasts()[0].known_onsets_s
     assert got == pytest.approx(onset, abs=1e-9)
     # later green and yellow messages of the same cycle that agree are not news
     t = onset + cfg.green_s + cfg.yellow_s - 1.0
-    y = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.YELLOW, time_to_change_s=1.0, timestamp_s=t)
+    y = _msg(Phase.YELLOW, 1.0, t)
     assert tracker.update(_obs(t, [y])) is False
     g = dataclasses.replace(msg, time_to_change_s=cfg.green_s - 9.0, timestamp_s=onset + 9.0)
     assert tracker.update(_obs(g.timestamp_s, [g])) is False
@@ -119,11 +122,10 @@ def test_spat_tracker_corrects_a_wrong_red_onset_of_a_stretch_signal_from_its_gr
     cfg = sc.signals[0]
     tracker = SpatTracker(sc)
     true_onset, t = 500.0, 480.0
-    wrong = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.RED, time_to_change_s=30.0, timestamp_s=t)
+    wrong = _msg(Phase.RED, 30.0, t)
     assert tracker.update(_obs(t, [wrong]))
     t = true_onset + 5.0
-    green = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.GREEN,
-                        time_to_change_s=cfg.green_s - 5.0, timestamp_s=t)
+    green = _msg(Phase.GREEN, cfg.green_s - 5.0, t)
     assert tracker.update(_obs(t, [green])) is True
     (_, got), = tracker.forecasts()[0].known_onsets_s
     assert got == pytest.approx(true_onset, abs=1e-9)
@@ -136,10 +138,9 @@ def test_spat_tracker_learns_nothing_from_a_guards_synthetic_red(arcadia, adapti
     sc = short_corridor(arcadia, adaptive=adaptive)
     sc = sc.replace(signals=(dataclasses.replace(sc.signals[0], red_extension_model=model),))
     tracker = SpatTracker(sc)
-    made_up = SpatMessage(signal_index=0, position_m=200.0, phase=Phase.RED, time_to_change_s=9.0,
-                          timestamp_s=33.3, synthetic=True)
     for k in range(20):
-        assert tracker.update(_obs(33.3 + 0.2 * k, [dataclasses.replace(made_up, timestamp_s=33.3 + 0.2 * k)])) is False
+        t = 33.3 + 0.2 * k
+        assert tracker.update(_obs(t, [_msg(Phase.RED, 9.0, t, synthetic=True)])) is False
     assert tracker.forecasts()[0].known_onsets_s == ()
 
 

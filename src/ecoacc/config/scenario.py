@@ -174,6 +174,11 @@ class SignalConfig:
             )
 
     @property
+    def stretches_cycle(self) -> bool:
+        """An adaptive signal whose red extensions stretch the cycle (``"stretch"``)."""
+        return self.adaptive and self.red_extension_model == "stretch"
+
+    @property
     def green_s(self) -> float:
         """Nominal green duration [s]."""
         return self.cycle_s - self.red_s - self.yellow_s

@@ -79,7 +79,7 @@ class SignalTimeline:
     _shift_s: dict[int, float] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if self.config.red_extension_model == "stretch" and self.extensions_s:
+        if self.config.stretches_cycle and self.extensions_s:
             # T_n - (offset + n cycle) for every n the draws cover (+1: the cycle after the last)
             lo, hi = min(self.extensions_s), max(self.extensions_s)
             shift, acc = self._shift_s, 0.0
@@ -117,13 +117,7 @@ class SignalTimeline:
         """
         c = self.config
         n = int(math.floor((t_s - c.offset_s) / c.cycle_s))
-        if not self._shift_s:
-            if t_s < self.cycle_start_s(n):
-                n -= 1
-            elif t_s >= self.cycle_start_s(n + 1):
-                n += 1
-            return n
-        while t_s < self.cycle_start_s(n):  # stretched cycles: the grid index is an upper bound
+        while t_s < self.cycle_start_s(n):  # (stretched cycles: the grid index is only a guess)
             n -= 1
         while t_s >= self.cycle_start_s(n + 1):
             n += 1
@@ -220,7 +214,7 @@ class SignalForecast:
         known = dict(self.known_onsets_s)
         q_unknown = pmf_quantile(c.alpha_pmf(), eta)  # extension (if adaptive) still random
         q_known = pmf_quantile(c.queue_delay_s, eta)
-        if c.adaptive and c.red_extension_model == "stretch" and known:
+        if c.stretches_cycle and known:
             return self._stretch_windows(known, t0_s, t1_s, q_known, q_unknown)
         nominal = SignalTimeline(c)
         n0 = nominal.cycle_index(t0_s) - 1

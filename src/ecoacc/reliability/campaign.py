@@ -102,7 +102,7 @@ SUMO_DEMAND_SCALE = (0.25, 1.25)  # [-] range of SUMO's demand factor (--scale) 
 SUMO_RED_EXTENSION_S = Pmf(values=(0.0, 5.0, 10.0, 15.0), probs=(0.4, 0.3, 0.2, 0.1))  # assumed
 # red extension of SUMO's actuated signals as the planner models it (the bound is SUMO's
 # ACTUATED_MAX_EXTENSION_S; the actual extension depends on the side-street arrivals)
-GREEN_SLACK_S = 1.0  # [s] SUMO signals: green >= worst queue delay (+ red extension) + this
+GREEN_SLACK_S = 1.0  # [s] campaign signals: green >= worst queue delay (+ red extension) + this
 SUMO_FIXED_OPTIONS = ("net_file", "route_file", "ego")  # SumoOptions a spec cannot set
 FAULT_MENU = {
     "spat_latency": {"spat_latency_s": (0.0015, 0.07, 0.15)},
@@ -127,6 +127,11 @@ def _u(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:
     return float(rng.uniform(*lo_hi))
 
 
+def _shortest_cycle_s(worst_delay_s: float, yellow_s: float, red_fraction: float) -> float:
+    """The shortest cycle whose green outlasts ``worst_delay_s`` by ``GREEN_SLACK_S``."""
+    return (worst_delay_s + GREEN_SLACK_S + yellow_s) / (1.0 - red_fraction)
+
+
 def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario, float]:
     """A random corridor on the base scenario's vehicle and settings; ``(scenario, time limit)``."""
     length = round(_u(rng, ROAD_LENGTH_M), 1)
@@ -144,8 +149,7 @@ def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario,
         adaptive = bool(rng.random() < ADAPTIVE_PROB)
         # the green must outlast the worst queue delay (+ extension): stretch a short cycle
         # (never binding on the built-in arcadia, so its campaigns keep their draws)
-        worst = qd.max + (RED_EXTENSION_S.max if adaptive else 0.0)
-        need = (worst + GREEN_SLACK_S + yellow) / (1.0 - red_frac)
+        need = _shortest_cycle_s(qd.max + (RED_EXTENSION_S.max if adaptive else 0.0), yellow, red_frac)
         if cycle < need:
             cycle = math.ceil(need * 10.0) / 10.0
         red = round(cycle * red_frac, 1)
@@ -193,8 +197,7 @@ def random_sumo_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scen
     for sig in base.signals:
         red_frac = _u(rng, RED_FRACTION)
         yellow = round(_u(rng, YELLOW_S), 1)
-        worst = sig.queue_delay_s.max + ext.max
-        need = (worst + GREEN_SLACK_S + yellow) / (1.0 - red_frac)  # the shortest cycle with a long enough green
+        need = _shortest_cycle_s(sig.queue_delay_s.max + ext.max, yellow, red_frac)
         cycle = max(round(float(rng.uniform(max(CYCLE_S[0], need), max(CYCLE_S[1], need))), 1),
                     math.ceil(need * 10.0) / 10.0)
         red = round(cycle * red_frac, 1)

@@ -117,7 +117,7 @@ class SpatTracker:
             if msg.synthetic or not math.isfinite(msg.time_to_change_s):
                 continue  # a guard's "treat as red" reveals nothing about the program
             cfg = self._configs[msg.signal_index]
-            if cfg.adaptive and cfg.red_extension_model == "stretch":
+            if cfg.stretches_cycle:
                 changed |= self._update_stretch(msg, cfg)
                 continue
             if msg.phase != Phase.RED:
