@@ -131,8 +131,8 @@ def test_plan_csv_row_count_equals_trajectory_length(tmp_path: Path) -> None:
 def test_failed_write_leaves_no_partial_files(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from ecoacc import plotting
     from ecoacc.planning.dp import EcoPlanner
+    from ecoacc.plotting import timespace as plotting
 
     sc = load_scenario("arcadia")
     res = EcoPlanner(sc).solve()

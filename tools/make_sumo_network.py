@@ -9,7 +9,7 @@ on ``PATH`` / ``$SUMO_HOME/bin``. The run-time environment needs only ``libsumo`
 
 What it writes
 --------------
-- ``corridor.net.xml``: a straight main road (layout in :mod:`ecoacc.envs.sumo_net`), two lanes
+- ``corridor.net.xml``: a straight main road (layout in :mod:`ecoacc.envs.sumo.network`), two lanes
   per direction at the scenario's speed limit, one side street per signal (one lane per
   direction, 40 km/h), a traffic light at every intersection (its program is replaced at run
   time by one built from the scenario). Node positions are corrected iteratively until every
@@ -45,7 +45,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from ecoacc.config.scenario import load_scenario
-from ecoacc.envs import sumo_net as sn
+from ecoacc.envs.sumo import network as sn
 
 MAIN_EB_VPH = 900.0  # [veh/h] eastbound main-road entry volume
 MAIN_WB_VPH = 800.0  # [veh/h] westbound main-road entry volume

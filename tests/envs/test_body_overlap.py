@@ -1,4 +1,4 @@
-"""The plane check behind SUMO junction-collision reports (``ecoacc.envs.sumo.bodies_overlap``).
+"""The plane check behind SUMO junction-collision reports (``ecoacc.envs.sumo.geometry.bodies_overlap``).
 
 Bodies are ``(x, y, angle_deg, length, width)``: SUMO's front-bumper centre and heading in
 degrees clockwise from north (90 = driving east).
@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ecoacc.envs.sumo import bodies_overlap
+from ecoacc.envs.sumo.geometry import bodies_overlap
 
 CAR = (4.86, 1.8)  # [m] length, width
 LANE_WIDTH_M = 3.2

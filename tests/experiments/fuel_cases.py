@@ -46,7 +46,7 @@ CASES = {
 
 
 def compute() -> dict:
-    from ecoacc.experiments.fuel import DEFAULT_SOC_START, fuel_from_trace
+    from ecoacc.fuel.fastsim import DEFAULT_SOC_START, fuel_from_trace
 
     out = {}
     for name, make in CASES.items():

@@ -9,8 +9,8 @@ import pytest
 from fuel_cases import ABS_TOL_KWH, CASES, REGRESSION_FILE, REL_TOL, cruise_cycle
 
 from ecoacc.errors import ConfigError
-from ecoacc.experiments import fuel
-from ecoacc.experiments.fuel import GASOLINE_G_PER_KWH, fuel_from_trace
+from ecoacc.fuel import fastsim as fuel
+from ecoacc.fuel.fastsim import GASOLINE_G_PER_KWH, fuel_from_trace
 
 needs_fastsim = pytest.mark.skipif(
     not fuel.fastsim_available(), reason="needs FASTSim: pip install 'ecoacc[fuel]'"

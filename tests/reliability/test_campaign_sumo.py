@@ -10,8 +10,8 @@ import pytest
 
 from ecoacc.cli import main
 from ecoacc.config.scenario import load_scenario, scenario_from_mapping
-from ecoacc.envs import sumo_net
 from ecoacc.envs.sumo import SumoOptions
+from ecoacc.envs.sumo import network as sumo_net
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.runs import to_json
 from ecoacc.reliability.campaign import (

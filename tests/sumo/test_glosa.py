@@ -8,13 +8,14 @@ import math
 import pytest
 
 from ecoacc.config.scenario import load_scenario
-from ecoacc.errors import ConfigError, SimulatorError
+from ecoacc.errors import ConfigError
 
 pytest.importorskip("libsumo")
 pytestmark = pytest.mark.sumo
 
+from ecoacc.baselines.glosa import GlosaCorridor, GlosaOptions, run_glosa_episode  # noqa: E402
+from ecoacc.envs.base import Environment  # noqa: E402
 from ecoacc.envs.sumo import SumoCorridorEnv, SumoOptions  # noqa: E402
-from ecoacc.experiments.glosa import run_glosa_episode  # noqa: E402
 from ecoacc.sim.loop import TRACE_COLUMNS, LoopOptions, run_episode  # noqa: E402
 
 SHORT_TRIP_S = 20.0  # [s] reference episode, only for its keys
@@ -77,25 +78,24 @@ def test_glosa_energy_is_the_plant_energy_of_sumos_motion():
     assert res.summary["wheel_energy_kwh"] * 3.6e6 == pytest.approx(e, rel=2e-2)
 
 
-def test_glosa_mode_refuses_torque_commands():
-    env = SumoCorridorEnv(_arcadia(), options=SumoOptions(ego="glosa", warmup_s=10.0))
+def test_glosa_corridor_is_driven_by_sumo_not_commanded():
+    """GLOSA is a driver: its corridor takes no torque (not an Environment) and advances in
+    steps of dt with SUMO's motion; the plant environment has no SUMO-driven mode."""
+    env = GlosaCorridor(_arcadia(), options=SumoOptions(warmup_s=10.0))
     try:
+        assert not isinstance(env, Environment) and not hasattr(env, "step")
         env.reset(0)
-        with pytest.raises(SimulatorError, match="advance"):
-            env.step(0.0)
         obs, info = env.advance()
-        assert obs.t_s == pytest.approx(env.dt_s) and info.true_gap_m is None or info.true_gap_m > 0
+        assert obs.t_s == pytest.approx(env.dt_s)
+        assert info.true_gap_m is None or info.true_gap_m > 0.0
     finally:
         env.close()
-    plant = SumoCorridorEnv(_arcadia(), options=SumoOptions(warmup_s=10.0))
-    try:
-        plant.reset(0)
-        with pytest.raises(SimulatorError, match="ego='glosa'"):
-            plant.advance()
-    finally:
-        plant.close()
+    assert isinstance(SumoCorridorEnv(_arcadia()), Environment)
+    assert not hasattr(SumoCorridorEnv, "advance")
 
 
-def test_bad_ego_mode_is_refused():
-    with pytest.raises(ConfigError, match="options.ego"):
-        SumoOptions(ego="krauss")
+def test_bad_glosa_option_is_refused():
+    with pytest.raises(ConfigError, match="glosa.range_m"):
+        GlosaOptions(range_m=-1.0)
+    with pytest.raises(ConfigError, match="glosa.max_speedfactor"):
+        GlosaOptions(max_speedfactor=0.5)

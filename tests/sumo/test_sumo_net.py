@@ -7,7 +7,7 @@ import dataclasses
 import pytest
 
 from ecoacc.config.scenario import load_scenario
-from ecoacc.envs import sumo_net as sn
+from ecoacc.envs.sumo import network as sn
 from ecoacc.errors import ConfigError, SimulatorError
 
 ARCADIA_STOPS_M = (42.0, 351.0, 610.0, 1190.0, 1509.0, 1764.0, 2050.0, 2456.0)

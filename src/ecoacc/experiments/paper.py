@@ -15,7 +15,7 @@ data) and ``<name>.png`` (headless matplotlib Agg) into ``out_dir`` and returns 
 - :func:`fig9_online_offline`: speed profiles of online/offline planning with/without traffic
   (Fig. 9; the paper's offline run with traffic got stranded).
 
-The equivalent fuel comes from FASTSim (:mod:`ecoacc.experiments.fuel`); without FASTSim its
+The equivalent fuel comes from FASTSim (:mod:`ecoacc.fuel`); without FASTSim its
 numbers are null and the figures that need it say so in the JSON.
 """
 
@@ -30,9 +30,11 @@ from pathlib import Path
 import numpy as np
 
 from ecoacc.config.scenario import Scenario, load_scenario
-from ecoacc.experiments.figures import _pyplot, _save, draw_red_bars, plot_run_speed_time
-from ecoacc.experiments.fuel import fuel_for_trace_of_run
-from ecoacc.experiments.runs import atomic_write_text, run_one, to_json
+from ecoacc.experiments.runs import run_one
+from ecoacc.fuel import fuel_for_trace_of_run
+from ecoacc.io import atomic_write_text, to_json
+from ecoacc.plotting.base import CONTROLLER_COLORS, new_figure, save_png
+from ecoacc.plotting.runs import draw_red_bars, plot_run_speed_time
 from ecoacc.sim.loop import EpisodeResult
 
 PAPER_FUEL_REDUCTION_PCT = 41.0  # [%] Fig. 6, ECO-ACC vs ACC-only, with traffic
@@ -44,7 +46,6 @@ PAPER_SPEED_MEAN_STD_REDUCTION_MPS = (0.73, 1.16)  # [m/s] §IV-D
 # [-] the paper's 65/70 and small values: on arcadia without traffic the jump is between 0.1 and 0.2
 DEFAULT_LAMBDAS = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 65.0, 70.0, 100.0, 200.0)
 JUMP_FACTOR = 3.0  # a time gap this many times the median gap between neighbours is a jump
-COLORS = {"eco-acc": "tab:green", "acc-only": "tab:blue", "eco-offline": "tab:orange"}
 
 
 @dataclass(frozen=True)
@@ -74,8 +75,7 @@ def _write(out_dir: Path, name: str, data: dict, rows: list[dict], fig) -> Exper
     files = [out / f"{name}.json", out / f"{name}.csv", out / f"{name}.png"]
     atomic_write_text(files[0], to_json(data))
     atomic_write_text(files[1], buf.getvalue())
-    _save(fig, files[2])
-    _pyplot().close(fig)
+    save_png(fig, files[2])
     return ExperimentResult(name, files, data)
 
 
@@ -136,8 +136,8 @@ def fig6_cumulative_fuel(
         "paper_reduction_pct": PAPER_FUEL_REDUCTION_PCT,
         "note": "equivalent fuel = fuel + battery energy at 33.7 kWh/gal (FASTSim, Sonata PHEV)",
     }
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig = new_figure((9, 4), layout=None)
+    ax = fig.subplots()
     first = per_seed[0]
     if curves:
         for c in ("acc-only", "eco-acc"):  # the larger area behind
@@ -145,8 +145,8 @@ def fig6_cumulative_fuel(
             label = f"{c}: {eq[-1]:.1f} g"
             if c == "eco-acc" and first["reduction_pct"] is not None:
                 label += f" ({-first['reduction_pct']:+.1f} %)"
-            ax.fill_between(t, 0.0, eq, color=COLORS[c], alpha=0.45, label=label, step=None)
-            ax.plot(t, eq, color=COLORS[c], lw=1.0)
+            ax.fill_between(t, 0.0, eq, color=CONTROLLER_COLORS[c], alpha=0.45, label=label, step=None)
+            ax.plot(t, eq, color=CONTROLLER_COLORS[c], lw=1.0)
         ax.legend(loc="upper left")
     else:
         ax.text(
@@ -299,8 +299,8 @@ def fig7_pareto(
         "paper_jump_lambdas": list(PAPER_JUMP_LAMBDAS),
         "paper_wheel_energy_reduction_pct": PAPER_WHEEL_ENERGY_REDUCTION_PCT,
     }
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 5.5))
+    fig = new_figure((8, 5.5), layout=None)
+    ax = fig.subplots()
     markers = {"builtin": "o", "sumo": "o", "none": "s"}
     for t in sorted({p["traffic"] for p in points}):
         eco = sorted(
@@ -356,8 +356,8 @@ def fig7_torque_soc(
 ) -> ExperimentResult:
     """Wheel torque (top) and battery SOC (bottom) of ECO-ACC and ACC-only (paper Fig. 7)."""
     sc = _scenario(scenario)
-    plt = _pyplot()
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig = new_figure((9, 6), layout=None)
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
     data = {
         "experiment": "fig7_torque_soc",
         "scenario": sc.name,
@@ -370,13 +370,13 @@ def fig7_torque_soc(
         res = run_one(sc, controller=c, traffic=traffic, seed=seed)
         f = fuel_for_trace_of_run(res.trace, sc)
         t, tq = res.trace.array("t_s"), res.trace.array("wheel_torque_nm")
-        ax1.plot(t, tq, lw=0.7, color=COLORS[c], label=c)
+        ax1.plot(t, tq, lw=0.7, color=CONTROLLER_COLORS[c], label=c)
         if f.soc_trace is not None:
-            ax2.plot(f.soc_trace[0], 100.0 * f.soc_trace[1], color=COLORS[c], label=c)
+            ax2.plot(f.soc_trace[0], 100.0 * f.soc_trace[1], color=CONTROLLER_COLORS[c], label=c)
             soc_at = np.interp(t, *f.soc_trace)
         else:
             soc_at = np.full_like(t, np.nan)
-        from ecoacc.experiments.fuel import GASOLINE_G_PER_KWH
+        from ecoacc.fuel import GASOLINE_G_PER_KWH
 
         data[c] = {
             "torque_rms_nm": float(np.sqrt(np.mean(tq**2))),
@@ -418,7 +418,7 @@ def fig8_speed_time(
 ) -> ExperimentResult:
     """Speed and travel time over distance with the red periods, ECO-ACC vs ACC-only (Fig. 8).
 
-    Also writes the per-controller run figure of :mod:`ecoacc.experiments.figures`.
+    Also writes the per-controller run figure of :mod:`ecoacc.plotting.runs`.
     """
     sc = _scenario(scenario)
     runs = {
@@ -430,8 +430,8 @@ def fig8_speed_time(
         p = out / f"fig8_{c}.png"
         plot_run_speed_time(res, sc, p)
         extra.append(p)
-    plt = _pyplot()
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    fig = new_figure((9, 7), layout=None)
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
     rows, data = (
         [],
         {
@@ -446,8 +446,8 @@ def fig8_speed_time(
     draw_red_bars(ax2, sc, runs["eco-acc"].red_windows, t_max + 20.0)
     for c, res in runs.items():
         s, t, v = (res.trace.array(k) for k in ("s_m", "t_s", "v_mps"))
-        ax1.plot(s, v, color=COLORS[c], lw=1.0, label=c)
-        ax2.plot(s, t, color=COLORS[c], lw=1.2, label=c)
+        ax1.plot(s, v, color=CONTROLLER_COLORS[c], lw=1.0, label=c)
+        ax2.plot(s, t, color=CONTROLLER_COLORS[c], lw=1.2, label=c)
         moving = v[np.argmax(v > 1.0) :] if np.any(v > 1.0) else v
         sm = res.summary
         data[c] = {
@@ -510,8 +510,8 @@ def fig9_online_offline(
 ) -> ExperimentResult:
     """Speed over distance: online/offline planning with/without traffic, and ACC-only (Fig. 9)."""
     sc = _scenario(scenario)
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    fig = new_figure((9, 4.5), layout=None)
+    ax = fig.subplots()
     data = {
         "experiment": "fig9_online_offline",
         "scenario": sc.name,

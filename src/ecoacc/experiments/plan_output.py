@@ -22,15 +22,12 @@ messages (the scenario's signal names count from 1).
 from __future__ import annotations
 
 import json
-import math
-import os
-import tempfile
-from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO, Any
 
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
+from ecoacc.io import atomic_write_files, json_number
 from ecoacc.planning.dp import PlanResult
 
 PLAN_JSON = "plan.json"
@@ -40,19 +37,13 @@ CSV_COLUMNS = ("s_m", "t_s", "v_mps", "wheel_torque_nm")
 MS_PER_S = 1000.0  # [ms/s]
 
 
-def _finite(x: float) -> float | None:
-    """``x`` as a float, or ``None`` where JSON has no number for it (inf, nan)."""
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
 def _json_value(v: Any) -> Any:
     if isinstance(v, bool | str) or v is None:
         return v
     if isinstance(v, int):
         return v
     try:
-        return _finite(v)
+        return json_number(v)
     except (TypeError, ValueError):
         return str(v)
 
@@ -77,10 +68,10 @@ def plan_to_dict(result: PlanResult, scenario: Scenario) -> dict[str, Any]:
         "feasible": bool(result.feasible),
         "status": result.status,
         "message": result.message,
-        "travel_time_s": _finite(result.travel_time_s),
-        "wheel_energy_kwh": _finite(result.wheel_energy_kwh),
-        "cost": _finite(result.cost),
-        "solve_time_ms": _finite(result.solve_time_s * MS_PER_S),
+        "travel_time_s": json_number(result.travel_time_s),
+        "wheel_energy_kwh": json_number(result.wheel_energy_kwh),
+        "cost": json_number(result.cost),
+        "solve_time_ms": json_number(result.solve_time_s * MS_PER_S),
         "lambda": float(result.lam),
         "reliability": float(result.reliability),
         "grid": {str(k): _json_value(v) for k, v in result.grid_info.items()},
@@ -90,8 +81,8 @@ def plan_to_dict(result: PlanResult, scenario: Scenario) -> dict[str, Any]:
             {
                 "signal_index": int(c.signal_index),
                 "position_m": float(c.position_m),
-                "time_s": _finite(c.time_s),
-                "speed_mps": _finite(c.speed_mps),
+                "time_s": json_number(c.time_s),
+                "speed_mps": json_number(c.speed_mps),
                 "window": None if c.window is None else [float(c.window[0]), float(c.window[1])],
             }
             for c in result.crossings
@@ -101,7 +92,7 @@ def plan_to_dict(result: PlanResult, scenario: Scenario) -> dict[str, Any]:
                 "constraint": v.constraint,
                 "position_m": float(v.position_m),
                 "detail": v.detail,
-                "amount": _finite(v.amount),
+                "amount": json_number(v.amount),
             }
             for v in result.violations
         ],
@@ -129,7 +120,7 @@ def write_plan(result: PlanResult, scenario: Scenario, out_dir: str | Path) -> l
     OSError
         If the directory cannot be created or written (no file is left half-written).
     """
-    from ecoacc.plotting import plot_plan
+    from ecoacc.plotting.timespace import plot_plan
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -150,43 +141,9 @@ def write_plan(result: PlanResult, scenario: Scenario, out_dir: str | Path) -> l
     def write_png(f: IO[bytes]) -> None:
         plot_plan(result, scenario, f)
 
-    return _atomic_write(
-        out, [(PLAN_JSON, write_json), (PLAN_CSV, write_csv), (PLAN_PNG, write_png)]
+    return atomic_write_files(
+        out, [(PLAN_JSON, write_json), (PLAN_CSV, write_csv), (PLAN_PNG, write_png)], fsync=True
     )
-
-
-def _default_file_mode() -> int:
-    """``0o666`` less the process umask: the mode ``open(path, "w")`` would give a new file."""
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
-_FILE_MODE = _default_file_mode()
-
-
-def _atomic_write(
-    out: Path, writers: Sequence[tuple[str, Callable[[IO[bytes]], None]]]
-) -> list[Path]:
-    """Write every file to a temporary file in ``out`` first, then move them all into place."""
-    staged: list[tuple[str, Path]] = []
-    try:
-        for name, writer in writers:
-            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".tmp")
-            staged.append((name, Path(tmp)))
-            os.chmod(tmp, _FILE_MODE)  # mkstemp makes 0600; give the usual mode of a new file
-            with os.fdopen(fd, "wb") as f:
-                writer(f)
-                f.flush()
-                os.fsync(f.fileno())
-        written = []
-        for name, tmp in staged:
-            os.replace(tmp, out / name)
-            written.append(out / name)
-        return written
-    finally:
-        for _, tmp in staged:
-            tmp.unlink(missing_ok=True)  # only the ones not moved into place
 
 
 def format_plan_summary(result: PlanResult, *, scenario: Scenario | None = None) -> str:

@@ -15,18 +15,19 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import json
 from collections.abc import Sequence
 from pathlib import Path
 
 from ecoacc import __version__
 from ecoacc.errors import ConfigError
-from ecoacc.experiments.runs import atomic_write_text
+from ecoacc.io import atomic_write_text
+from ecoacc.plotting.base import new_figure, png_bytes
 
 REPORT_NAME = "report.html"
 MAX_RUN_ROWS = 500  # rows of the per-run table (the CSV next to the report has them all)
 MAX_DEPTH = 2  # folder levels searched for figures and JSON
+REPORT_DPI = 100  # [dot/in] the embedded scatter plot
 RUN_COLUMNS = (
     "key",
     "status",
@@ -89,13 +90,11 @@ def _pngs(root: Path) -> list[Path]:
 
 def _scatter(records: Sequence[dict]) -> bytes | None:
     """Wheel energy vs travel time of every ok run, by controller and traffic."""
-    from ecoacc.experiments.figures import _pyplot
-
     ok = [r for r in records if r.get("status") == "ok"]
     if not ok:
         return None
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig = new_figure((7, 4.5), dpi=REPORT_DPI, layout=None)
+    ax = fig.subplots()
     for key in sorted({(r["controller"], r["traffic"]) for r in ok}):
         pts = [r["summary"] for r in ok if (r["controller"], r["traffic"]) == key]
         ax.scatter(
@@ -109,10 +108,7 @@ def _scatter(records: Sequence[dict]) -> bytes | None:
     ax.set_ylabel("wheel energy [kWh]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return buf.getvalue()
+    return png_bytes(fig)
 
 
 def _sweep_body(root: Path, data: dict) -> list[str]:

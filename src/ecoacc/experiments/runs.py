@@ -10,10 +10,7 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
-import os
-import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +22,7 @@ from ecoacc.choices import CONTROLLERS, TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.envs.base import Environment
 from ecoacc.errors import ConfigError
+from ecoacc.io import atomic_write_text, to_json
 from ecoacc.sim.loop import TRACE_COLUMNS, EpisodeResult, LoopOptions, run_episode
 
 TRAFFIC_CHOICES = TRAFFIC_MODES
@@ -37,7 +35,7 @@ def make_env(scenario: Scenario, traffic: str) -> Environment:
     if traffic not in TRAFFIC_CHOICES:
         raise ConfigError("--traffic", traffic, "one of " + ", ".join(TRAFFIC_CHOICES))
     if traffic == "sumo":
-        from ecoacc.envs.sumo import SumoCorridorEnv  # imports libsumo lazily, with an install hint
+        from ecoacc.envs.sumo.env import SumoCorridorEnv  # imports libsumo lazily, with an install hint
 
         return SumoCorridorEnv(scenario)
     from ecoacc.envs.builtin import BuiltinCorridorEnv
@@ -56,10 +54,10 @@ def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam
     if controller == "glosa":
         if traffic != "sumo":
             raise ConfigError("--controller", controller, "glosa only with --traffic sumo (SUMO's GLOSA device)")
-        from ecoacc.experiments.glosa import run_glosa_episode
+        from ecoacc.baselines.glosa import run_glosa_episode
 
         result = run_glosa_episode(scenario, seed=seed, progress=progress)
-        from ecoacc.experiments.fuel import fuel_for_trace_of_run
+        from ecoacc.fuel import fuel_for_trace_of_run
 
         result.summary.update(fuel_for_trace_of_run(result.trace, scenario).summary_fields())
         return result
@@ -72,58 +70,10 @@ def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam
         result = run_episode(scenario, env, seed=seed, options=options, traffic=traffic, progress=progress)
     finally:
         env.close()
-    from ecoacc.experiments.fuel import fuel_for_trace_of_run  # FASTSim equivalent fuel (or nulls + hint)
+    from ecoacc.fuel import fuel_for_trace_of_run  # FASTSim equivalent fuel (or nulls + hint)
 
     result.summary.update(fuel_for_trace_of_run(result.trace, scenario).summary_fields())
     return result
-
-
-# -- atomic output --------------------------------------------------------------------------------
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual new-file mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def _json_default(obj):
-    if isinstance(obj, np.floating | np.integer):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
-def to_json(data) -> str:
-    """JSON with NaN/inf turned into null (strict JSON)."""
-    def clean(x):
-        if isinstance(x, float) and not math.isfinite(x):
-            return None
-        if isinstance(x, dict):
-            return {k: clean(v) for k, v in x.items()}
-        if isinstance(x, list | tuple):
-            return [clean(v) for v in x]
-        return x
-    return json.dumps(clean(json.loads(json.dumps(data, default=_json_default))), indent=2, allow_nan=False)
 
 
 def trace_csv(result: EpisodeResult) -> str:
@@ -147,7 +97,7 @@ def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figur
         "trace.csv": trace_csv(result),
         "scenario.toml": scenario_to_toml(scenario),
     }
-    from ecoacc.experiments.fuel import fuel_for_trace_of_run
+    from ecoacc.fuel import fuel_for_trace_of_run
 
     fuel = fuel_for_trace_of_run(result.trace, scenario)
     if fuel.soc_trace is not None:  # SOC at FASTSim's 1 s steps (paper Fig. 7, bottom)
@@ -156,7 +106,7 @@ def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figur
         atomic_write_text(out_dir / name, text)
         written.append(out_dir / name)
     if figures:
-        from ecoacc.experiments.figures import plot_run_speed_time, plot_run_torque
+        from ecoacc.plotting.runs import plot_run_speed_time, plot_run_torque
 
         for name, fn in (("speed_time.png", plot_run_speed_time), ("torque.png", plot_run_torque)):
             path = out_dir / name

@@ -40,7 +40,8 @@ import numpy as np
 from ecoacc import __version__
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
-from ecoacc.experiments.runs import TRAFFIC_CHOICES, atomic_write_text, run_one, to_json
+from ecoacc.experiments.runs import TRAFFIC_CHOICES, run_one
+from ecoacc.io import atomic_write_text, to_json
 from ecoacc.sim.loop import CONTROLLERS
 
 LAMBDA_FREE_CONTROLLERS = ("acc-only",)  # their runs do not depend on lambda

@@ -5,7 +5,7 @@ learned from them (paper §III-A, Fig. 5).
 - :func:`read_atspm` / :func:`write_atspm` read and write one intersection's log;
 - :func:`estimate_distributions` builds each intersection's PMF and CDF;
 - :func:`write_scenario_with_distributions` puts them into a scenario TOML for ``plan``/``run``;
-- :func:`plot_distributions` draws them (Fig. 5);
+- :func:`plot_distributions` draws them (Fig. 5; :mod:`ecoacc.plotting.history`);
 - :func:`learn_history` does it all and writes the outputs (``ecoacc history``).
 """
 
@@ -13,13 +13,13 @@ from ecoacc.history.atspm import SignalLog, read_atspm, write_atspm
 from ecoacc.history.estimate import (
     IntersectionDistributions,
     estimate_distributions,
-    plot_distributions,
     pmf_from_samples,
     scenario_with_distributions,
     write_scenario_with_distributions,
 )
 from ecoacc.history.learn import HistoryResult, learn_history
 from ecoacc.history.run import read_history, run_history
+from ecoacc.plotting.history import plot_distributions
 
 __all__ = [
     "HistoryResult",

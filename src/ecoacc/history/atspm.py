@@ -39,7 +39,8 @@ EVENT_BEGIN_RED_CLEARANCE = 10
 EVENT_END_RED_CLEARANCE = 11
 EVENT_DETECTOR_OFF = 81
 EVENT_DETECTOR_ON = 82
-MAIN_PHASE = 2  # NEMA phase of the main road in the ego's direction
+# NEMA phase numbers (ATSPM convention: 2/6 main road, 4/8 side street)
+MAIN_PHASE = 2  # NEMA phase of the main road in the ego's direction (eastbound)
 SIDE_PHASE = 4  # NEMA phase of the side street
 DEFAULT_START = datetime(2019, 5, 7, 16, 0, 0)  # a weekday evening peak (log time origin)
 TIME_FORMAT = "%Y-%m-%d %H:%M:%S.%f"

@@ -28,7 +28,6 @@ rounded to ``bin_s``; a signal is written as ``adaptive`` when any extension is 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -242,41 +241,4 @@ def write_scenario_with_distributions(
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text(scenario_to_toml(sc), "utf-8")
     tmp.replace(path)
-    return path
-
-
-def plot_distributions(
-    dists: Sequence[IntersectionDistributions], path: Path | str,
-    names: Sequence[str] | None = None,
-) -> Path:
-    """Fig. 5: PMF (bars) and CDF (line) of the queue delay of every intersection."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    n = len(dists)
-    ncols = min(4, n)
-    nrows = int(math.ceil(n / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 2.6 * nrows), squeeze=False)
-    for k, d in enumerate(dists):
-        ax = axes[k // ncols][k % ncols]
-        v, cdf = d.cdf()
-        ax.bar(v, d.queue_delay_s.probs, width=0.8 * (v[1] - v[0] if len(v) > 1 else 1.0),
-               color="tab:blue", alpha=0.7, label="PMF")
-        ax.step(v, cdf, where="post", color="tab:red", label="CDF")
-        title = names[k] if names is not None else f"Signal {k + 1}"
-        ax.set_title(f"{title}\nmean {d.queue_delay_s.mean:.2f} s, std {d.queue_delay_s.std:.2f} s",
-                     fontsize=8)
-        ax.set_xlabel("queue delay alpha [s]", fontsize=8)
-        ax.set_ylim(0.0, 1.05)
-        if k == 0:
-            ax.legend(fontsize=7)
-    for k in range(n, nrows * ncols):
-        axes[k // ncols][k % ncols].axis("off")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path

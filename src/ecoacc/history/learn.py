@@ -35,11 +35,12 @@ from ecoacc.history.estimate import (
     BIN_S,
     IntersectionDistributions,
     estimate_distributions,
-    plot_distributions,
     pmf_from_samples,
     scenario_with_distributions,
 )
 from ecoacc.history.run import read_history, run_history
+from ecoacc.io import atomic_write_text
+from ecoacc.plotting.history import plot_distributions
 
 EGO_LANE_CHANNEL = 1  # stop-bar detector channel of the ego's (right) lane
 LANE_CHOICES = ("ego", "all")
@@ -131,14 +132,6 @@ def scenario_header(command: str, seed: int, hours: float, signals: str, lanes: 
     return "".join(f"# {ln}\n" for ln in lines) + "\n"
 
 
-def _write_text(path: Path, text: str) -> None:
-    """Write via a temporary name in the same folder and rename (no half-written file)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, "utf-8")
-    tmp.replace(path)
-
-
 def learn_history(
     scenario: Scenario,
     hours: float,
@@ -184,12 +177,12 @@ def learn_history(
     if name is not None:
         learned = learned.replace(name=name)
     csv_path, fig_path, toml_path = out / DISTRIBUTIONS_FILE, out / FIGURE_FILE, out / SCENARIO_FILE
-    _write_text(csv_path, distributions_csv(scenario, dists))
+    atomic_write_text(csv_path, distributions_csv(scenario, dists))
     plot_distributions(dists, fig_path, names=[s.name or f"Signal {i + 1}"
                                                for i, s in enumerate(scenario.signals)])
     date = _dt.date.today().isoformat()
     header = scenario_header(command or f"learn_history({scenario.name!r}, {hours:g}, {seed})",
                              seed, hours, signals, lanes, dists, date, clipped)
-    _write_text(toml_path, header + scenario_to_toml(learned))
+    atomic_write_text(toml_path, header + scenario_to_toml(learned))
     return HistoryResult(scenario=learned, distributions=dists, logs=logs,
                          paths=(*logs, csv_path, fig_path, toml_path))

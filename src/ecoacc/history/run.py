@@ -13,9 +13,9 @@ from pathlib import Path
 from ecoacc.config.scenario import Scenario
 from ecoacc.errors import ConfigError
 from ecoacc.history.atspm import DEFAULT_START, SignalLog, write_atspm
+from ecoacc.units import S_PER_H
 
-S_PER_H = 3600.0  # [s/h]
-MAX_HOURS = 24.0 * 31.0  # a month, as in the paper
+MAX_HOURS = 24.0 * 31.0  # [h] a month, as in the paper
 
 
 def log_file_name(signal_index: int) -> str:
@@ -39,7 +39,7 @@ def run_history(
     """
     if not 0.0 < hours <= MAX_HOURS:
         raise ConfigError("hours", hours, f"a duration in (0, {MAX_HOURS:g}] h")
-    from ecoacc.envs.sumo import record_signal_events  # SUMO is optional: import on use
+    from ecoacc.history.sumo_recorder import record_signal_events  # SUMO: imported on use
 
     rows = record_signal_events(scenario, hours * S_PER_H, seed, signals=signals,
                                 demand_scale=demand_scale, progress=progress)

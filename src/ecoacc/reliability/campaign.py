@@ -71,10 +71,10 @@ from ecoacc.config.scenario import (
     scenario_from_mapping,
     scenario_to_toml,
 )
-from ecoacc.envs import sumo_net
 from ecoacc.envs.builtin import EnvOptions
+from ecoacc.envs.sumo import network as sumo_net
 from ecoacc.errors import ConfigError
-from ecoacc.experiments.runs import atomic_write_text, to_json
+from ecoacc.io import atomic_write_text, to_json
 from ecoacc.reliability.episode import FaultyEpisode, loop_accepts_controller, run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec
 from ecoacc.sim.loop import EpisodeResult, LoopOptions
@@ -103,7 +103,7 @@ SUMO_RED_EXTENSION_S = Pmf(values=(0.0, 5.0, 10.0, 15.0), probs=(0.4, 0.3, 0.2, 
 # red extension of SUMO's actuated signals as the planner models it (the bound is SUMO's
 # ACTUATED_MAX_EXTENSION_S; the actual extension depends on the side-street arrivals)
 GREEN_SLACK_S = 1.0  # [s] campaign signals: green >= worst queue delay (+ red extension) + this
-SUMO_FIXED_OPTIONS = ("net_file", "route_file", "ego")  # SumoOptions a spec cannot set
+SUMO_FIXED_OPTIONS = ("net_file", "route_file")  # SumoOptions a spec cannot set
 FAULT_MENU = {
     "spat_latency": {"spat_latency_s": (0.0015, 0.07, 0.15)},
     "spat_loss": {"spat_loss_prob": (0.1, 0.3, 0.5)},
@@ -298,7 +298,7 @@ def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "
 def _env_options(traffic: str, eo: dict):
     """``EnvOptions`` (built-in) or ``SumoOptions`` (sumo) from a spec's ``env_options``."""
     if traffic == "sumo":
-        from ecoacc.envs.sumo import SumoOptions  # no libsumo import here
+        from ecoacc.envs.sumo.corridor import SumoOptions  # no libsumo import here
 
         cls, fixed = SumoOptions, set(SUMO_FIXED_OPTIONS)
     else:

@@ -78,7 +78,7 @@ def run_faulty_episode(
     faults = faults or FaultSpec()
     loop_options = loop_options or LoopOptions()
     if traffic == "sumo":
-        from ecoacc.envs.sumo import SumoCorridorEnv, SumoOptions  # libsumo is imported at reset
+        from ecoacc.envs.sumo.env import SumoCorridorEnv, SumoOptions  # libsumo is imported at reset
 
         opt = env_options if env_options is not None else SumoOptions()
         if not isinstance(opt, SumoOptions):

@@ -46,6 +46,7 @@ from importlib import resources
 import numpy as np
 
 from ecoacc.errors import ConfigError
+from ecoacc.units import J_PER_KWH
 
 GASOLINE_KWH_PER_GAL = (
     33.7  # [kWh/gal] electricity equivalent to one gallon (EPA MPGe; paper Fig. 6)
@@ -54,7 +55,6 @@ GASOLINE_DENSITY_KG_PER_L = 0.749  # [kg/L] gasoline at 15 degC
 LITRES_PER_GALLON = 3.785411784  # [L/gal] US gallon
 GASOLINE_G_PER_GAL = GASOLINE_DENSITY_KG_PER_L * LITRES_PER_GALLON * 1000.0  # [g/gal] = 2835.3
 GASOLINE_G_PER_KWH = GASOLINE_G_PER_GAL / GASOLINE_KWH_PER_GAL  # [g/kWh] = 84.13
-J_PER_KWH = 3.6e6  # [J/kWh]
 
 FASTSIM_DT_S = 1.0  # [s] step of the trace given to FASTSim
 DEFAULT_SOC_START = 0.17  # [-] charge-sustaining start (see the module docstring)

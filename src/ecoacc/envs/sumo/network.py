@@ -16,7 +16,8 @@ yellow and a second all-red. The ``actuated`` variant extends the side-street gr
 (gap-out at ``ACTUATED_MAX_GAP_S``), so the main-road red lasts ``red_s`` to
 ``red_s + ACTUATED_MAX_EXTENSION_S`` (the cycle stretches by the same amount: no coordination).
 
-This module only reads and writes XML; the simulator itself is driven by :mod:`ecoacc.envs.sumo`.
+This module only reads and writes XML; the simulator itself is driven by
+:mod:`ecoacc.envs.sumo.corridor`.
 """
 
 from __future__ import annotations
@@ -46,10 +47,6 @@ NET_FILE = "corridor.net.xml"
 ROUTE_FILE = "corridor.rou.xml"
 SIGNAL_MODES = ("fixed", "actuated")
 PROGRAM_ID = "ecoacc"
-
-# NEMA phase numbers used in the signal logs (ATSPM convention: 2/6 main road, 4/8 side street)
-NEMA_MAIN_PHASE = 2  # eastbound main road (the ego's direction)
-NEMA_SIDE_PHASE = 4  # side street
 
 
 def data_dir() -> Path:

@@ -1,4 +1,4 @@
-"""Figures of a closed-loop run (headless, matplotlib Agg).
+"""Figures of a closed-loop trip.
 
 - :func:`plot_run_speed_time`: speed and travel time over distance with the red periods as bars
   at each stop line (paper Fig. 8);
@@ -7,33 +7,19 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ecoacc.config.scenario import Scenario
-from ecoacc.sim.loop import EpisodeResult
+from ecoacc.plotting.base import RED, new_figure, save_png
 
-RED_COLOR = "#d62728"
-FIG_DPI = 110
+if TYPE_CHECKING:  # pragma: no cover
+    from ecoacc.sim.loop import EpisodeResult
 
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> None:
-    from ecoacc.experiments.runs import atomic_write_bytes
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=FIG_DPI, bbox_inches="tight")
-    atomic_write_bytes(Path(path), buf.getvalue())
+RED_BAR_WIDTH_PT = 3.0  # [pt] width of a red period at a stop line
+TIME_HEADROOM_S = 20.0  # [s] shown above the arrival time
 
 
 def draw_red_bars(ax, scenario: Scenario, red_windows, t_max_s: float) -> None:
@@ -42,16 +28,16 @@ def draw_red_bars(ax, scenario: Scenario, red_windows, t_max_s: float) -> None:
         for a, b in np.asarray(reds).reshape(-1, 2):
             if b < 0 or a > t_max_s:
                 continue
-            ax.plot([sig.position_m, sig.position_m], [max(a, 0.0), min(b, t_max_s)], color=RED_COLOR, lw=3,
-                    solid_capstyle="butt")
+            ax.plot([sig.position_m, sig.position_m], [max(a, 0.0), min(b, t_max_s)], color=RED,
+                    lw=RED_BAR_WIDTH_PT, solid_capstyle="butt")
 
 
-def plot_run_speed_time(result: EpisodeResult, scenario: Scenario, path: Path) -> None:
+def speed_time_figure(result: EpisodeResult, scenario: Scenario):
     """Speed (top) and travel time (bottom) over distance, red periods as bars (Fig. 8)."""
-    plt = _pyplot()
     tr = result.trace
     s, t, v, vr = tr.array("s_m"), tr.array("t_s"), tr.array("v_mps"), tr.array("v_ref_mps")
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    fig = new_figure((9, 7), layout=None)
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
     ax1.plot(s, v, label="speed")
     ax1.plot(s, vr, lw=0.8, ls="--", label="reference")
     ax1.set_ylabel("speed [m/s]")
@@ -60,31 +46,34 @@ def plot_run_speed_time(result: EpisodeResult, scenario: Scenario, path: Path) -
     ax1.set_title(f"{summ['scenario']}: {summ['controller']}, traffic {summ['traffic']}, seed {summ['seed']} — "
                   f"{summ['travel_time_s']:.1f} s, {summ['wheel_energy_kwh']:.3f} kWh")
     t_max = float(t[-1]) if len(t) else 1.0
-    draw_red_bars(ax2, scenario, result.red_windows, t_max + 20.0)
+    draw_red_bars(ax2, scenario, result.red_windows, t_max + TIME_HEADROOM_S)
     ax2.plot(s, t, color="k", lw=1.2, label="ego")
     if result.initial_plan is not None:
         tp = result.initial_plan.trajectory
         ax2.plot(tp.s_m, tp.t_s, ls=":", color="tab:green", label="initial plan")
     ax2.set_xlabel("distance [m]")
     ax2.set_ylabel("time [s]")
-    ax2.set_ylim(0, t_max + 20.0)
+    ax2.set_ylim(0, t_max + TIME_HEADROOM_S)
     ax2.legend(loc="upper left")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-    _save(fig, path)
-    plt.close(fig)
+    return fig
+
+
+def plot_run_speed_time(result: EpisodeResult, scenario: Scenario, path: Path) -> None:
+    """Save :func:`speed_time_figure` as PNG."""
+    save_png(speed_time_figure(result, scenario), path)
 
 
 def plot_run_torque(result: EpisodeResult, scenario: Scenario, path: Path) -> None:
-    """Applied wheel torque over time (Fig. 7, top)."""
-    plt = _pyplot()
+    """Applied wheel torque over time (Fig. 7, top), saved as PNG."""
     tr = result.trace
-    fig, ax = plt.subplots(figsize=(9, 3.5))
+    fig = new_figure((9, 3.5), layout=None)
+    ax = fig.subplots()
     ax.plot(tr.array("t_s"), tr.array("wheel_torque_nm"), lw=0.8)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("wheel torque [N m]")
     ax.set_title(f"{result.summary['controller']}: wheel torque")
     ax.grid(alpha=0.3)
-    _save(fig, path)
-    plt.close(fig)
+    save_png(fig, path)

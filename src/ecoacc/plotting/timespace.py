@@ -1,9 +1,4 @@
-"""Figures: the time-space diagram of a corridor (paper Fig. 8, bottom) and the plan figure.
-
-Headless by construction: every figure is a :class:`matplotlib.figure.Figure` attached to the
-Agg canvas inside the function that draws it, so nothing here imports ``matplotlib.pyplot``,
-touches the global backend or needs a display. Importing this module does not import
-matplotlib either (it is imported inside the functions).
+"""The time-space diagram of a corridor (paper Fig. 8, bottom) and the plan figure.
 
 Time-space diagram
     x: position along the route [m], y: time [s]. At every stop line the red periods (from
@@ -16,12 +11,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
 import numpy as np
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.models.signals import SignalForecast, SignalTimeline
+from ecoacc.plotting.base import PLAN_BLUE, RED, WINDOW_GREEN, YELLOW, new_figure
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -33,21 +29,7 @@ WINDOW_BAR_WIDTH_PT = 11.0  # [pt] line width of a shaded crossing window
 WINDOW_ALPHA = 0.25  # [-] opacity of the crossing-window shading
 TIME_PAD_FRACTION = 0.05  # [-] head room above the latest time shown
 FIGURE_SIZE_IN = (8.0, 7.5)  # [in] width, height of the plan figure
-FIGURE_DPI = 120  # [dot/in]
-RED = "#d62728"
-YELLOW = "#e6b800"
-WINDOW_GREEN = "#2ca02c"
-PLAN_BLUE = "#1f77b4"
-
-
-def new_figure(figsize: tuple[float, float] = FIGURE_SIZE_IN, dpi: int = FIGURE_DPI) -> Any:
-    """A :class:`~matplotlib.figure.Figure` on the Agg canvas (headless; no pyplot, no display)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
+PLAN_DPI = 120  # [dot/in]
 
 
 def plot_time_space(
@@ -185,7 +167,7 @@ def plot_plan(
         1.0 + TIME_PAD_FRACTION
     )
     t_min = min(0.0, float(np.min(tr.t_s))) if len(tr.t_s) else 0.0
-    fig = new_figure()
+    fig = new_figure(FIGURE_SIZE_IN, dpi=PLAN_DPI)
     ax_ts, ax_v = fig.subplots(2, 1, sharex=True, height_ratios=(2.0, 1.0))
     shade_crossing_windows(ax_ts, scenario, forecasts, result.reliability, t_max, t_min_s=t_min)
     plot_time_space(ax_ts, scenario, t_max, t_min_s=t_min)

@@ -1,0 +1,115 @@
+"""The SUMO corridor environment: our ego plant driven through SUMO microsimulated traffic.
+
+The ego is *our* plant, as in :class:`~ecoacc.envs.builtin.BuiltinCorridorEnv`:
+:class:`~ecoacc.models.vehicle.VehicleModel` (paper eq. 1-2) with the same torque clamps,
+first-order actuator lag and model mismatch. Everything else (SUMO, signals, sensors,
+collisions) is :class:`~ecoacc.envs.sumo.corridor.SumoCorridor`'s.
+
+Ego coupling (every step of ``dt_s = scenario.acc.dt_s``)
+  1. our plant integrates the torque command: ``s1 = s0 + ds``, ``v1``;
+  2. the ego, a SUMO vehicle with speed mode 0 and lane-change mode 0 (SUMO never overrides
+     it), gets ``setSpeed(ds / dt)``: with SUMO's Euler update (``x += v dt``) it advances by
+     exactly ``ds`` in the step, so SUMO's traffic reacts to the ego's true motion during the
+     step (followers brake for it, lane changers cut in in front of it);
+  3. after ``simulationStep`` the ego's SUMO position is checked against ``s1``; a drift above
+     ``SYNC_TOL_M`` (floating point) is corrected with ``vehicle.moveTo``.
+  The observation reports our plant's ``s1``, ``v1``; SUMO's ego speed is the step's mean speed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+from ecoacc.config.scenario import Scenario
+from ecoacc.envs.base import StepInfo
+from ecoacc.envs.sumo.backend import SumoProcess
+from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoEpisode, SumoOptions
+from ecoacc.errors import ConfigError, SimulatorError
+from ecoacc.models.observation import Observation
+from ecoacc.models.vehicle import VehicleModel
+
+EGO_MAX_SPEED_MPS = 70.0  # [m/s] SUMO vType cap for the ego (never binding)
+EGO_DECEL_MPS2 = 9.0  # [m/s^2] SUMO vType decelerations of the ego (speed mode 0: unused)
+SYNC_TOL_M = 1e-6  # [m] SUMO ego position vs our plant: larger drifts are corrected
+
+
+class SumoCorridorEnv(SumoCorridor):
+    """The scenario's corridor in SUMO, with our ego plant (see the module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its signal positions must match the network's stop lines (within 0.5 m).
+    options : SumoOptions, optional
+        Signal mode, backend, warm-up, demand, plant mismatch, sensors.
+    """
+
+    def __init__(self, scenario: Scenario, *, options: SumoOptions | None = None) -> None:
+        super().__init__(scenario, options=options)
+        opt = self.options
+        veh = scenario.vehicle
+        try:
+            plant_cfg = dataclasses.replace(veh, mass_kg=veh.mass_kg * opt.mass_factor,
+                                            drag_coef=veh.drag_coef * opt.drag_factor)
+        except ConfigError as exc:
+            raise ConfigError("options.mass_factor", opt.mass_factor,
+                              f"a factor giving a valid plant ({exc})") from None
+        self.plant = VehicleModel(plant_cfg)
+        self._lag_gain = (1.0 if opt.actuator_tau_s == 0.0
+                          else 1.0 - math.exp(-self.dt_s / opt.actuator_tau_s))
+
+    # -- the ego: a passive shell that follows our plant --------------------------------------------
+    def _ego_vtype(self, api) -> list[tuple[Any, float]]:
+        veh = self.scenario.vehicle
+        return [(api.vehicletype.setLength, veh.length_m),
+                (api.vehicletype.setMinGap, 0.0),
+                (api.vehicletype.setMaxSpeed, EGO_MAX_SPEED_MPS),
+                (api.vehicletype.setDecel, EGO_DECEL_MPS2),
+                (api.vehicletype.setEmergencyDecel, EGO_DECEL_MPS2)]
+
+    def _prepare_ego(self, sim: SumoProcess) -> None:
+        sim.call(sim.api.vehicle.setSpeedMode, EGO_ID, 0)
+        sim.call(sim.api.vehicle.setSpeed, EGO_ID, 0.0)
+
+    # -- protocol ---------------------------------------------------------------------------
+    def step(self, torque_nm: float) -> tuple[Observation, StepInfo]:
+        """Apply the wheel torque ``torque_nm`` [N*m] for ``dt_s`` (plant, then SUMO)."""
+        ep = self._require_running()
+        if not math.isfinite(torque_nm):
+            raise ConfigError("torque_nm", torque_nm, "a finite wheel torque [N*m]")
+        dt, road, api = self.dt_s, self.scenario.road, ep.sim.api
+        t0, s0, v0 = self._t(ep), ep.s_m, ep.v_mps
+        lo, hi = float(self.plant.torque_min_nm(v0)), float(self.plant.torque_max_nm(v0))
+        cmd = min(max(float(torque_nm), lo), hi)
+        ep.torque_nm = min(max(ep.torque_nm + self._lag_gain * (cmd - ep.torque_nm), lo), hi)
+        ds, v1, a = self.plant.step(v0, ep.torque_nm, dt, road.grade_rad_at(s0))
+        ds, v1 = float(ds), float(v1)
+        phases_before = list(ep.phases)
+        try:
+            ep.sim.call(api.vehicle.setSpeed, EGO_ID, ds / dt)
+            self._sumo_step(ep)
+            ep.s_m, ep.v_mps, ep.a_mps2 = s0 + ds, v1, float(a)
+            ep.done = ep.s_m >= road.length_m
+            self._sync_ego(ep)
+            collided = self._after_sumo_step(ep)
+        except BaseException:
+            self._end_episode()
+            raise
+        crossings = self._crossings(ep, phases_before, t0, s0, v0, ds, v1)
+        return self._finish_step(ep, crossings, collided)
+
+    def _sync_ego(self, ep: SumoEpisode) -> None:
+        api, sim = ep.sim.api, ep.sim
+        lane_id = sim.call(api.vehicle.getLaneID, EGO_ID)
+        pos = sim.call(api.vehicle.getLanePosition, EGO_ID)
+        i, want_pos = self._lane_and_pos(ep.s_m)
+        want_lane = self.net.route_lanes[i]
+        if lane_id == want_lane.lane_id and abs(pos - want_pos) <= SYNC_TOL_M:
+            ep.lane_index = i
+            return
+        if ep.s_m > want_lane.s_start_m + want_lane.length_m:  # past the network end
+            raise SimulatorError(f"the ego left the SUMO network at s = {ep.s_m:.2f} m")
+        sim.call(api.vehicle.moveTo, EGO_ID, want_lane.lane_id, want_pos)
+        ep.lane_index = i
