@@ -10,8 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from ecoacc import cli
 from ecoacc.cli import add_number_option, main, parse_number
+from ecoacc.cli import app as cli_app
+from ecoacc.cli import options as cli_options
+from ecoacc.cli import scenario as cli_scenario
 from ecoacc.config.scenario import load_scenario, scenario_from_mapping
 from ecoacc.errors import ConfigError
 
@@ -204,7 +206,7 @@ def test_parse_number_accepts(raw: str, bounds: dict, expected: float) -> None:
 
 
 def _parser_with_lambda() -> argparse.ArgumentParser:
-    parser = cli._Parser(prog="ecoacc")
+    parser = cli_options.Parser(prog="ecoacc")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("demo")
     add_number_option(p, "--lambda", dest="lam", default=None, ge=0.0, help="travel-time weight")
@@ -223,7 +225,7 @@ def test_add_number_option_parses_and_defaults() -> None:
 def test_add_number_option_error_goes_through_main(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    monkeypatch.setattr(cli, "_build_parser", _parser_with_lambda)
+    monkeypatch.setattr(cli_app, "build_parser", _parser_with_lambda)
     assert main(["demo", "--lambda", "-3"]) == EXIT_USAGE
     assert capsys.readouterr().err == "ecoacc: error: --lambda: got -3; allowed: a number >= 0\n"
     assert main(["demo", "--horizon-steps", "1.5"]) == EXIT_USAGE
@@ -240,7 +242,7 @@ def test_handler_errors_are_one_line(
     def failing(args: argparse.Namespace) -> int:
         raise ConfigError("eco.reliability", 2.0, "a number >= 0 and <= 1\n(second line)")
 
-    monkeypatch.setattr(cli, "_cmd_scenario_list", failing)
+    monkeypatch.setattr(cli_scenario, "_cmd_scenario_list", failing)
     assert main(["scenario", "list"]) == EXIT_USAGE
     assert_one_line_error(capsys.readouterr().err, "eco.reliability: got 2.0")
 
@@ -255,7 +257,7 @@ def _leaf_parsers(parser: argparse.ArgumentParser, path: tuple[str, ...] = ()):
 
 
 def test_every_command_has_a_cmd_handler() -> None:
-    leaves = dict(_leaf_parsers(cli._build_parser()))
+    leaves = dict(_leaf_parsers(cli_app.build_parser()))
     assert ("scenario", "show") in leaves and ("scenario", "list") in leaves
     for path, parser in leaves.items():
         func = parser.get_default("func")

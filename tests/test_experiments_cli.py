@@ -7,7 +7,7 @@ import json
 import pytest
 
 from ecoacc.cli import main
-from ecoacc.cli_experiments import parse_lambda_range
+from ecoacc.cli.experiments import parse_lambda_range
 from ecoacc.config.scenario import RoadConfig, load_scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 

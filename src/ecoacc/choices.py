@@ -1,9 +1,18 @@
-"""Names shared by the library and the CLI (no imports: the CLI builds its parser from these)."""
+"""Names and limits shared by the library and the CLI.
+
+No imports here: the CLI builds its parser from these without importing the library, and the
+library validates against the same tuples, so the two cannot drift apart.
+"""
 
 from __future__ import annotations
 
 CONTROLLERS = ("eco-acc", "acc-only", "eco-offline")  # controllers of the closed loop (ecoacc.sim.loop)
-EXTERNAL_CONTROLLERS = ("glosa",)  # baselines driven by the simulator itself (SUMO's GLOSA device)
-TRAFFIC_MODES = ("none", "builtin", "sumo")  # environments of ecoacc.experiments.runs.make_env
+EXTERNAL_CONTROLLERS = ("glosa",)  # baselines driven by the simulator itself (ecoacc.baselines)
+TRAFFIC_MODES = ("none", "builtin", "sumo")  # environments (ecoacc.envs.make_env)
+BUILTIN_TRAFFIC_MODES = ("builtin", "none")  # of the built-in environment (ecoacc.envs.builtin)
 CAMPAIGN_TRAFFIC_MODES = ("builtin", "none", "sumo")  # the reliability campaign: built-in environment or SUMO
 RED_EXTENSION_MODELS = ("fixed-cycle", "stretch")  # how an adaptive signal's red extension moves its schedule
+SUMO_SIGNAL_MODES = ("fixed", "actuated")  # SUMO signal programs (ecoacc.envs.sumo.network)
+HISTORY_LANES = ("ego", "all")  # lanes whose queue is measured by ``ecoacc history``
+HISTORY_MAX_HOURS = 24.0 * 31.0  # [h] longest signal history: a month, as in the paper
+EXPERIMENTS = ("fig6", "fig7-pareto", "fig7-torque-soc", "fig8", "fig9")  # the paper's experiments

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ecoacc.choices import BUILTIN_TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, TrafficEvent
 from ecoacc.config.schema import _check_bounds, field
 from ecoacc.envs.base import SignalCrossing, StepInfo, crossing_offset_s
@@ -42,7 +43,7 @@ from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalTimeline
 from ecoacc.models.vehicle import VehicleModel
 
-TRAFFIC_MODES = ("builtin", "none")
+TRAFFIC_MODES = BUILTIN_TRAFFIC_MODES
 MIN_SIGNAL_HORIZON_S = 1200.0  # [s] signal timelines are realised at least this far ahead
 SIGNAL_HORIZON_FACTOR = 3.0  # [-] ... and at least this many times eco.max_travel_time_s
 CUT_IN_GAP_MIN_M = 8.0  # [m] random cut-ins appear this far ahead of the ego at least

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ecoacc.choices import HISTORY_LANES
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.history.estimate import (
@@ -43,7 +44,7 @@ from ecoacc.io import atomic_write_text
 from ecoacc.plotting.history import plot_distributions
 
 EGO_LANE_CHANNEL = 1  # stop-bar detector channel of the ego's (right) lane
-LANE_CHOICES = ("ego", "all")
+LANE_CHOICES = HISTORY_LANES
 DISTRIBUTIONS_FILE = "distributions.csv"
 FIGURE_FILE = "queue_delay_fig5.png"
 SCENARIO_FILE = "scenario.toml"

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ecoacc.choices import HISTORY_MAX_HOURS
 from ecoacc.config.scenario import Scenario
 from ecoacc.errors import ConfigError
 from ecoacc.history.atspm import DEFAULT_START, SignalLog, write_atspm
 from ecoacc.units import S_PER_H
 
-MAX_HOURS = 24.0 * 31.0  # [h] a month, as in the paper
+MAX_HOURS = HISTORY_MAX_HOURS  # [h]
 
 
 def log_file_name(signal_index: int) -> str:

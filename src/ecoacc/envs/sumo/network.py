@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from ecoacc.choices import SUMO_SIGNAL_MODES
 from ecoacc.config.scenario import Scenario, SignalConfig
 from ecoacc.errors import ConfigError, SimulatorError
 
@@ -45,7 +46,7 @@ ACTUATED_DETECTOR_GAP_S = 2.0  # [s] detector distance from the stop line, in tr
 STOP_LINE_TOL_M = 0.5  # [m] the network's stop lines must match the scenario this closely
 NET_FILE = "corridor.net.xml"
 ROUTE_FILE = "corridor.rou.xml"
-SIGNAL_MODES = ("fixed", "actuated")
+SIGNAL_MODES = SUMO_SIGNAL_MODES
 PROGRAM_ID = "ecoacc"
 
 

@@ -1,8 +1,9 @@
-"""Experiment commands of the CLI: ``ecoacc sweep``, ``ecoacc report``, ``ecoacc experiment``.
+"""``ecoacc sweep``, ``ecoacc report`` and ``ecoacc experiment``: parameter sweeps, HTML
+reports and the paper's figures.
 
-Registered by :func:`ecoacc.cli._build_parser`; the handlers parse and delegate to
-:mod:`ecoacc.experiments.sweep`, :mod:`ecoacc.experiments.report` and
-:mod:`ecoacc.experiments.paper`. Heavy imports happen inside the handlers.
+The handlers parse and delegate to :mod:`ecoacc.experiments.sweep`,
+:mod:`ecoacc.experiments.report` and :mod:`ecoacc.experiments.paper`. Heavy imports happen
+inside the handlers.
 """
 
 from __future__ import annotations
@@ -11,14 +12,27 @@ import argparse
 import math
 from pathlib import Path
 
-from ecoacc.choices import CONTROLLERS, TRAFFIC_MODES
-from ecoacc.cli import EXIT_OK, add_number_option, add_scenario_argument, load_scenario_arg, parse_number
+from ecoacc.choices import CONTROLLERS, EXPERIMENTS, TRAFFIC_MODES
+from ecoacc.cli.options import (
+    EXIT_OK,
+    SEED_MAX,
+    add_number_option,
+    add_scenario_argument,
+    choice_list,
+    load_scenario_arg,
+    out_dir_arg,
+    parse_number,
+)
 from ecoacc.errors import ConfigError
 
-CONTROLLER_CHOICES = CONTROLLERS
-TRAFFIC_CHOICES = TRAFFIC_MODES
-EXPERIMENT_CHOICES = ("fig6", "fig7-pareto", "fig7-torque-soc", "fig8", "fig9", "all")
+EXPERIMENT_CHOICES = (*EXPERIMENTS, "all")
 MAX_SWEEP_VALUES = 10_000  # [-] a range giving more lambda values than this is refused
+
+
+def add_parsers(subparsers: argparse._SubParsersAction) -> None:
+    _add_sweep_parser(subparsers)
+    _add_report_parser(subparsers)
+    _add_experiment_parser(subparsers)
 
 
 def parse_lambda_range(raw: str) -> list[float]:
@@ -43,15 +57,7 @@ def parse_lambda_range(raw: str) -> list[float]:
     return values
 
 
-def _choices(option: str, raw: str, allowed: tuple[str, ...]) -> list[str]:
-    items = [x.strip() for x in raw.split(",") if x.strip()]
-    bad = [x for x in items if x not in allowed]
-    if not items or bad:
-        raise ConfigError(option, raw, "a comma list of " + ", ".join(allowed))
-    return items
-
-
-def add_sweep_parser(subparsers: argparse._SubParsersAction) -> None:
+def _add_sweep_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "sweep", help="every lambda x seed x traffic x controller combination (local pool or Dask)",
         description="Run every combination, each finished run written atomically to DIR/runs/ as it "
@@ -80,11 +86,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     scenario = load_scenario_arg(args)
     lambdas = parse_lambda_range(args.lam)
-    traffic = _choices("--traffic", args.traffic, TRAFFIC_CHOICES)
-    controllers = _choices("--controllers", args.controllers, CONTROLLER_CHOICES)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", args.out, "a directory (created if missing), not a file")
+    traffic = choice_list("--traffic", args.traffic, TRAFFIC_MODES)
+    controllers = choice_list("--controllers", args.controllers, CONTROLLERS)
+    out = out_dir_arg("--out", args.out)
     res = run_sweep(scenario, lambdas=lambdas, seeds=list(range(int(args.seeds))), traffic=traffic,
                     controllers=controllers, out_dir=out, scheduler=args.scheduler,
                     workers=None if args.workers is None else int(args.workers), progress=True)
@@ -94,7 +98,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def add_report_parser(subparsers: argparse._SubParsersAction) -> None:
+def _add_report_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "report", help="one self-contained HTML page from a sweep, compare or experiment folder",
         description="Build DIR/report.html (figures embedded, tables) from a sweep, compare or "
@@ -115,7 +119,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
+def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "experiment", help="reproduce one of the paper's experiments (Figs. 6-9)",
         description="fig6: cumulative equivalent fuel (FASTSim); fig7-pareto: wheel energy vs travel "
@@ -125,9 +129,9 @@ def add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("name", choices=EXPERIMENT_CHOICES, help="which experiment")
     add_scenario_argument(p)
-    p.add_argument("--traffic", default=None, choices=TRAFFIC_CHOICES,
+    p.add_argument("--traffic", default=None, choices=TRAFFIC_MODES,
                    help="traffic for the experiments that take one (default: each experiment's own)")
-    add_number_option(p, "--seed", default=None, ge=0, le=2**31 - 1, integer=True, metavar="N",
+    add_number_option(p, "--seed", default=None, ge=0, le=SEED_MAX, integer=True, metavar="N",
                       help="seed for the single-run experiments (default 0)")
     p.add_argument("--out", default="experiments", metavar="DIR", help="output folder (default ./experiments)")
     p.set_defaults(func=_cmd_experiment)

@@ -1,7 +1,7 @@
-"""SUMO commands of the CLI: ``ecoacc history``.
+"""``ecoacc history``: queue-delay distributions learned from SUMO signal history (Fig. 5).
 
-Registered by :func:`ecoacc.cli._build_parser`; the handler parses and delegates to
-:func:`ecoacc.history.learn.learn_history`. Heavy imports (SUMO) happen inside the handler.
+The handler parses and delegates to :func:`ecoacc.history.learn.learn_history`. Heavy imports
+(SUMO) happen inside the handler.
 """
 
 from __future__ import annotations
@@ -9,17 +9,21 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-from pathlib import Path
 
-from ecoacc.cli import EXIT_OK, add_number_option, add_scenario_argument, load_scenario_arg
+from ecoacc.choices import HISTORY_LANES, HISTORY_MAX_HOURS, SUMO_SIGNAL_MODES
+from ecoacc.cli.options import (
+    EXIT_OK,
+    SEED_MAX,
+    add_number_option,
+    add_scenario_argument,
+    load_scenario_arg,
+    out_dir_arg,
+)
 from ecoacc.errors import ConfigError
-
-SIGNAL_CHOICES = ("fixed", "actuated")
-LANE_CHOICES = ("ego", "all")
-MAX_HOURS = 24.0 * 31.0  # [h] a month, as in the paper
+from ecoacc.units import S_PER_H
 
 
-def add_history_parser(subparsers: argparse._SubParsersAction) -> None:
+def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "history", help="learn queue-delay distributions from SUMO signal history (Fig. 5)",
         description="Run the SUMO corridor without the ego for H simulated hours, write one ATSPM "
@@ -28,14 +32,14 @@ def add_history_parser(subparsers: argparse._SubParsersAction) -> None:
         "the scenario with the learned distributions (run/plan/compare read it).",
     )
     add_scenario_argument(p)
-    add_number_option(p, "--hours", gt=0.0, le=MAX_HOURS, metavar="H",
+    add_number_option(p, "--hours", gt=0.0, le=HISTORY_MAX_HOURS, metavar="H",
                       help="simulated hours of history (required)")
-    add_number_option(p, "--seed", default=0, ge=0, le=2**31 - 1, integer=True, metavar="N",
+    add_number_option(p, "--seed", default=0, ge=0, le=SEED_MAX, integer=True, metavar="N",
                       help="SUMO seed of the history run (default 0)")
-    p.add_argument("--signals", default="fixed", choices=SIGNAL_CHOICES,
+    p.add_argument("--signals", default="fixed", choices=SUMO_SIGNAL_MODES,
                    help="signal programs: fixed (the scenario's; what 'run --traffic sumo' drives "
                    "through) or actuated (also learns red extensions) (default fixed)")
-    p.add_argument("--lanes", default="ego", choices=LANE_CHOICES,
+    p.add_argument("--lanes", default="ego", choices=HISTORY_LANES,
                    help="queue measured on the ego's lane only, or the longer of both lanes "
                    "(default ego)")
     p.add_argument("--clip-overflow", action="store_true",
@@ -52,15 +56,13 @@ def _cmd_history(args: argparse.Namespace) -> int:
     from ecoacc.history.learn import learn_history
 
     scenario = load_scenario_arg(args)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", args.out, "a directory (created if missing), not a file")
+    out = out_dir_arg("--out", args.out)
     if args.hours is None:
         raise ConfigError("--hours", None, "simulated hours of history, e.g. --hours 2 (required)")
     hours = float(args.hours)
 
     def show(t_s: float, total_s: float) -> None:
-        print(f"history: {t_s / 3600.0:.2f} of {total_s / 3600.0:g} h", file=sys.stderr)
+        print(f"history: {t_s / S_PER_H:.2f} of {total_s / S_PER_H:g} h", file=sys.stderr)
 
     command = " ".join(shlex.quote(str(a)) for a in (
         "ecoacc", "history", args.scenario, "--hours", f"{hours:g}", "--seed", args.seed,

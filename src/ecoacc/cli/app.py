@@ -1,0 +1,64 @@
+"""The entry point: ``ecoacc <command> ...`` (console script ``ecoacc``, ``python -m ecoacc``).
+
+Commands, one module per group (each declares its subparsers with ``add_parsers``):
+
+- ``scenario show|list`` (:mod:`ecoacc.cli.scenario`);
+- ``plan`` (:mod:`ecoacc.cli.plan`);
+- ``run``, ``compare`` (:mod:`ecoacc.cli.trips`);
+- ``campaign`` (:mod:`ecoacc.cli.campaign`);
+- ``history`` (:mod:`ecoacc.cli.history`);
+- ``sweep``, ``report``, ``experiment`` (:mod:`ecoacc.cli.experiments`).
+
+Errors: every :class:`~ecoacc.errors.EcoAccError` (a :class:`~ecoacc.errors.ConfigError` for a
+bad scenario or option) that escapes a handler is printed as one line
+``ecoacc: error: <message>`` on stderr and the exit code is 2; usage errors found by argparse
+are printed the same way and also exit with 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from ecoacc import __version__
+from ecoacc.cli import campaign, experiments, history, plan, scenario, trips
+from ecoacc.cli.options import EXIT_BROKEN_PIPE, EXIT_USAGE, PROG, Parser, print_error
+from ecoacc.errors import EcoAccError
+
+COMMAND_GROUPS = (scenario, plan, trips, campaign, history, experiments)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser: every group's subcommands."""
+    parser = Parser(
+        prog=PROG,
+        description="ECO-ACC: chance-constrained eco-driving planner + MPC ACC (Bae et al. 2019).",
+    )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for group in COMMAND_GROUPS:
+        group.add_parsers(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI with ``argv`` (default ``sys.argv[1:]``) and return the exit code.
+
+    0 on success; 2 for a usage error or any ``EcoAccError`` (printed as one line on stderr).
+    """
+    parser = build_parser()
+    try:
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help / --version (0) or a usage error (2), already printed
+            return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+        return int(args.func(args))
+    except EcoAccError as exc:
+        print_error(str(exc))
+        return EXIT_USAGE
+    except BrokenPipeError:
+        # the reader went away (``ecoacc scenario show | head``): silence the flush at exit
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE

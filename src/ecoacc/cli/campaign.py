@@ -1,0 +1,61 @@
+"""``ecoacc campaign``: the Monte Carlo safety campaign (:mod:`ecoacc.reliability.campaign`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES
+from ecoacc.cli.options import (
+    EXIT_OK,
+    SEED_MAX,
+    add_number_option,
+    add_scenario_argument,
+    load_scenario_arg,
+    out_dir_arg,
+    parse_number,
+)
+
+MAX_RUNS = 1_000_000  # [-] largest --runs
+
+
+def add_parsers(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "campaign", help="Monte Carlo safety campaign over random corridors, timings, traffic and faults",
+        description="Randomised runs (corridors, signal timings, traffic, SPaT/radar/solver faults) on the "
+        "sweep machinery (local pool or Dask); writes DIR/campaign.json, one record per run in DIR/runs/ and "
+        "a replay file per failing run in DIR/replays/ (re-run with `ecoacc run --replay FILE`). Resumes. "
+        "With --traffic sumo the runs drive the shipped SUMO network (SCENARIO must fit it, e.g. arcadia_sumo): "
+        "random signal timings and offsets, fixed-time or actuated programs, demand, seed, controller and faults "
+        "on the full corridor; each local worker process runs one SUMO at a time.",
+    )
+    add_scenario_argument(p)
+    p.add_argument("--runs", required=True, metavar="N", help="number of randomised runs")
+    add_number_option(p, "--seed", default=0, ge=0, le=SEED_MAX, integer=True, metavar="S",
+                      help="campaign seed (default 0)")
+    p.add_argument("--traffic", default="builtin", choices=CAMPAIGN_TRAFFIC_MODES,
+                   help="builtin: random short corridors on the built-in environment with its traffic; none: the "
+                   "same without traffic; sumo: the SUMO corridor (libsumo) with random timings and demand "
+                   "(default builtin)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler address")
+    add_number_option(p, "--workers", default=None, ge=1, le=1024, integer=True, metavar="N",
+                      help="local pool size (default: the CPU count)")
+    p.add_argument("--out", required=True, metavar="DIR", help="campaign folder (created; resumed if it exists)")
+    p.set_defaults(func=_cmd_campaign)
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    import json
+
+    from ecoacc.reliability.campaign import run_campaign
+
+    scenario = load_scenario_arg(args)
+    runs = int(parse_number("--runs", args.runs, ge=1, le=MAX_RUNS, integer=True))
+    out = out_dir_arg("--out", args.out)
+    result = run_campaign(scenario, runs=runs, seed=int(args.seed), traffic=args.traffic, out_dir=out,
+                          scheduler=args.scheduler, workers=None if args.workers is None else int(args.workers),
+                          progress=True)
+    keys = ("runs", "collisions_avoidable", "collisions_unavoidable", "red_light_violations", "strandings",
+            "fallback_activations", "comfort_exceedances", "min_time_gap_s")
+    print(json.dumps({k: result.get(k) for k in keys}, indent=2))
+    print(f"wrote {out / 'campaign.json'}")
+    return EXIT_OK

@@ -1,0 +1,246 @@
+"""What every command of the CLI shares: the parser class, numeric options with their bounds,
+the scenario argument, the output folder, the progress line and the exit codes.
+
+A command module (``ecoacc.cli.<group>``) declares its subparsers with these helpers
+(kebab-case options; :func:`add_scenario_argument`, :func:`add_number_option`); its handler
+``_cmd_<name>(args) -> int`` imports what it needs (no heavy import at module level), calls the
+library and returns the exit code. It may raise ``ConfigError`` (e.g. from
+:func:`parse_number` or :func:`load_scenario_arg`); :func:`ecoacc.cli.app.main` turns it into
+the one-line message and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from ecoacc.errors import ConfigError
+
+PROG = "ecoacc"
+EXIT_OK = 0  # [-] success
+EXIT_USAGE = 2  # [-] bad option, argument or scenario (argparse's convention)
+EXIT_BROKEN_PIPE = 141  # [-] 128 + SIGPIPE, as a shell reports ``ecoacc ... | head``
+DEFAULT_SCENARIO = "arcadia"
+SEED_MAX = 2**31 - 1  # [-] largest seed any command takes
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one line (``ecoacc: error: ...``), exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        hint = f" (see '{self.prog} --help')"
+        print_error(message + hint)
+        raise SystemExit(EXIT_USAGE)
+
+
+def print_error(message: str) -> None:
+    """Print ``ecoacc: error: <message>`` as exactly one line on stderr."""
+    one_line = " ".join(str(message).splitlines())
+    print(f"{PROG}: error: {one_line}", file=sys.stderr)
+
+
+def _format_bound(x: float) -> str:
+    return f"{x:g}"
+
+
+def _bounds_text(
+    *, ge: float | None, gt: float | None, le: float | None, lt: float | None, integer: bool
+) -> str:
+    parts = [
+        f"{op} {_format_bound(b)}"
+        for op, b in ((">=", ge), (">", gt), ("<=", le), ("<", lt))
+        if b is not None
+    ]
+    kind = "an integer" if integer else "a number"
+    return " ".join([kind, " and ".join(parts)]) if parts else kind
+
+
+def parse_number(
+    option: str,
+    raw: str | float,
+    *,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    integer: bool = False,
+) -> float:
+    """Parse the value of a numeric option and check its bounds.
+
+    Parameters
+    ----------
+    option : str
+        The option as the user types it, e.g. ``"--lambda"``; it is the field of the error.
+    raw : str or number
+        The text given on the command line (or an already parsed number).
+    ge, gt, le, lt : float, optional
+        Bounds: ``value >= ge``, ``value > gt``, ``value <= le``, ``value < lt``.
+    integer : bool
+        Require an integer (returned as ``int``).
+
+    Returns
+    -------
+    float or int
+        The value (``int`` if ``integer``).
+
+    Raises
+    ------
+    ConfigError
+        ``--lambda: got -3; allowed: a number >= 0`` for a value that is not a finite number,
+        not an integer where one is required, or out of bounds.
+    """
+    allowed = _bounds_text(ge=ge, gt=gt, le=le, lt=lt, integer=integer)
+    value: Any
+    if isinstance(raw, bool):
+        raise ConfigError(option, raw, allowed)
+    if isinstance(raw, int | float):
+        value = raw
+    else:
+        text = str(raw).strip()
+        try:
+            value = int(text)
+        except ValueError:
+            try:
+                value = float(text)
+            except ValueError:
+                raise ConfigError(option, raw, allowed) from None
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(option, value, allowed)
+    if integer and not isinstance(value, int):
+        if not float(value).is_integer():
+            raise ConfigError(option, value, allowed)
+        value = int(value)
+    ok = (
+        (ge is None or value >= ge)
+        and (gt is None or value > gt)
+        and (le is None or value <= le)
+        and (lt is None or value < lt)
+    )
+    if not ok:
+        raise ConfigError(option, value, allowed)
+    return value if integer else float(value)
+
+
+class _NumberAction(argparse.Action):
+    """Store a number checked by :func:`parse_number`; a bad value raises ``ConfigError``.
+
+    (A ``type=`` callable would not do: argparse swallows its ``ValueError`` into a generic
+    "invalid value" message. ``ConfigError`` raised from an action reaches :func:`main`.)
+    """
+
+    def __init__(
+        self, option_strings: Sequence[str], dest: str, *, bounds: dict[str, Any], **kwargs: Any
+    ) -> None:
+        self.bounds = bounds
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        name = option_string or self.option_strings[0]
+        setattr(namespace, self.dest, parse_number(name, values, **self.bounds))
+
+
+def add_number_option(
+    parser: argparse.ArgumentParser,
+    option: str,
+    *,
+    default: float | None = None,
+    help: str,
+    metavar: str | None = None,
+    dest: str | None = None,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    integer: bool = False,
+) -> argparse.Action:
+    """Declare a numeric option (e.g. ``--lambda``) validated by :func:`parse_number`.
+
+    ``default`` is stored as is (it is not validated; ``None`` means "use the scenario's
+    value"). The allowed range is appended to ``help``. A bad value on the command line becomes
+    ``ecoacc: error: --lambda: got -3; allowed: a number >= 0`` and exit code 2.
+    """
+    bounds = {"ge": ge, "gt": gt, "le": le, "lt": lt, "integer": integer}
+    allowed = _bounds_text(ge=ge, gt=gt, le=le, lt=lt, integer=integer)
+    kwargs: dict[str, Any] = {}
+    if dest is not None:
+        kwargs["dest"] = dest
+    return parser.add_argument(
+        option,
+        action=_NumberAction,
+        bounds=bounds,
+        default=default,
+        metavar=metavar or ("N" if integer else "X"),
+        help=f"{help} ({allowed})",
+        **kwargs,
+    )
+
+
+def add_scenario_argument(parser: argparse.ArgumentParser) -> argparse.Action:
+    """Declare the positional ``SCENARIO`` (a built-in name or a TOML path; default arcadia)."""
+    return parser.add_argument(
+        "scenario",
+        nargs="?",
+        default=DEFAULT_SCENARIO,
+        metavar="SCENARIO",
+        help="built-in scenario name or path of a scenario TOML file "
+        f"(default: {DEFAULT_SCENARIO})",
+    )
+
+
+def load_scenario_arg(args: argparse.Namespace):
+    """The :class:`~ecoacc.config.scenario.Scenario` named by ``args.scenario``.
+
+    Raises ``ConfigError`` for a missing file, invalid TOML or a failed validation.
+    """
+    from ecoacc.config.scenario import load_scenario
+
+    return load_scenario(args.scenario)
+
+
+def out_dir_arg(option: str, raw: str | None) -> Path | None:
+    """The output folder of ``option`` (``None`` when not given); a file there is an error."""
+    if raw is None:
+        return None
+    out = Path(raw)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(option, raw, "a directory (created if missing), not a file")
+    return out
+
+
+def progress_printer(label: str):
+    """``(show, done)``: progress on stderr, an updating line on a terminal, a line per call
+    otherwise; ``show(s_m, length_m)`` reports the share of the road driven."""
+    tty = sys.stderr.isatty()
+
+    def show(s_m: float, length_m: float) -> None:
+        pct = 100.0 * min(s_m / length_m, 1.0)
+        if tty:
+            sys.stderr.write(f"\r{label}: {pct:5.1f} % of the road")
+            sys.stderr.flush()
+        else:
+            print(f"{label}: {pct:5.1f} % of the road", file=sys.stderr)
+
+    def done() -> None:
+        if tty:
+            sys.stderr.write("\n")
+
+    return show, done
+
+
+def choice_list(option: str, raw: str, allowed: Sequence[str]) -> list[str]:
+    """A comma list of names, each one of ``allowed``."""
+    items = [x.strip() for x in raw.split(",") if x.strip()]
+    bad = [x for x in items if x not in allowed]
+    if not items or bad:
+        raise ConfigError(option, raw, "a comma list of " + ", ".join(allowed))
+    return items
