@@ -11,10 +11,10 @@ A record is ``{"key", "controller", "traffic", "lambda", "seed", "status", "summ
 crashing run is recorded and the sweep goes on. Records already on disk are skipped, so an
 interrupted sweep (Ctrl-C, a killed job) resumes where it stopped, losing and repeating nothing.
 
-Execution: a local pool of spawned processes (:class:`concurrent.futures.ProcessPoolExecutor`,
-``spawn`` context: safe with numba, threads and libsumo), each running one simulation at a time;
-with SUMO traffic every process is recycled after one run (libsumo holds one simulation per
-process). With ``scheduler`` (a ``tcp://`` address, a :class:`distributed.Client` or a
+Execution (:mod:`ecoacc.experiments.executor`; every :class:`RunSpec` is a
+:class:`~ecoacc.experiments.executor.Job`): a local pool of spawned processes, each running one
+simulation at a time, recycled after every run with SUMO traffic (libsumo holds one simulation
+per process); with ``scheduler`` (a ``tcp://`` address, a :class:`distributed.Client` or a
 ``LocalCluster``) the runs go to Dask workers instead (``pip install 'ecoacc[cluster]'``); the
 records are written here, by the submitting process. ``acc-only`` ignores lambda, so it runs once
 per (traffic, seed) with the scenario's lambda, not once per lambda.
@@ -22,11 +22,9 @@ per (traffic, seed) with the scenario's lambda, not once per lambda.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import csv
 import io
 import json
-import multiprocessing
 import os
 import sys
 import time
@@ -40,6 +38,7 @@ import numpy as np
 from ecoacc import __version__
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
+from ecoacc.experiments.executor import run_jobs
 from ecoacc.experiments.runs import TRAFFIC_CHOICES, run_one
 from ecoacc.io import atomic_write_text, to_json
 from ecoacc.sim.loop import CONTROLLERS
@@ -47,7 +46,6 @@ from ecoacc.sim.loop import CONTROLLERS
 LAMBDA_FREE_CONTROLLERS = ("acc-only",)  # their runs do not depend on lambda
 #: Summary fields that measure the computer, not the simulation (excluded when comparing runs).
 TIMING_FIELDS = ("wall_time_s", "mpc_solve_ms", "planner_solve_ms", "deadline_misses")
-MAX_ATTEMPTS = 3  # a run whose worker process dies this often is recorded as an error
 CSV_FIELDS = (
     "key",
     "status",
@@ -96,6 +94,21 @@ class RunSpec:
         """File-name-safe, unique id: ``eco-acc_builtin_lam50.0_seed3`` (``lam-`` for None)."""
         lam = "-" if self.lam is None else repr(float(self.lam))
         return f"{self.controller}_{self.traffic}_lam{lam}_seed{int(self.seed)}"
+
+    @property
+    def needs_own_process(self) -> bool:
+        """A SUMO run needs a process of its own (libsumo holds one simulation per process)."""
+        return self.traffic == "sumo"
+
+    def run(self, scenario: Scenario) -> dict:
+        """Run it and return its record (:func:`execute`)."""
+        return execute(scenario, self)
+
+    def error_record(self, message: str) -> dict:
+        """The record of a run that could not be executed."""
+        rec = self.fields()
+        rec.update(status="error", error=message, traceback="", elapsed_s=None, pid=None)
+        return rec
 
     def fields(self) -> dict:
         return {
@@ -239,118 +252,6 @@ class _Progress:
             self._bar.close()
 
 
-def _traffic_of(spec) -> str | None:
-    return spec.get("traffic") if isinstance(spec, dict) else getattr(spec, "traffic", None)
-
-
-def _sweep_error_record(spec: RunSpec, message: str) -> dict:
-    rec = spec.fields()
-    rec.update(status="error", error=message, traceback="", elapsed_s=None, pid=None)
-    return rec
-
-
-def _run_local(scenario: Scenario, todo: list, workers: int, on_done, *, task=None, error_record=None) -> None:
-    """Spawned worker processes, at most ``workers`` runs in flight; a dead worker's runs rerun.
-
-    ``task(scenario, spec) -> record`` (default :func:`execute`) must be a top-level function;
-    ``error_record(spec, message)`` builds the record of a run whose worker died every time.
-    Other run kinds (the reliability campaign) use this machinery with their own task.
-    """
-    task = execute if task is None else task
-    error_record = _sweep_error_record if error_record is None else error_record
-    recycle = any(_traffic_of(sp) == "sumo" for sp in todo)
-    ctx = multiprocessing.get_context("spawn")
-    queue = [(sp, 0) for sp in todo]
-    queue.reverse()  # pop() from the end keeps the sweep order
-    while queue:
-        pool = cf.ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, max_tasks_per_child=1 if recycle else None
-        )
-        inflight: dict[cf.Future, tuple[RunSpec, int]] = {}
-        broken = False
-        try:
-            while queue or inflight:
-                while queue and len(inflight) < workers and not broken:
-                    sp, n = queue.pop()
-                    inflight[pool.submit(task, scenario, sp)] = (sp, n)
-                if not inflight:
-                    break
-                finished, _ = cf.wait(inflight, return_when=cf.FIRST_COMPLETED)
-                for fut in finished:
-                    sp, n = inflight.pop(fut)
-                    try:
-                        on_done(fut.result())
-                    except cf.process.BrokenProcessPool as exc:
-                        broken = True
-                        if n + 1 >= MAX_ATTEMPTS:
-                            on_done(error_record(sp, f"worker process died ({exc})"))
-                        else:
-                            queue.append((sp, n + 1))
-                if broken and not inflight:
-                    break  # a fresh pool for what is left
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _key_of(spec) -> str:
-    return str(spec["key"]) if isinstance(spec, dict) else spec.key
-
-
-def _dask_client(scheduler):
-    try:
-        import distributed
-    except ImportError:
-        raise ConfigError(
-            "scheduler",
-            str(scheduler),
-            "a Dask scheduler needs dask.distributed: pip install 'ecoacc[cluster]'",
-        ) from None
-    if isinstance(scheduler, distributed.Client):
-        return scheduler, False
-    if isinstance(scheduler, str):
-        return distributed.Client(scheduler), True
-    if hasattr(scheduler, "scheduler_address"):  # LocalCluster, SpecCluster, ...
-        return distributed.Client(scheduler), True
-    raise ConfigError(
-        "scheduler",
-        repr(scheduler),
-        "a 'tcp://host:port' address, a distributed.Client or a cluster",
-    )
-
-
-def _run_dask(scenario: Scenario, todo: list, scheduler, on_done, *, task=None, error_record=None) -> None:
-    """As :func:`_run_local` on a Dask cluster (``scheduler``: address, client or cluster)."""
-    import distributed
-
-    task = execute if task is None else task
-    error_record = _sweep_error_record if error_record is None else error_record
-    client, own = _dask_client(scheduler)
-    try:
-        scen = client.scatter(scenario, broadcast=True)
-        futures = [
-            client.submit(
-                task,
-                scen,
-                sp,
-                key=f"ecoacc-{_key_of(sp)}-{os.getpid()}-{time.time_ns()}",
-                pure=False,
-                retries=MAX_ATTEMPTS - 1,
-            )
-            for sp in todo
-        ]
-        by_future = dict(zip(futures, todo, strict=True))
-        for fut in distributed.as_completed(futures):
-            sp = by_future[fut]
-            try:
-                rec = fut.result()
-            except Exception as exc:  # worker lost MAX_ATTEMPTS times, or similar
-                rec = error_record(sp, f"{type(exc).__name__}: {exc}")
-            on_done(rec)
-    finally:
-        if own:
-            client.close()
-
-
 def run_sweep(
     scenario: Scenario,
     *,
@@ -416,11 +317,7 @@ def run_sweep(
         bar.update(rec)
 
     try:
-        if todo:
-            if scheduler is not None:
-                _run_dask(scenario, todo, scheduler, on_done)
-            else:
-                _run_local(scenario, todo, workers, on_done)
+        run_jobs(todo, scenario, on_done=on_done, scheduler=scheduler, workers=workers)
     finally:
         bar.close()
     ordered = [records[sp.key] for sp in specs if sp.key in records]

@@ -57,6 +57,7 @@ import sys
 import time
 import tomllib
 import traceback
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,7 @@ from ecoacc.config.scenario import (
 from ecoacc.envs.builtin import EnvOptions
 from ecoacc.envs.sumo import network as sumo_net
 from ecoacc.errors import ConfigError
+from ecoacc.experiments.executor import run_jobs
 from ecoacc.io import atomic_write_text, to_json
 from ecoacc.reliability.episode import FaultyEpisode, loop_accepts_controller, run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec
@@ -431,31 +433,36 @@ def replay_episode(path: str | Path) -> FaultyEpisode:
     return run_spec(doc)
 
 
-# -- execution: the [experiments] sweep machinery (local spawn pool or Dask) ---------------------------------
-def _campaign_task(_scenario, spec: dict) -> dict:
-    """Sweep-machinery task: one campaign run (the spec carries its own scenario)."""
-    return campaign_run(spec)
+# -- execution: the executor of sweeps and campaigns (local spawn pool or Dask) ------------------------
+@dataclass(frozen=True)
+class CampaignJob:
+    """One campaign run as an :class:`~ecoacc.experiments.executor.Job` (the spec carries its
+    own scenario, so the executor's shared context is unused)."""
+
+    spec: dict
+
+    @property
+    def key(self) -> str:
+        return str(self.spec["key"])
+
+    @property
+    def needs_own_process(self) -> bool:
+        return self.spec.get("traffic") == "sumo"  # libsumo: one simulation per process
+
+    def run(self, context=None) -> dict:
+        return campaign_run(self.spec)
+
+    def error_record(self, message: str) -> dict:
+        return {"key": self.spec["key"], "index": self.spec["index"], "status": "error", "failed": True,
+                "reasons": [f"worker failed: {message}"]}
 
 
-def _campaign_error(spec: dict, message: str) -> dict:
-    return {"key": spec["key"], "index": spec["index"], "status": "error", "failed": True,
-            "reasons": [f"worker failed: {message}"]}
-
-
-def _run_local(specs: list[dict], workers: int, on_done) -> None:
-    if workers == 1:
+def _execute(specs: list[dict], workers: int, scheduler, on_done) -> None:
+    if scheduler is None and workers == 1:  # in this process, one run after the other
         for sp in specs:
             on_done(campaign_run(sp))
         return
-    from ecoacc.experiments import sweep
-
-    sweep._run_local(None, specs, workers, on_done, task=_campaign_task, error_record=_campaign_error)
-
-
-def _run_dask(specs: list[dict], scheduler, on_done) -> None:
-    from ecoacc.experiments import sweep
-
-    sweep._run_dask(None, specs, scheduler, on_done, task=_campaign_task, error_record=_campaign_error)
+    run_jobs([CampaignJob(sp) for sp in specs], None, on_done=on_done, scheduler=scheduler, workers=workers)
 
 
 def aggregate(records: list[dict], *, runs: int, seed: int, traffic: str) -> dict:
@@ -552,10 +559,7 @@ def run_campaign(
             )
 
     if todo:
-        if scheduler is not None:
-            _run_dask(todo, scheduler, on_done)
-        else:
-            _run_local(todo, workers, on_done)
+        _execute(todo, workers, scheduler, on_done)
     records = [done[sp["key"]] for sp in specs if sp["key"] in done]
     result = aggregate(records, runs=runs, seed=seed, traffic=traffic)
     result["wall_time_s"] = time.perf_counter() - t0
