@@ -37,8 +37,15 @@ from ecoacc.control.fallback import (
     shifted_plan_torque,
 )
 from ecoacc.control.mpc import TL_HARD, AccMpc, MpcInputs, MpcResult
-from ecoacc.control.signal_logic import DECISION_STOP, SignalLogic, StopLinePlan, required_decel_mps2
+from ecoacc.control.signal_logic import DECISION_STOP, SignalLogic, StopLinePlan
 from ecoacc.models.comfort import decel_limit_mps2
+from ecoacc.models.kinematics import (
+    LEAD_BRAKING_MPS2,
+    LEAD_DECEL_WINDOW_S,
+    MIN_ROOM_M,
+    NEW_LEAD_JUMP_M,
+    required_decel_mps2,
+)
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase
 from ecoacc.models.vehicle import VehicleModel
@@ -46,11 +53,7 @@ from ecoacc.models.vehicle import VehicleModel
 logger = logging.getLogger(__name__)
 
 SOURCE_MPC, SOURCE_SHIFTED, SOURCE_BRAKING = "mpc", "shifted", "braking"
-LEAD_HISTORY_S = 0.6  # [s] the lead's deceleration is estimated over this window of radar tracks
-LEAD_BRAKING_MPS2 = 0.5  # [m/s^2] a lead decelerating more than this is treated as braking on
-NEW_LEAD_JUMP_M = 2.0  # [m] a radar gap that jumps by more than this is a new lead (history reset)
 EMERGENCY_HOLD_S = 1.0  # [s] the comfort constraints stay off this long after an emergency
-MIN_ROOM_M = 0.1  # [m] floor of the distance in a required-deceleration quotient
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -199,7 +202,7 @@ class AccController:
 
     def _track_lead(self, obs: Observation) -> float:
         """Record the radar track (once per step); the current lead's deceleration (>= 0) over
-        the last ``LEAD_HISTORY_S`` (0 until that much history of the same lead exists)."""
+        the last ``LEAD_DECEL_WINDOW_S`` (0 until that much history of the same lead exists)."""
         gap, vl = self._lead(obs)
         track = self._lead_track
         if gap is None:
@@ -211,9 +214,9 @@ class AccController:
             if abs(gap - expected) > NEW_LEAD_JUMP_M or obs.t_s <= t0:
                 track.clear()
         track.append((float(obs.t_s), float(gap), float(vl)))
-        while len(track) > 1 and track[-1][0] - track[0][0] > LEAD_HISTORY_S + 1e-9:
+        while len(track) > 1 and track[-1][0] - track[0][0] > LEAD_DECEL_WINDOW_S + 1e-9:
             track.pop(0)
-        if len(track) < 2 or track[-1][0] - track[0][0] < 0.5 * LEAD_HISTORY_S:
+        if len(track) < 2 or track[-1][0] - track[0][0] < 0.5 * LEAD_DECEL_WINDOW_S:
             return 0.0
         return max(-(track[-1][2] - track[0][2]) / (track[-1][0] - track[0][0]), 0.0)
 

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecoacc.config.scenario import AccConfig
+from ecoacc.models.kinematics import MIN_DISTANCE_M
 from ecoacc.models.vehicle import VehicleModel
 
-MIN_DISTANCE_M = 0.05  # [m] floor of the distance in a required-deceleration quotient
 REQUIRED_MARGIN = 1.1  # [-] brake this much harder than the bare required deceleration
 
 

@@ -40,13 +40,13 @@ import numpy as np
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.control.mpc import TL_GO, TL_HARD, TL_NONE, TL_SOFT
+from ecoacc.models.kinematics import required_decel_mps2
 from ecoacc.models.observation import Observation, SpatMessage
 from ecoacc.models.signals import Phase
 from ecoacc.models.vehicle import VehicleModel
 
 DECISION_NONE, DECISION_STOP, DECISION_GO = "none", "stop", "go"
 BRAKE_RESERVE = 0.9  # [-] fraction of the brake limit the decision logic may count on
-MIN_DISTANCE_M = 0.05  # [m] floor of the distance in a required-deceleration quotient
 
 
 @dataclass(frozen=True)
@@ -60,11 +60,6 @@ class StopLinePlan:
     terminal_tl: bool
     red_start_s: float  # from now [s] (inf: no red known)
     red_end_s: float  # from now [s]
-
-
-def required_decel_mps2(v_mps: float, distance_m: float) -> float:
-    """``v^2 / (2 d)``: the constant deceleration that stops within ``distance_m`` [m/s^2]."""
-    return v_mps * v_mps / (2.0 * max(distance_m, MIN_DISTANCE_M))
 
 
 class SignalLogic:

@@ -42,15 +42,14 @@ from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalTimeline
 from ecoacc.models.vehicle import VehicleModel
+from ecoacc.units import M_PER_KM
 
-TRAFFIC_MODES = BUILTIN_TRAFFIC_MODES
 MIN_SIGNAL_HORIZON_S = 1200.0  # [s] signal timelines are realised at least this far ahead
 SIGNAL_HORIZON_FACTOR = 3.0  # [-] ... and at least this many times eco.max_travel_time_s
 CUT_IN_GAP_MIN_M = 8.0  # [m] random cut-ins appear this far ahead of the ego at least
 CUT_IN_GAP_MAX_M = 25.0  # [m] ... and at most
 CUT_IN_MIN_EGO_SPEED_MPS = 3.0  # [m/s] no random cut-ins into a standing queue
 CUT_IN_SPEED_SPREAD = 0.1  # [-] random cut-in speed = ego speed x U(1 - spread, 1 + spread)
-M_PER_KM = 1000.0  # [m/km]
 N_STREAMS = 4  # independent random streams: signals, traffic, sensors, cut-ins
 CLOCK_EPS_S = 1e-9  # [s] a phase is recomputed this close to its change time (float safety)
 
@@ -168,8 +167,8 @@ class BuiltinCorridorEnv:
     def __init__(
         self, scenario: Scenario, *, traffic: str = "builtin", options: EnvOptions | None = None
     ) -> None:
-        if traffic not in TRAFFIC_MODES:
-            raise ConfigError("traffic", traffic, "one of " + ", ".join(map(repr, TRAFFIC_MODES)))
+        if traffic not in BUILTIN_TRAFFIC_MODES:
+            raise ConfigError("traffic", traffic, "one of " + ", ".join(map(repr, BUILTIN_TRAFFIC_MODES)))
         self.scenario = scenario
         self.dt_s = scenario.acc.dt_s
         self.traffic_mode = traffic

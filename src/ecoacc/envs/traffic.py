@@ -47,6 +47,7 @@ from numba import njit
 
 from ecoacc.config.scenario import TrafficConfig
 from ecoacc.models.signals import Phase
+from ecoacc.units import M_PER_KM, S_PER_H
 
 V_STOPPED_MPS = 0.05  # [m/s] below this a vehicle counts as standing (start-up delay applies)
 JAM_SLACK_M = 3.0  # [m] a standing leader closer than s0 + this still blocks the follower
@@ -62,8 +63,6 @@ MIN_FREE_ACCEL_MPS2 = 1e-9  # [m/s^2] floor of a_free in the IIDM exponent 2a / 
 MIN_DESIRED_SPEED_MPS = 2.0  # [m/s] floor of drawn desired speeds
 INITIAL_GAP_MIN_M = 5.0  # [m] minimum bumper-to-bumper gap of the initial placement
 TIME_EPS_S = 1e-9  # [s] tolerance on time comparisons
-SECONDS_PER_HOUR = 3600.0  # [s/h]
-M_PER_KM = 1000.0  # [m/km]
 MAX_PENDING_ENTRIES = 5  # [veh] side-street vehicles waiting to enter, per intersection
 
 # columns of the state array
@@ -340,7 +339,7 @@ class CorridorTraffic:
         if c.side_inflow_veh_per_h <= 0.0 or not len(self._stops):
             return
         arrivals = self._rng.poisson(
-            c.side_inflow_veh_per_h / SECONDS_PER_HOUR * dt_s, len(self._stops)
+            c.side_inflow_veh_per_h / S_PER_H * dt_s, len(self._stops)
         )
         self._pending = np.minimum(self._pending + arrivals, MAX_PENDING_ENTRIES)
         if ego_s_m is not None:

@@ -29,12 +29,12 @@ from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.io import atomic_write_files, json_number
 from ecoacc.planning.dp import PlanResult
+from ecoacc.units import MS_PER_S
 
 PLAN_JSON = "plan.json"
 PLAN_CSV = "plan.csv"
 PLAN_PNG = "plan.png"
 CSV_COLUMNS = ("s_m", "t_s", "v_mps", "wheel_torque_nm")
-MS_PER_S = 1000.0  # [ms/s]
 
 
 def _json_value(v: Any) -> Any:

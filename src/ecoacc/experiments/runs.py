@@ -25,15 +25,13 @@ from ecoacc.errors import ConfigError
 from ecoacc.io import atomic_write_text, to_json
 from ecoacc.sim.loop import TRACE_COLUMNS, EpisodeResult, LoopOptions, run_episode
 
-TRAFFIC_CHOICES = TRAFFIC_MODES
-COMPARE_CONTROLLERS = CONTROLLERS
 BASELINE = "acc-only"
 
 
 def make_env(scenario: Scenario, traffic: str) -> Environment:
     """The environment for a traffic mode (``none`` / ``builtin`` / ``sumo``)."""
-    if traffic not in TRAFFIC_CHOICES:
-        raise ConfigError("--traffic", traffic, "one of " + ", ".join(TRAFFIC_CHOICES))
+    if traffic not in TRAFFIC_MODES:
+        raise ConfigError("--traffic", traffic, "one of " + ", ".join(TRAFFIC_MODES))
     if traffic == "sumo":
         from ecoacc.envs.sumo.env import SumoCorridorEnv  # imports libsumo lazily, with an install hint
 
@@ -228,7 +226,7 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
     Default controllers: eco-acc, acc-only, eco-offline, and SUMO's GLOSA with ``traffic="sumo"``.
     """
     if controllers is None:
-        controllers = (*COMPARE_CONTROLLERS, "glosa") if traffic == "sumo" else COMPARE_CONTROLLERS
+        controllers = (*CONTROLLERS, "glosa") if traffic == "sumo" else CONTROLLERS
     runs = []
     total = len(controllers) * len(seeds)
     done = 0

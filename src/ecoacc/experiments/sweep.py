@@ -36,12 +36,12 @@ from pathlib import Path
 import numpy as np
 
 from ecoacc import __version__
+from ecoacc.choices import CONTROLLERS, TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.executor import run_jobs
-from ecoacc.experiments.runs import TRAFFIC_CHOICES, run_one
+from ecoacc.experiments.runs import run_one
 from ecoacc.io import atomic_write_text, to_json
-from ecoacc.sim.loop import CONTROLLERS
 
 LAMBDA_FREE_CONTROLLERS = ("acc-only",)  # their runs do not depend on lambda
 #: Summary fields that measure the computer, not the simulation (excluded when comparing runs).
@@ -143,8 +143,8 @@ def sweep_specs(
     """Every combination, in a stable order (lambda-free controllers once per traffic and seed)."""
     traffics = [traffic] if isinstance(traffic, str) else list(traffic)
     for t in traffics:
-        if t not in TRAFFIC_CHOICES:
-            raise ConfigError("traffic", t, "one of " + ", ".join(TRAFFIC_CHOICES))
+        if t not in TRAFFIC_MODES:
+            raise ConfigError("traffic", t, "one of " + ", ".join(TRAFFIC_MODES))
     for c in controllers:
         if c not in CONTROLLERS:
             raise ConfigError("controllers", c, "one of " + ", ".join(CONTROLLERS))

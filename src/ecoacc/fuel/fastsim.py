@@ -60,7 +60,7 @@ FASTSIM_DT_S = 1.0  # [s] step of the trace given to FASTSim
 DEFAULT_SOC_START = 0.17  # [-] charge-sustaining start (see the module docstring)
 TRACE_MISS_TOL_MPS = 0.5  # [m/s] achieved-vs-requested speed beyond which a trace counts as missed
 VEHICLE_FILE = "2016_Hyundai_Sonata_PHEV_f3.yaml"
-INSTALL_HINT = "FASTSim is not installed; install it with: pip install 'ecoacc[fuel]'"
+FASTSIM_INSTALL_HINT = "FASTSim is not installed; install it with: pip install 'ecoacc[fuel]'"
 
 #: Summary keys that :func:`ecoacc.experiments.runs.run_one` attaches to every run.
 SUMMARY_FIELDS = ("fuel_equiv_g", "fuel_g", "battery_kwh", "soc_start", "soc_end")
@@ -166,7 +166,7 @@ def fuel_from_trace(t_s, v_mps, *, soc_start: float | None = None, grade=None) -
     try:
         import fastsim
     except ImportError:
-        return _null("unavailable", INSTALL_HINT, soc0)
+        return _null("unavailable", FASTSIM_INSTALL_HINT, soc0)
     veh = _vehicle_dict()
     res_cfg = veh["pt_type"]["PHEV"]["res"]
     if not (res_cfg["min_soc"] <= soc0 <= res_cfg["max_soc"]):

@@ -44,7 +44,6 @@ from ecoacc.io import atomic_write_text
 from ecoacc.plotting.history import plot_distributions
 
 EGO_LANE_CHANNEL = 1  # stop-bar detector channel of the ego's (right) lane
-LANE_CHOICES = HISTORY_LANES
 DISTRIBUTIONS_FILE = "distributions.csv"
 FIGURE_FILE = "queue_delay_fig5.png"
 SCENARIO_FILE = "scenario.toml"
@@ -153,8 +152,8 @@ def learn_history(
     ConfigError
         For bad options, or if a learned delay is not shorter than its signal's green.
     """
-    if lanes not in LANE_CHOICES:
-        raise ConfigError("lanes", lanes, "one of " + ", ".join(map(repr, LANE_CHOICES)))
+    if lanes not in HISTORY_LANES:
+        raise ConfigError("lanes", lanes, "one of " + ", ".join(map(repr, HISTORY_LANES)))
     out = Path(out_dir)
     logs = run_history(scenario, hours, seed, out, signals=signals, progress=progress)
     channels = [EGO_LANE_CHANNEL] if lanes == "ego" else None

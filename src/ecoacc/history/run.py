@@ -16,8 +16,6 @@ from ecoacc.errors import ConfigError
 from ecoacc.history.atspm import DEFAULT_START, SignalLog, write_atspm
 from ecoacc.units import S_PER_H
 
-MAX_HOURS = HISTORY_MAX_HOURS  # [h]
-
 
 def log_file_name(signal_index: int) -> str:
     """File name of intersection ``signal_index`` (0-based) in a history folder."""
@@ -38,8 +36,8 @@ def run_history(
 
     Returns the paths ``out_dir/signal_{k}.csv`` (k = 1..n, in the scenario's order).
     """
-    if not 0.0 < hours <= MAX_HOURS:
-        raise ConfigError("hours", hours, f"a duration in (0, {MAX_HOURS:g}] h")
+    if not 0.0 < hours <= HISTORY_MAX_HOURS:
+        raise ConfigError("hours", hours, f"a duration in (0, {HISTORY_MAX_HOURS:g}] h")
     from ecoacc.history.sumo_recorder import record_signal_events  # SUMO: imported on use
 
     rows = record_signal_events(scenario, hours * S_PER_H, seed, signals=signals,

@@ -37,11 +37,11 @@ import numpy as np
 from ecoacc.config.scenario import Scenario
 from ecoacc.envs.builtin import BuiltinCorridorEnv, EnvOptions
 from ecoacc.errors import ConfigError
+from ecoacc.models.kinematics import STOP_SPEED_MPS
 from ecoacc.reliability.faults import FaultSpec, FaultyEnv, FaultyMpc, GuardedEnv
 from ecoacc.reliability.metrics import collision_avoidable, episode_metrics
 from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
 
-STOP_SPEED_MPS = 0.1  # [m/s] standing below this
 TIME_EPS_S = 1e-6  # [s] float slack when matching step times
 
 

@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ecoacc.choices import CONTROLLERS
 from ecoacc.config.scenario import RoadConfig, Scenario, SignalConfig, TrafficEvent, load_scenario
 from ecoacc.config.schema import field, from_mapping
 from ecoacc.envs.builtin import EnvOptions
@@ -55,7 +56,7 @@ from ecoacc.models.signals import Phase, SignalTimeline
 from ecoacc.reliability.episode import FaultyEpisode, run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec
 from ecoacc.reliability.metrics import brake_limit_mps2, lead_profile_avoidable, stop_or_clear
-from ecoacc.sim.loop import CONTROLLERS, LoopOptions
+from ecoacc.sim.loop import LoopOptions
 
 BASE_SCENARIO = "arcadia"  # vehicle, [eco], [acc], [traffic] of every maneuver
 LONG_GREEN_S = 200.0  # [s] green of the helper signal programs

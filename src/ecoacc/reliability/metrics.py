@@ -14,7 +14,7 @@ keeps ``acc.d_min_m`` behind the lead, ``(v - v_L)^2 / (2 (gap - d_min))`` at th
 speed and, while the lead brakes (its true deceleration ``a_L`` over ``LEAD_DECEL_WINDOW_S``
 above ``LEAD_BRAKING_MPS2``), ``v^2 / (2 (gap - d_min + v_L^2 / (2 a_L)))`` if it brakes on
 to a stop), or hard braking in
-the first ``INITIAL_TRANSIENT_S`` (a random initial state), dilated by ``EMERGENCY_HOLD_S`` on
+the first ``INITIAL_TRANSIENT_S`` (a random initial state), dilated by ``EMERGENCY_WINDOW_PAD_S`` on
 either side.
 
 Kinematic avoidability of a collision (:func:`collision_avoidable`): from the moment the
@@ -40,16 +40,13 @@ from ecoacc.models.comfort import (
     decel_limit_mps2,
     jerk_limit_mps3,
 )
+from ecoacc.models.kinematics import LEAD_BRAKING_MPS2, LEAD_DECEL_WINDOW_S, MIN_ROOM_M, NEW_LEAD_JUMP_M
 
 COMFORT_TOL = 0.02  # [-] relative tolerance on the comfort limits (round-off at a limit)
-EMERGENCY_HOLD_S = 2.0  # [s] an emergency window extends this far before and after
+EMERGENCY_WINDOW_PAD_S = 2.0  # [s] an emergency window extends this far before and after
 TIME_GAP_MIN_SPEED_MPS = 1.0  # [m/s] the time gap is evaluated above this ego speed
-MIN_GAP_M = 0.1  # [m] floor of the distance in a required-deceleration quotient
 INITIAL_TRANSIENT_S = 2.0  # [s] a random initial state (speed drawn apart from the traffic and signals
 # ahead) may need hard braking at once: the first seconds count as emergency when they brake
-NEW_LEAD_JUMP_M = 2.0  # [m] a gap that grows by more than this in a step is a new lead
-LEAD_DECEL_WINDOW_S = 0.6  # [s] the lead's deceleration is taken over this window
-LEAD_BRAKING_MPS2 = 0.5  # [m/s^2] a lead decelerating more than this is braking
 
 
 def brake_limit_mps2(scenario: Scenario) -> float:
@@ -119,17 +116,17 @@ def episode_metrics(
     a_lead = lead_decel_mps2(gap, vl, dt)
     with np.errstate(invalid="ignore", divide="ignore"):
         closing = np.where(np.isfinite(gap) & np.isfinite(vl), np.maximum(v - vl, 0.0), 0.0)
-        room = np.maximum(np.nan_to_num(gap, nan=np.inf) - d_min, MIN_GAP_M)
+        room = np.maximum(np.nan_to_num(gap, nan=np.inf) - d_min, MIN_ROOM_M)
         required = closing**2 / (2.0 * room)
         braking = (a_lead > LEAD_BRAKING_MPS2) & np.isfinite(gap) & np.isfinite(vl)
         lead_stop = np.nan_to_num(vl) ** 2 / (2.0 * np.maximum(a_lead, LEAD_BRAKING_MPS2))
         stop_room = room + np.where(braking, lead_stop, 0.0)
-        required = np.maximum(required, np.where(braking, v * v / (2.0 * np.maximum(stop_room, MIN_GAP_M)), 0.0))
+        required = np.maximum(required, np.where(braking, v * v / (2.0 * np.maximum(stop_room, MIN_ROOM_M)), 0.0))
     src = np.asarray(list(sources) + [""] * max(0, n - len(sources)))[:n]
     emergency = (src == "braking") | (required > ISO_DECEL_MPS2)
     initial = (t - t[0]) < INITIAL_TRANSIENT_S
     emergency |= initial & (a < -ISO_DECEL_MPS2)
-    hold = int(round(EMERGENCY_HOLD_S / dt))
+    hold = int(round(EMERGENCY_WINDOW_PAD_S / dt))
     if emergency.any() and hold > 0:
         emergency = np.convolve(emergency.astype(float), np.ones(2 * hold + 1), mode="same") > 0.0
     dec2 = _moving_average(a, int(round(ISO_DECEL_WINDOW_S / dt)))

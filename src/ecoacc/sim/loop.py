@@ -39,12 +39,13 @@ from ecoacc.config.scenario import Scenario
 from ecoacc.control.controller import AccController
 from ecoacc.envs.base import Environment
 from ecoacc.errors import ConfigError
+from ecoacc.models.kinematics import STOP_SPEED_MPS
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalForecast, SignalTimeline
 from ecoacc.planning.dp import EcoPlanner, PlannerState, PlanResult
+from ecoacc.units import j_to_kwh
 
 ONSET_TOL_S = 1e-6  # [s] an observed onset this close to the program is not news
-STOP_SPEED_MPS = 0.1  # [m/s] a stop is the speed falling below this after the start
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -311,8 +312,8 @@ class EpisodeMetrics:
         return {
             "completed": bool(completed), "travel_time_s": float(obs_final.t_s - t0_s),
             "distance_m": float(min(obs_final.s_m, length) - (trace.columns["s_m"][0] if len(trace) else 0.0)),
-            "wheel_energy_kwh": self.energy_j / 3.6e6, "final_speed_mps": float(v_final),
-            "wheel_energy_kwh_at_equal_final_speed": (self.energy_j + missing_ke_j) / 3.6e6,
+            "wheel_energy_kwh": j_to_kwh(self.energy_j), "final_speed_mps": float(v_final),
+            "wheel_energy_kwh_at_equal_final_speed": j_to_kwh(self.energy_j + missing_ke_j),
             "stops": int(self.stops), "mean_speed_mps": float(v.mean()) if len(v) else 0.0,
             "std_speed_mps": float(v.std()) if len(v) else 0.0,
             "min_gap_m": (float(self.min_gap_m) if math.isfinite(self.min_gap_m) else None),

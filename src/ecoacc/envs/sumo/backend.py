@@ -24,7 +24,7 @@ from typing import Any
 from ecoacc.errors import SimulatorError
 
 BACKENDS = ("auto", "libsumo", "traci")
-INSTALL_HINT = "pip install 'ecoacc[sumo]' (libsumo==1.28.*)"
+SUMO_INSTALL_HINT = "pip install 'ecoacc[sumo]' (libsumo==1.28.*)"
 
 _LIBSUMO_LOCK = threading.Lock()
 _libsumo_owner: list[int] = []  # id() of the owner holding the process's libsumo
@@ -94,7 +94,7 @@ class SumoProcess:
         try:
             import libsumo
         except ImportError as exc:
-            raise SimulatorError(f"libsumo is not installed ({exc}); {INSTALL_HINT}") from None
+            raise SimulatorError(f"libsumo is not installed ({exc}); {SUMO_INSTALL_HINT}") from None
         with _LIBSUMO_LOCK:
             if _libsumo_owner and _libsumo_owner[0] != self._owner:
                 raise SimulatorError(
@@ -116,7 +116,7 @@ class SumoProcess:
         try:
             import traci
         except ImportError as exc:
-            raise SimulatorError(f"traci is not installed ({exc}); {INSTALL_HINT}") from None
+            raise SimulatorError(f"traci is not installed ({exc}); {SUMO_INSTALL_HINT}") from None
         binary = sumo_binary()
         label = f"ecoacc-{next(self._labels)}"
         self._fatal = (traci.FatalTraCIError,)
