@@ -8,7 +8,8 @@ import pytest
 from small_scenario import small_scenario
 
 from ecoacc.errors import ConfigError
-from ecoacc.experiments.paper import EXPERIMENTS, FIG9_CASES, find_jump, run_experiment
+from ecoacc.experiments.paper import EXPERIMENTS, FIG9_CASES, run_experiment
+from ecoacc.experiments.pareto import find_jump
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 LAMBDAS = (10.0, 100.0)

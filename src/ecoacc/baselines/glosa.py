@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from ecoacc.config.scenario import Scenario
-from ecoacc.config.schema import _check_bounds, field
+from ecoacc.config.schema import check_field_bounds, field
 from ecoacc.envs.base import StepInfo
 from ecoacc.envs.sumo.backend import SumoProcess
 from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoOptions
@@ -61,8 +61,7 @@ class GlosaOptions:
                                    "(1: never above the limit) [-]", ge=1.0, le=2.0)
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _check_bounds(f"glosa.{f.name}", getattr(self, f.name), f.metadata)
+        check_field_bounds(self, "glosa.")
 
 
 class GlosaCorridor(SumoCorridor):

@@ -45,7 +45,7 @@ def _type_name(tp: Any) -> str:
     return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(tp, str(tp))
 
 
-def _check_bounds(path: str, value: float, meta: Mapping[str, Any]) -> None:
+def check_bounds(path: str, value: float, meta: Mapping[str, Any]) -> None:
     if isinstance(value, float) and not math.isfinite(value):
         raise ConfigError(path, value, "a finite number")
     bounds = []
@@ -64,6 +64,28 @@ def _check_bounds(path: str, value: float, meta: Mapping[str, Any]) -> None:
         ok &= value < meta["lt"]
     if not ok:
         raise ConfigError(path, value, "a number " + " and ".join(bounds))
+
+
+BOUND_KEYS = ("ge", "gt", "le", "lt")
+
+
+def check_field_bounds(obj: Any, prefix: str = "") -> None:
+    """Check every bounded numeric field of a dataclass instance (``ge``/``gt``/``le``/``lt``).
+
+    For option classes built in code (not from TOML): a value that is not a number where a
+    bounded number is expected, or one out of bounds, raises :class:`ConfigError` naming
+    ``prefix + field``. ``None`` (an optional field left unset) is accepted.
+    """
+    for f in dataclasses.fields(obj):
+        if not any(k in f.metadata for k in BOUND_KEYS):
+            continue
+        value = getattr(obj, f.name)
+        if value is None:
+            continue
+        path = f"{prefix}{f.name}"
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(path, value, "a number")
+        check_bounds(path, value, f.metadata)
 
 
 def _convert(path: str, raw: Any, tp: Any, meta: Mapping[str, Any]) -> Any:
@@ -88,12 +110,12 @@ def _convert(path: str, raw: Any, tp: Any, meta: Mapping[str, Any]) -> Any:
         if isinstance(raw, bool) or not isinstance(raw, int | float):
             raise ConfigError(path, raw, "a number")
         value = float(raw)
-        _check_bounds(path, value, meta)
+        check_bounds(path, value, meta)
         return value
     if tp is int:
         if isinstance(raw, bool) or not isinstance(raw, int):
             raise ConfigError(path, raw, "an integer")
-        _check_bounds(path, raw, meta)
+        check_bounds(path, raw, meta)
         return raw
     if tp is bool:
         if not isinstance(raw, bool):

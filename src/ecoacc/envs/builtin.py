@@ -34,7 +34,7 @@ import numpy as np
 
 from ecoacc.choices import BUILTIN_TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, TrafficEvent
-from ecoacc.config.schema import _check_bounds, field
+from ecoacc.config.schema import check_field_bounds, field
 from ecoacc.envs.base import SignalCrossing, StepInfo, crossing_offset_s
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.traffic import CorridorTraffic
@@ -91,10 +91,7 @@ class EnvOptions:
     )
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, float) and any(k in f.metadata for k in ("ge", "gt", "le", "lt")):
-                _check_bounds(f"options.{f.name}", value, f.metadata)
+        check_field_bounds(self, "options.")
         for i, ev in enumerate(self.events):
             if not isinstance(ev, TrafficEvent):
                 raise ConfigError(f"options.events[{i}]", ev, "a TrafficEvent")

@@ -7,7 +7,8 @@ data) and ``<name>.png`` (headless matplotlib Agg) into ``out_dir`` and returns 
 
 - :func:`fig6_cumulative_fuel`: cumulative equivalent fuel over time, ECO-ACC vs ACC-only, as an
   area chart, with the relative reduction (paper: 41.0 %).
-- :func:`fig7_pareto`: wheel energy vs travel time over a list of lambda, ECO-ACC with and without
+- :func:`fig7_pareto` (:mod:`ecoacc.experiments.pareto`): wheel energy vs travel time over a list
+  of lambda, ECO-ACC with and without
   traffic, plus ACC-only; finds the "jump" between clusters and explains it by the green windows
   the runs crossed (paper: between lambda 65 and 70).
 - :func:`fig7_torque_soc`: wheel torque and battery SOC over time (paper Fig. 7).
@@ -21,68 +22,24 @@ numbers are null and the figures that need it say so in the JSON.
 
 from __future__ import annotations
 
-import csv
-import io
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ecoacc.config.scenario import Scenario, load_scenario
+from ecoacc.config.scenario import Scenario
+from ecoacc.experiments.experiment_output import ExperimentResult, pct_less, scenario_or_default, write_experiment
+from ecoacc.experiments.pareto import fig7_pareto
 from ecoacc.experiments.runs import run_one
 from ecoacc.fuel import fuel_for_trace_of_run
-from ecoacc.io import atomic_write_text, to_json
-from ecoacc.plotting.base import CONTROLLER_COLORS, new_figure, save_png
+from ecoacc.plotting.base import CONTROLLER_COLORS, new_figure
 from ecoacc.plotting.runs import draw_red_bars, plot_run_speed_time
 from ecoacc.sim.loop import EpisodeResult
 
 PAPER_FUEL_REDUCTION_PCT = 41.0  # [%] Fig. 6, ECO-ACC vs ACC-only, with traffic
-PAPER_WHEEL_ENERGY_REDUCTION_PCT = 32.91  # [%] §IV-B
-PAPER_JUMP_LAMBDAS = (65.0, 70.0)  # §IV-B: the jump between the two clusters of Fig. 7
 PAPER_BATTERY_EQUIV_G = {"eco-acc": 0.618, "acc-only": 0.556}  # [g] §IV-C
 PAPER_EXTRA_TIME_WITH_TRAFFIC_S = 50.0  # [s] §IV-E, online with vs without traffic
 PAPER_SPEED_MEAN_STD_REDUCTION_MPS = (0.73, 1.16)  # [m/s] §IV-D
-# [-] the paper's 65/70 and small values: on arcadia without traffic the jump is between 0.1 and 0.2
-DEFAULT_LAMBDAS = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 65.0, 70.0, 100.0, 200.0)
-JUMP_FACTOR = 3.0  # a time gap this many times the median gap between neighbours is a jump
-
-
-@dataclass(frozen=True)
-class ExperimentResult:
-    """Files written by one experiment and its numbers (the JSON content)."""
-
-    name: str
-    files: list[Path]
-    data: dict
-
-
-def _scenario(scenario: Scenario | str | None) -> Scenario:
-    return (
-        load_scenario("arcadia")
-        if scenario is None
-        else (load_scenario(scenario) if isinstance(scenario, str | Path) else scenario)
-    )
-
-
-def _write(out_dir: Path, name: str, data: dict, rows: list[dict], fig) -> ExperimentResult:
-    out = Path(out_dir)
-    buf = io.StringIO()
-    if rows:
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-    files = [out / f"{name}.json", out / f"{name}.csv", out / f"{name}.png"]
-    atomic_write_text(files[0], to_json(data))
-    atomic_write_text(files[1], buf.getvalue())
-    save_png(fig, files[2])
-    return ExperimentResult(name, files, data)
-
-
-def _pct_less(x: float | None, base: float | None) -> float | None:
-    if x is None or base is None or base == 0:
-        return None
-    return (1.0 - x / base) * 100.0
 
 
 # -- Fig. 6 -----------------------------------------------------------------------------------
@@ -97,7 +54,7 @@ def fig6_cumulative_fuel(
 
     The chart shows the first seed; the JSON has every seed and the mean reduction.
     """
-    sc = _scenario(scenario)
+    sc = scenario_or_default(scenario)
     per_seed, rows, curves = [], [], {}
     for seed in seeds:
         entry = {"seed": int(seed)}
@@ -121,7 +78,7 @@ def fig6_cumulative_fuel(
                     {"controller": c, "t_s": float(t), "fuel_g": float(a), "fuel_equiv_g": float(b)}
                     for t, a, b in zip(*f.cumulative, strict=True)
                 ]
-        entry["reduction_pct"] = _pct_less(
+        entry["reduction_pct"] = pct_less(
             entry["eco-acc"]["fuel_equiv_g"], entry["acc-only"]["fuel_equiv_g"]
         )
         per_seed.append(entry)
@@ -164,186 +121,7 @@ def fig6_cumulative_fuel(
         f"(paper: -{PAPER_FUEL_REDUCTION_PCT:.1f} %)"
     )
     ax.grid(alpha=0.3)
-    return _write(out_dir, "fig6_cumulative_fuel", data, rows, fig)
-
-
-# -- Fig. 7 (Pareto) --------------------------------------------------------------------------
-def find_jump(points: Sequence[dict]) -> dict | None:
-    """The largest travel-time gap between neighbouring lambdas, if it stands out.
-
-    ``points``: ``{"lambda", "travel_time_s", "wheel_energy_kwh", "windows"}`` (windows: the
-    green-window index per signal, or None) of one traffic mode, any order. A jump is a gap
-    larger than :data:`JUMP_FACTOR` times the median gap; the signals whose window changed
-    explain it.
-    """
-    pts = sorted(points, key=lambda p: p["lambda"])
-    if len(pts) < 3:
-        return None
-    gaps = [
-        abs(b["travel_time_s"] - a["travel_time_s"]) for a, b in zip(pts, pts[1:], strict=False)
-    ]
-    k = int(np.argmax(gaps))
-    median = float(np.median(gaps))
-    if gaps[k] <= max(JUMP_FACTOR * median, 1.0):
-        return None
-    a, b = pts[k], pts[k + 1]
-    changed = []
-    if a.get("windows") and b.get("windows"):
-        for i, (wa, wb) in enumerate(zip(a["windows"], b["windows"], strict=True)):
-            if wa != wb:
-                changed.append({"signal_index": i, "window_before": wa, "window_after": wb})
-    text = (
-        f"between lambda={a['lambda']:g} and lambda={b['lambda']:g} the travel time changes by "
-        f"{b['travel_time_s'] - a['travel_time_s']:+.1f} s and the wheel energy by "
-        f"{b['wheel_energy_kwh'] - a['wheel_energy_kwh']:+.4f} kWh"
-    )
-    if changed:
-        text += (
-            "; the ego crosses "
-            + ", ".join(
-                f"signal {c['signal_index'] + 1} in green window {c['window_after']} "
-                f"instead of {c['window_before']}"
-                for c in changed
-            )
-            + " (the crossing windows are discrete, so the trade-off jumps)"
-        )
-    return {
-        "lambda_before": a["lambda"],
-        "lambda_after": b["lambda"],
-        "travel_time_gap_s": gaps[k],
-        "median_gap_s": median,
-        "changed_windows": changed,
-        "explanation": text,
-    }
-
-
-def fig7_pareto(
-    scenario: Scenario | None = None,
-    out_dir: Path = Path("fig7_pareto"),
-    *,
-    lambdas: Sequence[float] = DEFAULT_LAMBDAS,
-    seeds: Sequence[int] = (0,),
-    traffic: Sequence[str] = ("builtin", "none"),
-    scheduler=None,
-    workers: int | None = None,
-    progress: bool = False,
-) -> ExperimentResult:
-    """Wheel energy vs travel time over ``lambdas`` (paper Fig. 7), via :func:`run_sweep`.
-
-    The runs are kept in ``out_dir/sweep`` (resumable). With several seeds each point is the
-    mean over seeds and the windows are the first seed's.
-    """
-    from ecoacc.experiments.sweep import run_sweep
-
-    sc = _scenario(scenario)
-    sw = run_sweep(
-        sc,
-        lambdas=lambdas,
-        seeds=seeds,
-        traffic=traffic,
-        controllers=("eco-acc", "acc-only"),
-        out_dir=Path(out_dir) / "sweep",
-        scheduler=scheduler,
-        workers=workers,
-        progress=progress,
-    )
-    rows, groups = [], {}
-    for r in sw.records:
-        if r["status"] != "ok":
-            continue
-        s = r["summary"]
-        windows = [c["cycle"] for c in r.get("crossings", [])]
-        rows.append(
-            {
-                "controller": r["controller"],
-                "traffic": r["traffic"],
-                "lambda": s["lambda"],
-                "seed": r["seed"],
-                "travel_time_s": s["travel_time_s"],
-                "wheel_energy_kwh": s["wheel_energy_kwh"],
-                "fuel_equiv_g": s.get("fuel_equiv_g"),
-                "stops": s["stops"],
-                "completed": s["completed"],
-                "windows": " ".join("-" if w is None else str(w) for w in windows),
-            }
-        )
-        g = groups.setdefault(
-            (r["controller"], r["traffic"], s["lambda"]), {"runs": [], "windows": windows}
-        )
-        g["runs"].append(s)
-    points = []
-    for (c, t, lam), g in groups.items():
-        points.append(
-            {
-                "controller": c,
-                "traffic": t,
-                "lambda": lam,
-                "travel_time_s": float(np.mean([s["travel_time_s"] for s in g["runs"]])),
-                "wheel_energy_kwh": float(np.mean([s["wheel_energy_kwh"] for s in g["runs"]])),
-                "windows": g["windows"],
-                "runs": len(g["runs"]),
-            }
-        )
-    jumps = {
-        t: find_jump([p for p in points if p["controller"] == "eco-acc" and p["traffic"] == t])
-        for t in ([traffic] if isinstance(traffic, str) else traffic)
-    }
-    data = {
-        "experiment": "fig7_pareto",
-        "scenario": sc.name,
-        "lambdas": list(lambdas),
-        "seeds": list(seeds),
-        "points": points,
-        "jumps": jumps,
-        "errors": sw.errors,
-        "paper_jump_lambdas": list(PAPER_JUMP_LAMBDAS),
-        "paper_wheel_energy_reduction_pct": PAPER_WHEEL_ENERGY_REDUCTION_PCT,
-    }
-    fig = new_figure((8, 5.5), layout=None)
-    ax = fig.subplots()
-    markers = {"builtin": "o", "sumo": "o", "none": "s"}
-    for t in sorted({p["traffic"] for p in points}):
-        eco = sorted(
-            (p for p in points if p["controller"] == "eco-acc" and p["traffic"] == t),
-            key=lambda p: p["lambda"],
-        )
-        if eco:
-            ax.plot(
-                [p["travel_time_s"] for p in eco],
-                [p["wheel_energy_kwh"] for p in eco],
-                ls=":",
-                lw=0.8,
-                color="tab:red" if t != "none" else "tab:purple",
-                marker=markers.get(t, "o"),
-                label=f"ECO-ACC, traffic {t}",
-            )
-            for p in eco:
-                ax.annotate(
-                    f"{p['lambda']:g}",
-                    (p["travel_time_s"], p["wheel_energy_kwh"]),
-                    fontsize=7,
-                    xytext=(3, 3),
-                    textcoords="offset points",
-                )
-        for p in points:
-            if p["controller"] == "acc-only" and p["traffic"] == t:
-                ax.plot(
-                    p["travel_time_s"],
-                    p["wheel_energy_kwh"],
-                    marker="*",
-                    ms=14,
-                    ls="",
-                    color="tab:blue" if t != "none" else "tab:cyan",
-                    label=f"ACC-only, traffic {t}",
-                )
-    ax.set_xlabel("travel time [s]")
-    ax.set_ylabel("wheel energy [kWh]")
-    ax.set_title(
-        f"{sc.name}: Pareto over lambda (labels), max travel time {sc.eco.max_travel_time_s:g} s"
-    )
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return _write(out_dir, "fig7_pareto", data, rows, fig)
+    return write_experiment(out_dir, "fig6_cumulative_fuel", data, rows, fig)
 
 
 # -- Fig. 7 (torque and SOC) ------------------------------------------------------------------
@@ -355,7 +133,7 @@ def fig7_torque_soc(
     traffic: str = "builtin",
 ) -> ExperimentResult:
     """Wheel torque (top) and battery SOC (bottom) of ECO-ACC and ACC-only (paper Fig. 7)."""
-    sc = _scenario(scenario)
+    sc = scenario_or_default(scenario)
     fig = new_figure((9, 6), layout=None)
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     data = {
@@ -405,7 +183,7 @@ def fig7_torque_soc(
     ax1.set_title(f"{sc.name}: torque and SOC, traffic {traffic}, seed {seed}")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-    return _write(out_dir, "fig7_torque_soc", data, rows, fig)
+    return write_experiment(out_dir, "fig7_torque_soc", data, rows, fig)
 
 
 # -- Fig. 8 -----------------------------------------------------------------------------------
@@ -420,7 +198,7 @@ def fig8_speed_time(
 
     Also writes the per-controller run figure of :mod:`ecoacc.plotting.runs`.
     """
-    sc = _scenario(scenario)
+    sc = scenario_or_default(scenario)
     runs = {
         c: run_one(sc, controller=c, traffic=traffic, seed=seed) for c in ("eco-acc", "acc-only")
     }
@@ -480,7 +258,7 @@ def fig8_speed_time(
     )
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-    res = _write(out_dir, "fig8_speed_time", data, rows, fig)
+    res = write_experiment(out_dir, "fig8_speed_time", data, rows, fig)
     return ExperimentResult(res.name, res.files + extra, res.data)
 
 
@@ -509,7 +287,7 @@ def fig9_online_offline(
     traffic: str = "builtin",
 ) -> ExperimentResult:
     """Speed over distance: online/offline planning with/without traffic, and ACC-only (Fig. 9)."""
-    sc = _scenario(scenario)
+    sc = scenario_or_default(scenario)
     fig = new_figure((9, 4.5), layout=None)
     ax = fig.subplots()
     data = {
@@ -587,7 +365,7 @@ def fig9_online_offline(
     ax.set_title(f"{sc.name}: online vs offline planning, traffic {traffic}, seed {seed}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
-    return _write(out_dir, "fig9_online_offline", data, rows, fig)
+    return write_experiment(out_dir, "fig9_online_offline", data, rows, fig)
 
 
 EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {

@@ -62,7 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecoacc.config.scenario import Scenario
-from ecoacc.config.schema import _check_bounds, field, from_mapping, to_mapping
+from ecoacc.config.schema import check_field_bounds, field, from_mapping, to_mapping
 from ecoacc.control.controller import AccController, ControlResult
 from ecoacc.control.mpc import AccMpc, MpcInputs, MpcResult
 from ecoacc.envs.base import Environment, StepInfo
@@ -104,8 +104,7 @@ class FaultSpec:
     mpc_burst_start_s: float = field(0.0, doc="simulation time the MPC failure burst starts [s]", ge=0.0)
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _check_bounds(f.name, float(getattr(self, f.name)), f.metadata)
+        check_field_bounds(self)
 
     @property
     def observation_faults(self) -> bool:
@@ -362,8 +361,7 @@ class GuardOptions:
     radar_hold_s: float = field(RADAR_HOLD_S, doc="coast a lost radar track this long [s]", ge=0.0, le=60.0)
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _check_bounds(f.name, float(getattr(self, f.name)), f.metadata)
+        check_field_bounds(self)
 
 
 def _ok(x: float, *, nonneg: bool = False) -> bool:

@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from ecoacc.config.scenario import Scenario
-from ecoacc.config.schema import _check_bounds, field
+from ecoacc.config.schema import check_field_bounds, field
 from ecoacc.envs.base import SignalCrossing, StepInfo, crossing_offset_s
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.sumo import network as sn
@@ -113,10 +113,7 @@ class SumoOptions:
         if self.backend not in BACKENDS:
             raise ConfigError("options.backend", self.backend,
                               "one of " + ", ".join(map(repr, BACKENDS)))
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, float) and any(k in f.metadata for k in ("ge", "gt", "le")):
-                _check_bounds(f"options.{f.name}", value, f.metadata)
+        check_field_bounds(self, "options.")
 
 
 @dataclass
