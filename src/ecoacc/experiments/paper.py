@@ -7,10 +7,10 @@ data) and ``<name>.png`` (headless matplotlib Agg) into ``out_dir`` and returns 
 
 - :func:`fig6_cumulative_fuel`: cumulative equivalent fuel over time, ECO-ACC vs ACC-only, as an
   area chart, with the relative reduction (paper: 41.0 %).
-- :func:`fig7_pareto` (:mod:`ecoacc.experiments.pareto`): wheel energy vs travel time over a list
-  of lambda, ECO-ACC with and without
-  traffic, plus ACC-only; finds the "jump" between clusters and explains it by the green windows
-  the runs crossed (paper: between lambda 65 and 70).
+- :func:`fig7_pareto` (:mod:`ecoacc.experiments.pareto`): wheel energy vs travel time over a
+  list of lambda, ECO-ACC with and without traffic, plus ACC-only; finds the "jump" between
+  clusters and explains it by the green windows the runs crossed (paper: between lambda 65
+  and 70).
 - :func:`fig7_torque_soc`: wheel torque and battery SOC over time (paper Fig. 7).
 - :func:`fig8_speed_time`: speed and travel time over distance with the red periods (Fig. 8).
 - :func:`fig9_online_offline`: speed profiles of online/offline planning with/without traffic
