@@ -17,7 +17,7 @@ from ecoacc.cli import scenario as cli_scenario
 from ecoacc.config.scenario import load_scenario, scenario_from_mapping
 from ecoacc.errors import ConfigError
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]
 EXIT_USAGE = 2
 
 

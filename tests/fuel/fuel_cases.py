@@ -3,7 +3,7 @@
 Regenerate the JSON (after a deliberate change of FASTSim, the vehicle file or the fuel
 constants) with::
 
-    .venv/bin/python tests/experiments/fuel_cases.py
+    .venv/bin/python tests/fuel/fuel_cases.py
 
 and review the diff: the values are FASTSim 3.1's, not ours to tune.
 """
@@ -68,7 +68,7 @@ def main() -> int:
         "fastsim_version": fastsim.__version__,
         "rel_tol": REL_TOL,
         "abs_tol_kwh": ABS_TOL_KWH,
-        "regenerate": "python tests/experiments/fuel_cases.py",
+        "regenerate": "python tests/fuel/fuel_cases.py",
         "cases": compute(),
     }
     REGRESSION_FILE.parent.mkdir(parents=True, exist_ok=True)

@@ -6,7 +6,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
-_PATH = Path(__file__).resolve().parents[1] / "envs" / "env_contract.py"
+_PATH = Path(__file__).resolve().parents[1] / "env_contract.py"
 
 
 def env_contract():
