@@ -5,8 +5,7 @@
 Resumable: run again with the same arguments to continue. Prints DIR/campaign.json (the
 targets: 0 avoidable collisions, 0 red-light violations, 0 strandings, comfort met outside
 emergency braking) and the failing runs' reasons; each failing run has a replay file in
-DIR/replays (``ecoacc.reliability.campaign.replay(path)``). MPC fault injection needs
-``run_episode(..., acc=...)``; ``controller_injection`` in the output says whether it was on.
+DIR/replays (``ecoacc.reliability.campaign.replay(path)``).
 """
 
 from __future__ import annotations

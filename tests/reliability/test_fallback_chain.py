@@ -1,9 +1,7 @@
 """Each link of the ACC fallback chain (MPC -> shifted plan -> deterministic braking) under faults.
 
 Controller level: injected solver failures (FaultyMpc) and invalid observations. Closed loop:
-``run_episode`` builds its own controller, so these tests swap ``ecoacc.sim.loop.AccController``
-for one on a FaultyMpc (monkeypatch, tests only; the library passes it once the loop accepts
-a prebuilt controller).
+:func:`~ecoacc.reliability.episode.run_faulty_episode` hands the loop an ACC on a FaultyMpc.
 """
 
 from __future__ import annotations
@@ -14,12 +12,11 @@ import math
 import numpy as np
 import pytest
 
-import ecoacc.sim.loop as loop
 from ecoacc.config.scenario import RoadConfig, SignalConfig, TrafficEvent, load_scenario
 from ecoacc.control.controller import AccController
 from ecoacc.envs.builtin import EnvOptions
 from ecoacc.models.observation import Observation, RadarTrack
-from ecoacc.reliability.episode import loop_accepts_controller, run_faulty_episode
+from ecoacc.reliability.episode import run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec, FaultyMpc
 from ecoacc.sim.loop import LoopOptions
 
@@ -76,20 +73,11 @@ def test_link_3_blind_braking_on_invalid_input(scenario, field, value):
     assert (res.source, res.status) == ("braking", "invalid_input") and res.torque_nm < 0.0
 
 
-def _patch_loop(monkeypatch, scenario, faults):
-    def make(sc, realtime=False):
-        return AccController(sc, mpc=FaultyMpc(sc, faults, seed=0, enforce_deadline=False), realtime=realtime)
-
-    if not loop_accepts_controller():
-        monkeypatch.setattr(loop, "AccController", make)
-
-
 @pytest.mark.parametrize("burst_s,links", [(2.0, {"shifted"}), (10.0, {"shifted", "braking"})])
-def test_closed_loop_burst_behind_a_lead(monkeypatch, scenario, burst_s, links):
+def test_closed_loop_burst_behind_a_lead(scenario, burst_s, links):
     """A burst of solver failures while following: the shifted plan bridges it; a burst longer than
     the horizon (8 s) ends in deterministic braking; no collision either way."""
     faults = FaultSpec(mpc_burst_s=burst_s, mpc_burst_start_s=5.0)
-    _patch_loop(monkeypatch, scenario, faults)
     ep = run_faulty_episode(
         scenario,
         seed=0,
@@ -107,9 +95,8 @@ def test_closed_loop_burst_behind_a_lead(monkeypatch, scenario, burst_s, links):
 
 
 @pytest.mark.parametrize("rate", [0.01, 0.1])
-def test_closed_loop_random_failures_at_a_red(monkeypatch, scenario, rate):
+def test_closed_loop_random_failures_at_a_red(scenario, rate):
     faults = FaultSpec(mpc_failure_prob=rate)
-    _patch_loop(monkeypatch, scenario, faults)
     sig = SignalConfig(position_m=150.0, cycle_s=264.0, red_s=60.0, yellow_s=4.0, offset_s=40.0)
     sc = scenario.replace(signals=(sig,))
     ep = run_faulty_episode(

@@ -46,13 +46,14 @@ from ecoacc.models.kinematics import (
     NEW_LEAD_JUMP_M,
     required_decel_mps2,
 )
-from ecoacc.models.observation import Observation
+from ecoacc.models.observation import Observation, finite_value, observation_problem
 from ecoacc.models.signals import Phase
 from ecoacc.models.vehicle import VehicleModel
 
 logger = logging.getLogger(__name__)
 
 SOURCE_MPC, SOURCE_SHIFTED, SOURCE_BRAKING = "mpc", "shifted", "braking"
+FALLBACK_SOURCES = (SOURCE_SHIFTED, SOURCE_BRAKING)  # a step on one of these is a fallback step
 EMERGENCY_HOLD_S = 1.0  # [s] the comfort constraints stay off this long after an emergency
 
 
@@ -171,22 +172,9 @@ class AccController:
 
     # ------------------------------------------------------------------------------------
     def _check(self, obs: Observation, v_ref) -> str:
-        vals = {"t_s": obs.t_s, "s_m": obs.s_m, "v_mps": obs.v_mps}
-        if obs.radar is not None:
-            vals["radar.gap_m"] = obs.radar.gap_m
-            vals["radar.rel_speed_mps"] = obs.radar.rel_speed_mps
-        for i, m in enumerate(obs.spat[:1]):
-            vals[f"spat[{i}].position_m"] = m.position_m
-            vals[f"spat[{i}].time_to_change_s"] = m.time_to_change_s
-        for name, x in vals.items():
-            if not _finite(x):
-                return f"{name} is {x!r}; a finite number is needed"
-        if obs.v_mps < 0.0:
-            return f"v_mps is {obs.v_mps!r}; a speed >= 0 is needed"
-        if obs.radar is not None and obs.radar.gap_m < 0.0:
-            return f"radar.gap_m is {obs.radar.gap_m!r}; a gap >= 0 is needed"
-        if obs.spat and obs.spat[0].time_to_change_s < 0.0:
-            return f"spat[0].time_to_change_s is {obs.spat[0].time_to_change_s!r}; >= 0 is needed"
+        problem = observation_problem(obs)
+        if problem:
+            return problem
         try:
             ref = np.asarray(v_ref, dtype=float)
         except (TypeError, ValueError):
@@ -291,8 +279,8 @@ class AccController:
 
     def _fallback(self, obs, status: str, message: str, solve_time_s: float,
                   stop: StopLinePlan | None, valid: bool = True) -> ControlResult:
-        t_s = float(obs.t_s) if _finite(obs.t_s) else math.nan
-        v = float(obs.v_mps) if _finite(obs.v_mps) and obs.v_mps >= 0 else self._v_last_mps
+        t_s = float(obs.t_s) if finite_value(obs.t_s) else math.nan
+        v = float(obs.v_mps) if finite_value(obs.v_mps) and obs.v_mps >= 0 else self._v_last_mps
         decision = stop.decision if stop is not None else self.signal_logic_decision()
         msg = obs.next_signal() if valid else None
         d_tl = (msg.position_m - obs.s_m) if msg is not None else 0.0
@@ -326,10 +314,3 @@ class AccController:
             predicted_v_mps=v_pred, predicted_torque_nm=t_pred, message=message, decision=decision,
         )
 
-
-
-def _finite(x: object) -> bool:
-    try:
-        return math.isfinite(float(x))  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return False

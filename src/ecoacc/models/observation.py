@@ -6,6 +6,7 @@ These are plain frozen records shared by controllers (which read them) and envir
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ecoacc.models.signals import Phase
@@ -51,3 +52,54 @@ class Observation:
     def next_signal(self) -> SpatMessage | None:
         """The nearest signal ahead, or None past the last one."""
         return self.spat[0] if self.spat else None
+
+
+# -- validity: the one definition of a usable observation ------------------------------------------
+def finite_value(x: object) -> bool:
+    """``x`` is a number (or converts to one) and is finite."""
+    try:
+        return math.isfinite(float(x))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+
+
+def ego_state_problem(obs: Observation) -> str:
+    """Why the ego state of ``obs`` is unusable by the planner (``""``: it is usable).
+
+    Usable: finite time, position and speed; position and speed ``>= 0``.
+    """
+    for name in ("t_s", "s_m", "v_mps"):
+        x = getattr(obs, name)
+        if not finite_value(x):
+            return f"{name} is {x!r}; a finite number is needed"
+    if obs.v_mps < 0.0:
+        return f"v_mps is {obs.v_mps!r}; a speed >= 0 is needed"
+    if obs.s_m < 0.0:
+        return f"s_m is {obs.s_m!r}; a position >= 0 is needed"
+    return ""
+
+
+def observation_problem(obs: Observation) -> str:
+    """Why ``obs`` is unusable by the ACC (``""``: it is usable).
+
+    Usable: finite time, position and speed, speed ``>= 0``; a radar track with a finite gap
+    ``>= 0`` and a finite relative speed; the nearest signal's message with a finite position
+    and a finite time to change ``>= 0``.
+    """
+    vals = {"t_s": obs.t_s, "s_m": obs.s_m, "v_mps": obs.v_mps}
+    if obs.radar is not None:
+        vals["radar.gap_m"] = obs.radar.gap_m
+        vals["radar.rel_speed_mps"] = obs.radar.rel_speed_mps
+    for i, m in enumerate(obs.spat[:1]):
+        vals[f"spat[{i}].position_m"] = m.position_m
+        vals[f"spat[{i}].time_to_change_s"] = m.time_to_change_s
+    for name, x in vals.items():
+        if not finite_value(x):
+            return f"{name} is {x!r}; a finite number is needed"
+    if obs.v_mps < 0.0:
+        return f"v_mps is {obs.v_mps!r}; a speed >= 0 is needed"
+    if obs.radar is not None and obs.radar.gap_m < 0.0:
+        return f"radar.gap_m is {obs.radar.gap_m!r}; a gap >= 0 is needed"
+    if obs.spat and obs.spat[0].time_to_change_s < 0.0:
+        return f"spat[0].time_to_change_s is {obs.spat[0].time_to_change_s!r}; >= 0 is needed"
+    return ""

@@ -77,7 +77,7 @@ from ecoacc.envs.sumo import network as sumo_net
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.executor import run_jobs
 from ecoacc.io import atomic_write_text, to_json
-from ecoacc.reliability.episode import FaultyEpisode, loop_accepts_controller, run_faulty_episode
+from ecoacc.reliability.episode import FaultyEpisode, run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec
 from ecoacc.sim.loop import EpisodeResult, LoopOptions
 
@@ -564,6 +564,5 @@ def run_campaign(
     result = aggregate(records, runs=runs, seed=seed, traffic=traffic)
     result["wall_time_s"] = time.perf_counter() - t0
     result["ran"] = len(todo)
-    result["controller_injection"] = loop_accepts_controller()
     atomic_write_text(out / "campaign.json", to_json(result))
     return result

@@ -1,21 +1,12 @@
-"""One closed-loop episode with faults and the observation guard, evaluated on ground truth.
+"""One closed-loop episode with faults, evaluated on ground truth.
 
 Stack: ``BuiltinCorridorEnv`` (``traffic`` ``builtin`` / ``none``) or
 :class:`~ecoacc.envs.sumo.SumoCorridorEnv` (``traffic="sumo"``, closed in ``finally``: libsumo
 holds one simulation per process) -> :class:`~ecoacc.reliability.faults.FaultyEnv` (corrupts the
-observations, logs the truth) -> the loop (:func:`ecoacc.sim.loop.run_episode`) with a
-:class:`~ecoacc.reliability.faults.GuardedAccController` on a
-:class:`~ecoacc.reliability.faults.FaultyMpc`.
-
-The guard runs as an environment wrapper (:class:`~ecoacc.reliability.faults.GuardedEnv`), so
-the eco planner gets the sanitised observation too: fed raw NaN / negative values, the loop's
-eco task raises ``ConfigError`` from ``EcoPlanner.solve`` (found by the campaign; see the
-report), and a guard in front of the ACC alone does not prevent that.
-
-Integration note: ``run_episode`` builds its own ``AccController``. When it accepts a prebuilt
-controller (keyword ``acc``), an ``AccController`` on a :class:`FaultyMpc` is passed in; until
-then injected MPC failures cannot reach the loop and the result says so
-(``mpc_faults_applied`` false): nothing is silently skipped.
+observations, logs the truth) -> the closed loop (:func:`ecoacc.sim.loop.run_episode`) with the
+control stack users run: the observation guard (:mod:`ecoacc.control.guard`) in front of the
+planner and the ACC, and an ``AccController`` on a :class:`~ecoacc.reliability.faults.FaultyMpc`
+(injected solver failures).
 
 Collisions (:func:`evaluate`): a contact is a true gap <= 0 in the ground-truth log, classified
 by kinematic avoidability. On SUMO the environment also logs the collisions SUMO reports for the
@@ -28,26 +19,22 @@ something its radar gap did not show; the run fails and gets a replay file).
 
 from __future__ import annotations
 
-import inspect
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ecoacc.config.scenario import Scenario
+from ecoacc.control.controller import AccController
 from ecoacc.envs.builtin import BuiltinCorridorEnv, EnvOptions
 from ecoacc.errors import ConfigError
 from ecoacc.models.kinematics import STOP_SPEED_MPS
-from ecoacc.reliability.faults import FaultSpec, FaultyEnv, FaultyMpc, GuardedEnv
+from ecoacc.reliability.faults import FaultSpec, FaultyEnv, FaultyMpc
 from ecoacc.reliability.metrics import collision_avoidable, episode_metrics
 from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
 
 TIME_EPS_S = 1e-6  # [s] float slack when matching step times
-
-
-def loop_accepts_controller() -> bool:
-    """True when :func:`run_episode` takes a prebuilt ACC (keyword ``acc``)."""
-    return "acc" in inspect.signature(run_episode).parameters
 
 
 @dataclass(frozen=True)
@@ -91,19 +78,13 @@ def run_faulty_episode(
             raise ConfigError("env_options", type(opt).__name__, f"EnvOptions with traffic={traffic!r}")
         t0_s = opt.initial_t_s
         base_env = BuiltinCorridorEnv(scenario, traffic=traffic, options=opt)
-    kwargs = {}
-    mpc_applied = not faults.mpc_faults
     env_collisions = None
+    loop_options = dataclasses.replace(loop_options, guard=guard)
+    mpc = FaultyMpc(scenario, faults, seed=seed, t0_s=t0_s, enforce_deadline=loop_options.realtime)
+    acc = AccController(scenario, mpc=mpc, realtime=loop_options.realtime)
     try:
         fenv = FaultyEnv(base_env, faults)
-        env = GuardedEnv(fenv) if guard else fenv
-        if loop_accepts_controller():
-            from ecoacc.control.controller import AccController
-
-            mpc = FaultyMpc(scenario, faults, seed=seed, t0_s=t0_s, enforce_deadline=loop_options.realtime)
-            kwargs["acc"] = AccController(scenario, mpc=mpc, realtime=loop_options.realtime)
-            mpc_applied = True
-        result = run_episode(scenario, env, seed=seed, options=loop_options, traffic=traffic, **kwargs)
+        result = run_episode(scenario, fenv, seed=seed, options=loop_options, traffic=traffic, acc=acc)
         if traffic == "sumo":
             env_collisions = list(base_env.ego_collisions)
             sumo_counts = {
@@ -116,10 +97,9 @@ def run_faulty_episode(
         base_env.close()
     evaluation = evaluate(scenario, result, fenv.truth, env_collisions=env_collisions)
     evaluation["faults_injected"] = dict(fenv.injected)
-    if "acc" in kwargs:
-        evaluation["faults_injected"]["mpc_failures"] = kwargs["acc"].mpc.injected
-    evaluation["mpc_faults_applied"] = bool(mpc_applied)
-    evaluation["guard"] = "environment" if guard else "none"
+    evaluation["faults_injected"]["mpc_failures"] = mpc.injected
+    evaluation["mpc_faults_applied"] = True
+    evaluation["guard"] = "control stack" if guard else "none"
     if traffic == "sumo":
         evaluation["sumo"] = sumo_counts
     return FaultyEpisode(result=result, truth=fenv.truth, evaluation=evaluation)

@@ -29,28 +29,8 @@ Fault models (:class:`FaultSpec`; in the order they act on a message)
 Randomness: a stream of its own, ``SeedSequence([seed, FAULT_STREAM])``, so faults never change
 the environment's own random draws and an episode stays fully determined by its seed.
 
-The observation guard (SPaT freshness, plausibility)
-----------------------------------------------------
-:class:`ObservationGuard` repairs what a controller receives, with its own memory only (the map
-of stop lines comes from the scenario):
-
-- a sensor value that is not finite (or negative where it cannot be) is replaced by the last
-  valid one, dead-reckoned, for at most ``sensor_hold_s``; after that it is passed on and the
-  ACC's invalid-input fallback (a firm deterministic stop) takes over;
-- a radar track that disappears is coasted (lead at its last speed) for ``radar_hold_s``;
-- each signal's last valid SPaT message is kept and aged (the signal logic corrects the time to
-  change by the message age). **SPaT older than ``spat_max_age_s`` (1 s) means the signal ahead
-  is treated as red**, with an unknown end (longer than the MPC horizon), **once it is within
-  stopping reach**: while the ego can stop before the line at ``acc.yellow_decel_mps2`` (the
-  same deceleration the yellow rule counts on). Closer than that the ego is committed and the
-  last (aged) message is passed on. A signal of the map ahead with no message at all is stale.
-- a red whose broadcast countdown has run out while the phase is still red (possible with
-  actuated timing) is a red with an unknown end, too.
-
-Adapters: :class:`GuardedAccController` (the guard in front of the ACC only; the eco planner
-keeps the raw SPaT) needs a closed loop that accepts a prebuilt controller;
-:class:`GuardedEnv` (the guard as an environment wrapper) works with any loop, but then the
-eco planner's SPaT tracker sees the guard's synthetic reds too.
+The observation guard that repairs what the controllers receive is part of the control stack
+(:mod:`ecoacc.control.guard`), not of this module: the faults are what it is tested against.
 """
 
 from __future__ import annotations
@@ -63,7 +43,6 @@ import numpy as np
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.config.schema import check_field_bounds, field, from_mapping, to_mapping
-from ecoacc.control.controller import AccController, ControlResult
 from ecoacc.control.mpc import AccMpc, MpcInputs, MpcResult
 from ecoacc.envs.base import Environment, StepInfo
 from ecoacc.errors import ConfigError
@@ -75,10 +54,6 @@ MAE_TO_SIGMA = math.sqrt(math.pi / 2.0)  # [-] sigma of a zero-mean normal with 
 TIME_EPS_S = 1e-9  # [s] float slack on step times
 INVALID_FIELDS = ("v_mps", "s_m", "radar.gap_m", "radar.rel_speed_mps", "spat.time_to_change_s", "spat.position_m")
 INVALID_KINDS = ("nan", "inf", "-inf", "negative")
-SPAT_MAX_AGE_S = 1.0  # [s] SPaT older than this is stale (the signal is treated as red)
-SENSOR_HOLD_S = 1.0  # [s] an invalid value is replaced by the last valid one this long
-RADAR_HOLD_S = 1.0  # [s] a lost radar track is coasted this long
-UNKNOWN_RED_EXTRA_S = 1.0  # [s] a red of unknown end lasts the MPC horizon plus this
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -349,185 +324,3 @@ class FaultyMpc(AccMpc):
             self.injected += 1
             return MpcResult(success=False, status="solver_failed", message="injected solver failure", solve_time_s=0.0)
         return super().solve(inp)
-
-
-# -- the observation guard ----------------------------------------------------------------------------
-@dataclass(frozen=True, kw_only=True)
-class GuardOptions:
-    """Settings of :class:`ObservationGuard`."""
-
-    spat_max_age_s: float = field(SPAT_MAX_AGE_S, doc="SPaT older than this is stale [s]", gt=0.0, le=60.0)
-    sensor_hold_s: float = field(SENSOR_HOLD_S, doc="hold the last valid sensor value this long [s]", ge=0.0, le=60.0)
-    radar_hold_s: float = field(RADAR_HOLD_S, doc="coast a lost radar track this long [s]", ge=0.0, le=60.0)
-
-    def __post_init__(self) -> None:
-        check_field_bounds(self)
-
-
-def _ok(x: float, *, nonneg: bool = False) -> bool:
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return False
-    return math.isfinite(x) and (x >= 0.0 or not nonneg)
-
-
-class ObservationGuard:
-    """Plausibility and freshness filter of the observations given to the ACC (module docstring)."""
-
-    def __init__(self, scenario: Scenario, options: GuardOptions | None = None) -> None:
-        self.scenario = scenario
-        self.options = options or GuardOptions()
-        self.dt_s = scenario.acc.dt_s
-        self.positions_m = [sig.position_m for sig in scenario.signals]
-        self.unknown_red_s = scenario.acc.horizon_steps * scenario.acc.dt_s + UNKNOWN_RED_EXTRA_S
-        self.reach_decel_mps2 = scenario.acc.yellow_decel_mps2
-        self.stop_margin_m = scenario.acc.stop_margin_m
-        self.reset()
-
-    def reset(self) -> None:
-        self._t: float | None = None
-        self._v: tuple[float, float] | None = None  # (t of last valid, value)
-        self._s: tuple[float, float] | None = None
-        self._lead: tuple[float, float, float] | None = None  # (t, lead position, lead speed)
-        self._spat: dict[int, SpatMessage] = {}
-        self.counts: dict[str, int] = {}
-
-    def _count(self, what: str) -> None:
-        self.counts[what] = self.counts.get(what, 0) + 1
-
-    def filter(self, obs: Observation) -> Observation:
-        """The observation the ACC should act on."""
-        o = self.options
-        t = float(obs.t_s) if _ok(obs.t_s) else ((self._t + self.dt_s) if self._t is not None else 0.0)
-        self._t = t
-        v = obs.v_mps
-        if _ok(v, nonneg=True):
-            self._v = (t, float(v))
-        elif self._v is not None and t - self._v[0] <= o.sensor_hold_s + TIME_EPS_S:
-            v = self._v[1]
-            self._count("held_v_mps")
-        s = obs.s_m
-        if _ok(s, nonneg=True):
-            self._s = (t, float(s))
-        elif self._s is not None and _ok(v, nonneg=True) and t - self._s[0] <= o.sensor_hold_s + TIME_EPS_S:
-            s = self._s[1] + float(v) * (t - self._s[0])
-            self._count("held_s_m")
-        radar = self._radar(obs.radar, t, s, v)
-        spat = self._spat_out(obs.spat, t, s, v)
-        return dataclasses.replace(obs, t_s=t, v_mps=v, s_m=s, radar=radar, spat=spat)
-
-    def _radar(self, r: RadarTrack | None, t: float, s: float, v: float) -> RadarTrack | None:
-        valid_ego = _ok(s) and _ok(v, nonneg=True)
-        if r is not None and _ok(r.gap_m, nonneg=True) and _ok(r.rel_speed_mps):
-            if valid_ego:
-                self._lead = (t, float(s) + r.gap_m, max(float(v) + r.rel_speed_mps, 0.0))
-            return r
-        if r is not None:
-            self._count("invalid_radar")
-        if self._lead is None or not valid_ego or t - self._lead[0] > self.options.radar_hold_s + TIME_EPS_S:
-            return None if r is None else r  # nothing to coast: pass on (invalid -> ACC fallback)
-        t0, x0, vl = self._lead
-        self._count("coasted_radar")
-        return RadarTrack(gap_m=max(x0 + vl * (t - t0) - float(s), 0.0), rel_speed_mps=vl - float(v))
-
-    def _spat_out(self, msgs: tuple[SpatMessage, ...], t: float, s: float, v: float) -> tuple[SpatMessage, ...]:
-        n = len(self.positions_m)
-        for m in msgs:
-            if (
-                isinstance(m.signal_index, int)
-                and 0 <= m.signal_index < n
-                and _ok(m.position_m, nonneg=True)
-                and _ok(m.time_to_change_s, nonneg=True)
-                and _ok(m.timestamp_s)
-                and m.timestamp_s <= t + TIME_EPS_S
-            ):
-                old = self._spat.get(m.signal_index)
-                if old is None or m.timestamp_s >= old.timestamp_s:
-                    self._spat[m.signal_index] = m
-            else:
-                self._count("invalid_spat")
-        if not (_ok(s) and _ok(v, nonneg=True)):
-            return tuple(msgs)  # no position to reason with: the ACC's invalid-input fallback acts
-        ahead = [i for i, p in enumerate(self.positions_m) if p > s]
-        out: list[SpatMessage] = []
-        for rank, i in enumerate(ahead):
-            m = self._spat.get(i)
-            age = t - m.timestamp_s if m is not None else math.inf
-            fresh = age <= self.options.spat_max_age_s + TIME_EPS_S
-            if rank > 0:
-                if fresh:
-                    out.append(m)
-                continue
-            expired_red = m is not None and fresh and m.phase == Phase.RED and m.time_to_change_s - age <= 0.0
-            if fresh and not expired_red:
-                out.append(m)
-                continue
-            d = self.positions_m[i] - float(s) - self.stop_margin_m
-            reach = d > 0.0 and float(v) ** 2 <= 2.0 * self.reach_decel_mps2 * d
-            if expired_red or reach:
-                self._count("expired_red" if expired_red else "stale_spat_red")
-                out.append(
-                    SpatMessage(
-                        signal_index=i,
-                        position_m=self.positions_m[i],
-                        phase=Phase.RED,
-                        time_to_change_s=self.unknown_red_s,
-                        timestamp_s=t,
-                        synthetic=True,
-                    )
-                )
-            elif m is not None:
-                self._count("stale_spat_committed")
-                out.append(m)
-        return tuple(out)
-
-
-class GuardedAccController(AccController):
-    """An :class:`AccController` with an :class:`ObservationGuard` in front of it."""
-
-    def __init__(
-        self,
-        scenario: Scenario,
-        *,
-        mpc: AccMpc | None = None,
-        realtime: bool = True,
-        guard: ObservationGuard | None = None,
-    ) -> None:
-        self.guard = guard if guard is not None else ObservationGuard(scenario)
-        super().__init__(scenario, mpc=mpc, realtime=realtime)
-
-    def reset(self) -> None:
-        super().reset()
-        self.guard.reset()
-
-    def step(self, obs: Observation, v_ref_mps: np.ndarray) -> ControlResult:
-        try:
-            obs = self.guard.filter(obs)
-        except Exception:  # noqa: BLE001 - the guard must never stop the loop; the ACC checks the raw obs
-            pass
-        return super().step(obs, v_ref_mps)
-
-
-class GuardedEnv:
-    """An environment whose observations pass through an :class:`ObservationGuard` (see module doc)."""
-
-    def __init__(self, env: Environment, guard: ObservationGuard | None = None) -> None:
-        self.env = env
-        self.scenario = env.scenario
-        self.dt_s = env.dt_s
-        self.guard = guard if guard is not None else ObservationGuard(env.scenario)
-
-    def reset(self, seed: int) -> Observation:
-        self.guard.reset()
-        return self.guard.filter(self.env.reset(seed))
-
-    def step(self, torque_nm: float) -> tuple[Observation, StepInfo]:
-        obs, info = self.env.step(torque_nm)
-        return self.guard.filter(obs), info
-
-    def red_windows(self, signal_index: int, t0_s: float, t1_s: float):
-        return self.env.red_windows(signal_index, t0_s, t1_s)
-
-    def close(self) -> None:
-        self.env.close()

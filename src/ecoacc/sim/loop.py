@@ -37,10 +37,11 @@ import numpy as np
 from ecoacc.choices import CONTROLLERS
 from ecoacc.config.scenario import Scenario
 from ecoacc.control.controller import AccController
+from ecoacc.control.guard import ObservationGuard
 from ecoacc.envs.base import Environment
 from ecoacc.errors import ConfigError
 from ecoacc.models.kinematics import STOP_SPEED_MPS
-from ecoacc.models.observation import Observation
+from ecoacc.models.observation import Observation, ego_state_problem
 from ecoacc.models.signals import Phase, SignalForecast, SignalTimeline
 from ecoacc.planning.dp import EcoPlanner, PlannerState, PlanResult
 from ecoacc.units import j_to_kwh
@@ -58,6 +59,7 @@ class LoopOptions:
     realtime: bool = False  # concurrent planner, wall-clock pacing
     time_scale: float = 1.0  # realtime only: simulated seconds per wall second
     max_time_s: float | None = None  # default eco.max_travel_time_s
+    guard: bool = True  # the observation guard in front of planner and ACC (off: ablation studies only)
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -330,19 +332,35 @@ def _stats_ms(values: list[float]) -> dict:
 
 
 def _valid_state(obs: Observation) -> bool:
-    """Ego state usable by the planner: finite position, speed and time; position and speed >= 0."""
-    return all(math.isfinite(x) for x in (obs.s_m, obs.v_mps, obs.t_s)) and obs.v_mps >= 0.0 and obs.s_m >= 0.0
+    """Ego state usable by the planner (:func:`~ecoacc.models.observation.ego_state_problem`)."""
+    return not ego_state_problem(obs)
+
+
+def _guarded(guard: ObservationGuard) -> Callable[[Observation], Observation]:
+    """``guard.filter`` that never stops the loop: if the guard itself fails, the raw observation
+    goes on to the ACC, whose own checks and fallback chain handle it."""
+    def see(obs: Observation) -> Observation:
+        try:
+            return guard.filter(obs)
+        except Exception:  # noqa: BLE001 - the control loop must keep running
+            return obs
+
+    return see
 
 
 def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: LoopOptions | None = None,
                 traffic: str = "unknown", progress: Callable[[float, float], None] | None = None,
-                acc: AccController | None = None) -> EpisodeResult:
+                acc: AccController | None = None, guard: ObservationGuard | None = None) -> EpisodeResult:
     """Drive one episode of ``env`` with the chosen controller; never raises for solver trouble.
 
+    The control stack: every observation passes through the observation guard
+    (:class:`~ecoacc.control.guard.ObservationGuard`: stale or missing SPaT, invalid sensor
+    values) before the planner and the ACC see it, unless ``options.guard`` is false.
     ``progress(s_m, length_m)`` is called about every 10 simulated seconds. ``acc`` replaces
-    the default ``AccController`` (e.g. one whose MPC injects failures, for fault campaigns).
-    An observation with an invalid ego state (NaN, inf, negative speed or position) is passed to the ACC,
-    whose fallback chain handles it, while the planner keeps its last policy and reference.
+    the default ``AccController`` (e.g. one whose MPC injects failures, for fault campaigns) and
+    ``guard`` the default ``ObservationGuard(scenario)``. An observation whose ego state is still
+    invalid after the guard (NaN, inf, negative speed or position) is passed to the ACC, whose
+    fallback chain handles it, while the planner keeps its last policy and reference.
     """
     options = options or LoopOptions()
     acc_cfg = scenario.acc
@@ -350,7 +368,10 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
     max_t = options.max_time_s if options.max_time_s is not None else scenario.eco.max_travel_time_s
     length = scenario.road.length_m
     acc = acc if acc is not None else AccController(scenario, realtime=options.realtime)
-    obs = env.reset(seed)
+    guard = guard if guard is not None else ObservationGuard(scenario)
+    guard.reset()
+    see = _guarded(guard) if options.guard else (lambda o: o)  # what the controllers get
+    obs = see(env.reset(seed))
     t0 = obs.t_s
     eco: EcoTask | None = None
     initial_plan = None
@@ -404,7 +425,8 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
             sources[res.source] = sources.get(res.source, 0) + 1
             nxt = obs.next_signal()
             s_prev, v_prev = obs.s_m, obs.v_mps
-            obs_new, info = env.step(res.torque_nm)
+            raw, info = env.step(res.torque_nm)
+            obs_new = see(raw)
             metrics.update(s_prev, v_prev, obs_new, info)  # on ground truth
             trace.add(
                 t_s=t, s_m=s_prev, v_mps=v_prev, a_mps2=obs_new.a_mps2, wheel_torque_nm=info.applied_torque_nm,

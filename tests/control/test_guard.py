@@ -7,9 +7,9 @@ import math
 import pytest
 
 from ecoacc.config.scenario import RoadConfig, SignalConfig, load_scenario
+from ecoacc.control.guard import ObservationGuard
 from ecoacc.models.observation import Observation, RadarTrack, SpatMessage
 from ecoacc.models.signals import Phase
-from ecoacc.reliability.faults import ObservationGuard
 
 LINE_M = 200.0  # [m] the only stop line
 

@@ -1,0 +1,168 @@
+"""The observation guard: the first stage of the control stack, in front of planner and ACC.
+
+Every observation of every controller passes through :class:`ObservationGuard` before the eco
+planner or the ACC sees it (:func:`ecoacc.sim.loop.run_episode`), so what a fault campaign
+tests is what users run. It repairs what the controllers receive, with its own memory only (the
+map of stop lines comes from the scenario):
+
+- a sensor value that is not finite (or negative where it cannot be) is replaced by the last
+  valid one, dead-reckoned, for at most ``sensor_hold_s``; after that it is passed on and the
+  ACC's invalid-input fallback (a firm deterministic stop) takes over;
+- a radar track that disappears is coasted (lead at its last speed) for ``radar_hold_s``;
+- each signal's last valid SPaT message is kept and aged (the signal logic corrects the time to
+  change by the message age). **SPaT older than ``spat_max_age_s`` (1 s) means the signal ahead
+  is treated as red**, with an unknown end (longer than the MPC horizon), **once it is within
+  stopping reach**: while the ego can stop before the line at ``acc.yellow_decel_mps2`` (the
+  same deceleration the yellow rule counts on). Closer than that the ego is committed and the
+  last (aged) message is passed on. A signal of the map ahead with no message at all is stale.
+- a red whose broadcast countdown has run out while the phase is still red (possible with
+  actuated timing) is a red with an unknown end, too.
+
+A made-up "treat as red" message is marked ``synthetic``: the ACC obeys it, the planner's SPaT
+tracker learns nothing from it. With fresh, valid observations the guard passes them on
+unchanged.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from ecoacc.config.scenario import Scenario
+from ecoacc.config.schema import check_field_bounds, field
+from ecoacc.models.observation import Observation, RadarTrack, SpatMessage, finite_value
+from ecoacc.models.signals import Phase
+
+SPAT_MAX_AGE_S = 1.0  # [s] SPaT older than this is stale (the signal is treated as red)
+SENSOR_HOLD_S = 1.0  # [s] an invalid value is replaced by the last valid one this long
+RADAR_HOLD_S = 1.0  # [s] a lost radar track is coasted this long
+UNKNOWN_RED_EXTRA_S = 1.0  # [s] a red of unknown end lasts the MPC horizon plus this
+TIME_EPS_S = 1e-9  # [s] float slack on step times
+
+
+@dataclass(frozen=True, kw_only=True)
+class GuardOptions:
+    """Settings of :class:`ObservationGuard`."""
+
+    spat_max_age_s: float = field(SPAT_MAX_AGE_S, doc="SPaT older than this is stale [s]", gt=0.0, le=60.0)
+    sensor_hold_s: float = field(SENSOR_HOLD_S, doc="hold the last valid sensor value this long [s]", ge=0.0, le=60.0)
+    radar_hold_s: float = field(RADAR_HOLD_S, doc="coast a lost radar track this long [s]", ge=0.0, le=60.0)
+
+    def __post_init__(self) -> None:
+        check_field_bounds(self, "guard.")
+
+
+def _ok(x: float, *, nonneg: bool = False) -> bool:
+    return finite_value(x) and (not nonneg or float(x) >= 0.0)
+
+
+class ObservationGuard:
+    """Plausibility and freshness filter of the observations given to the ACC (module docstring)."""
+
+    def __init__(self, scenario: Scenario, options: GuardOptions | None = None) -> None:
+        self.scenario = scenario
+        self.options = options or GuardOptions()
+        self.dt_s = scenario.acc.dt_s
+        self.positions_m = [sig.position_m for sig in scenario.signals]
+        self.unknown_red_s = scenario.acc.horizon_steps * scenario.acc.dt_s + UNKNOWN_RED_EXTRA_S
+        self.reach_decel_mps2 = scenario.acc.yellow_decel_mps2
+        self.stop_margin_m = scenario.acc.stop_margin_m
+        self.reset()
+
+    def reset(self) -> None:
+        self._t: float | None = None
+        self._v: tuple[float, float] | None = None  # (t of last valid, value)
+        self._s: tuple[float, float] | None = None
+        self._lead: tuple[float, float, float] | None = None  # (t, lead position, lead speed)
+        self._spat: dict[int, SpatMessage] = {}
+        self.counts: dict[str, int] = {}
+
+    def _count(self, what: str) -> None:
+        self.counts[what] = self.counts.get(what, 0) + 1
+
+    def filter(self, obs: Observation) -> Observation:
+        """The observation the ACC should act on."""
+        o = self.options
+        t = float(obs.t_s) if _ok(obs.t_s) else ((self._t + self.dt_s) if self._t is not None else 0.0)
+        self._t = t
+        v = obs.v_mps
+        if _ok(v, nonneg=True):
+            self._v = (t, float(v))
+        elif self._v is not None and t - self._v[0] <= o.sensor_hold_s + TIME_EPS_S:
+            v = self._v[1]
+            self._count("held_v_mps")
+        s = obs.s_m
+        if _ok(s, nonneg=True):
+            self._s = (t, float(s))
+        elif self._s is not None and _ok(v, nonneg=True) and t - self._s[0] <= o.sensor_hold_s + TIME_EPS_S:
+            s = self._s[1] + float(v) * (t - self._s[0])
+            self._count("held_s_m")
+        radar = self._radar(obs.radar, t, s, v)
+        spat = self._spat_out(obs.spat, t, s, v)
+        return dataclasses.replace(obs, t_s=t, v_mps=v, s_m=s, radar=radar, spat=spat)
+
+    def _radar(self, r: RadarTrack | None, t: float, s: float, v: float) -> RadarTrack | None:
+        valid_ego = _ok(s) and _ok(v, nonneg=True)
+        if r is not None and _ok(r.gap_m, nonneg=True) and _ok(r.rel_speed_mps):
+            if valid_ego:
+                self._lead = (t, float(s) + r.gap_m, max(float(v) + r.rel_speed_mps, 0.0))
+            return r
+        if r is not None:
+            self._count("invalid_radar")
+        if self._lead is None or not valid_ego or t - self._lead[0] > self.options.radar_hold_s + TIME_EPS_S:
+            return None if r is None else r  # nothing to coast: pass on (invalid -> ACC fallback)
+        t0, x0, vl = self._lead
+        self._count("coasted_radar")
+        return RadarTrack(gap_m=max(x0 + vl * (t - t0) - float(s), 0.0), rel_speed_mps=vl - float(v))
+
+    def _spat_out(self, msgs: tuple[SpatMessage, ...], t: float, s: float, v: float) -> tuple[SpatMessage, ...]:
+        n = len(self.positions_m)
+        for m in msgs:
+            if (
+                isinstance(m.signal_index, int)
+                and 0 <= m.signal_index < n
+                and _ok(m.position_m, nonneg=True)
+                and _ok(m.time_to_change_s, nonneg=True)
+                and _ok(m.timestamp_s)
+                and m.timestamp_s <= t + TIME_EPS_S
+            ):
+                old = self._spat.get(m.signal_index)
+                if old is None or m.timestamp_s >= old.timestamp_s:
+                    self._spat[m.signal_index] = m
+            else:
+                self._count("invalid_spat")
+        if not (_ok(s) and _ok(v, nonneg=True)):
+            return tuple(msgs)  # no position to reason with: the ACC's invalid-input fallback acts
+        ahead = [i for i, p in enumerate(self.positions_m) if p > s]
+        out: list[SpatMessage] = []
+        for rank, i in enumerate(ahead):
+            m = self._spat.get(i)
+            age = t - m.timestamp_s if m is not None else math.inf
+            fresh = age <= self.options.spat_max_age_s + TIME_EPS_S
+            if rank > 0:
+                if fresh:
+                    out.append(m)
+                continue
+            expired_red = m is not None and fresh and m.phase == Phase.RED and m.time_to_change_s - age <= 0.0
+            if fresh and not expired_red:
+                out.append(m)
+                continue
+            d = self.positions_m[i] - float(s) - self.stop_margin_m
+            reach = d > 0.0 and float(v) ** 2 <= 2.0 * self.reach_decel_mps2 * d
+            if expired_red or reach:
+                self._count("expired_red" if expired_red else "stale_spat_red")
+                out.append(
+                    SpatMessage(
+                        signal_index=i,
+                        position_m=self.positions_m[i],
+                        phase=Phase.RED,
+                        time_to_change_s=self.unknown_red_s,
+                        timestamp_s=t,
+                        synthetic=True,
+                    )
+                )
+            elif m is not None:
+                self._count("stale_spat_committed")
+                out.append(m)
+        return tuple(out)

@@ -1,0 +1,205 @@
+"""The eco-driving task of the closed loop (paper §III-B): SPaT in, a published policy out.
+
+:class:`SpatTracker` turns V2I SPaT into the planner's signal forecasts (observed green onsets);
+:class:`EcoTask` owns the planner(s), decides when to re-solve and publishes the policies:
+
+* it re-solves from the current state when SPaT reveals a change (a green onset that differs
+  from the program, e.g. an adaptive signal's red extension) and every ``eco.replan_period_s``;
+* deterministic mode: a solve requested at time t is published at ``t + eco.planner_latency_s``
+  of *simulated* time, so the loop stays deterministic (the 200 ms task keeps using the previous
+  policy meanwhile);
+* realtime mode (``EcoTaskSettings.realtime``): the solve runs in a worker thread (the numba
+  kernels release the GIL) on its own planner (double-buffered, so a query never waits for a
+  solve).
+
+:func:`offline_reference` is the reference of the offline controller (the initial plan's speed
+as a function of time).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecoacc.config.scenario import Scenario
+from ecoacc.models.observation import Observation
+from ecoacc.models.signals import Phase, SignalForecast, SignalTimeline
+from ecoacc.planning.dp import EcoPlanner, PlannerState, PlanResult
+
+ONSET_TOL_S = 1e-6  # [s] an observed onset this close to the program is not news
+
+
+@dataclass(frozen=True, kw_only=True)
+class EcoTaskSettings:
+    """How the eco-driving task plans: lambda and eta overrides (None: the scenario's), and
+    whether it solves concurrently in real time."""
+
+    lam: float | None = None
+    reliability: float | None = None
+    realtime: bool = False
+
+
+class SpatTracker:
+    """Turns V2I SPaT into planner forecasts: observed green onsets of the coming cycles."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self._nominal = [SignalTimeline(sg) for sg in scenario.signals]
+        self._configs = scenario.signals
+        self._known: list[dict[int, float]] = [{} for _ in scenario.signals]
+
+    def update(self, obs: Observation) -> bool:
+        """Record what ``obs`` reveals; True when a forecast changed."""
+        changed = False
+        for msg in obs.spat:
+            if msg.synthetic or not math.isfinite(msg.time_to_change_s):
+                continue  # a guard's "treat as red" reveals nothing about the program
+            cfg = self._configs[msg.signal_index]
+            if cfg.stretches_cycle:
+                changed |= self._update_stretch(msg, cfg)
+                continue
+            if msg.phase != Phase.RED:
+                continue
+            onset = msg.timestamp_s + msg.time_to_change_s
+            tl = self._nominal[msg.signal_index]
+            n = tl.cycle_index(onset + ONSET_TOL_S)
+            known = self._known[msg.signal_index]
+            if abs(onset - tl.green_onset_s(n)) <= ONSET_TOL_S and n not in known:
+                continue  # as programmed: nothing new
+            if n not in known or abs(known[n] - onset) > ONSET_TOL_S:
+                known[n] = onset
+                changed = True
+        return changed
+
+    def _update_stretch(self, msg, cfg) -> bool:
+        """A stretch signal drifts off its grid: onsets are keyed in observation order.
+
+        A red message gives the coming onset (it moves while the red is extended); a green or
+        yellow one gives the current cycle's onset exactly (its end minus the fixed green, and
+        yellow): it anchors a cycle no red message has shown (e.g. green when first heard) and
+        corrects one a red message got wrong (a lost end of the red, a timing error).
+        """
+        end = msg.timestamp_s + msg.time_to_change_s
+        if msg.phase == Phase.RED:
+            onset = end
+        elif msg.phase == Phase.GREEN:
+            onset = end - cfg.green_s
+        else:
+            onset = end - cfg.yellow_s - cfg.green_s
+        known = self._known[msg.signal_index]
+        if not known:
+            n = self._nominal[msg.signal_index].cycle_index(onset + ONSET_TOL_S)
+        else:
+            last_n = max(known)
+            d = onset - known[last_n]
+            if abs(d) < 0.5 * cfg.cycle_s:
+                n = last_n
+            elif d > 0.0:
+                n = last_n + max(1, round(d / cfg.cycle_s))
+            else:
+                return False  # an older cycle
+        if n in known and abs(known[n] - onset) <= ONSET_TOL_S:
+            return False
+        known[n] = onset
+        return True
+
+    def forecasts(self) -> list[SignalForecast]:
+        pairs = zip(self._configs, self._known, strict=True)
+        return [SignalForecast(cfg, tuple(sorted(known.items()))) for cfg, known in pairs]
+
+
+class EcoTask:
+    """The eco-driving task: owns the planner(s), decides when to re-solve, publishes policies."""
+
+    def __init__(self, scenario: Scenario, settings: EcoTaskSettings) -> None:
+        self.scenario = scenario
+        self.options = settings
+        self.tracker = SpatTracker(scenario)
+        make = lambda: EcoPlanner(scenario, lam=settings.lam, reliability=settings.reliability)  # noqa: E731
+        self._planners = [make()] + ([make()] if settings.realtime else [])
+        self._active = 0
+        self.result: PlanResult | None = None
+        self.solve_times_s: list[float] = []
+        self.reused: list[int] = []
+        self.computed: list[int] = []
+        self.version = 0
+        self._pending: tuple[float, PlannerState, list[SignalForecast]] | None = None
+        self._last_request_s = -math.inf
+        self._worker: threading.Thread | None = None
+        self._worker_result: PlanResult | None = None
+
+    # -- deterministic mode -------------------------------------------------------------------
+    def initial(self, state: PlannerState) -> PlanResult:
+        res = self._planners[self._active].solve(state, self.tracker.forecasts())
+        if self.options.realtime:
+            self._planners[1].solve(state, self.tracker.forecasts())  # warm the second buffer
+        self._publish(res)
+        self._last_request_s = state.t_s
+        return res
+
+    def _publish(self, res: PlanResult) -> None:
+        self.result = res
+        self.version += 1
+        self.solve_times_s.append(res.solve_time_s)
+        self.reused.append(res.reused_stages)
+        self.computed.append(res.computed_stages)
+
+    def on_step(self, obs: Observation) -> None:
+        """Advance the task to ``obs.t_s``: maybe request a solve, maybe publish one."""
+        changed = self.tracker.update(obs)
+        t = obs.t_s
+        due = t - self._last_request_s >= self.scenario.eco.replan_period_s - 1e-9
+        if self.options.realtime:
+            self._realtime_step(obs, changed or due)
+            return
+        if self._pending is not None and t >= self._pending[0] - 1e-9:
+            _, state, fcs = self._pending
+            self._pending = None
+            self._publish(self._planners[0].solve(state, fcs))
+        if (changed or due) and self._pending is None and not obs.done:
+            state = PlannerState(min(obs.s_m, self.scenario.road.length_m), obs.v_mps, t)
+            self._pending = (t + self.scenario.eco.planner_latency_s, state, self.tracker.forecasts())
+            self._last_request_s = t
+            if self.scenario.eco.planner_latency_s == 0.0:
+                _, state, fcs = self._pending
+                self._pending = None
+                self._publish(self._planners[0].solve(state, fcs))
+
+    # -- realtime mode ---------------------------------------------------------------------------
+    def _realtime_step(self, obs: Observation, want: bool) -> None:
+        if self._worker is not None and not self._worker.is_alive():
+            self._worker.join()
+            self._worker = None
+            if self._worker_result is not None:
+                self._active = 1 - self._active
+                self._publish(self._worker_result)
+        if want and self._worker is None and not obs.done:
+            state = PlannerState(min(obs.s_m, self.scenario.road.length_m), obs.v_mps, obs.t_s)
+            fcs = self.tracker.forecasts()
+            planner = self._planners[1 - self._active]
+            self._last_request_s = obs.t_s
+
+            def work() -> None:
+                self._worker_result = planner.solve(state, fcs)
+
+            self._worker = threading.Thread(target=work, name="eco-planner", daemon=True)
+            self._worker.start()
+
+    def close(self) -> None:
+        if self._worker is not None:
+            self._worker.join()
+            self._worker = None
+
+    def reference(self, obs: Observation, dt_s: float, n: int) -> np.ndarray:
+        return self.result.policy.reference(obs.s_m, obs.v_mps, obs.t_s, dt_s, n)
+
+
+def offline_reference(plan: PlanResult, t_s: float, v_mps: float, dt_s: float, n: int) -> np.ndarray:
+    """Reference of the offline controller: the speed the initial plan had at each future time
+    (open loop in time: a delay is never absorbed; after the plan's end, its final speed)."""
+    t_plan, v_plan = plan.trajectory.t_s, plan.trajectory.v_mps
+    out = np.interp(t_s + dt_s * np.arange(n + 1), t_plan, v_plan)
+    out[0] = v_mps
+    return out
