@@ -24,7 +24,6 @@ and the minimum gap. The planner and MPC fields are null; ``controller`` is ``"g
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -36,11 +35,11 @@ import numpy as np
 from ecoacc.config.scenario import Scenario
 from ecoacc.config.schema import check_field_bounds, field
 from ecoacc.envs.base import StepInfo
+from ecoacc.envs.plant import plant_model
 from ecoacc.envs.sumo.backend import SumoProcess
 from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoOptions
-from ecoacc.errors import ConfigError, SimulatorError
+from ecoacc.errors import SimulatorError
 from ecoacc.models.observation import Observation
-from ecoacc.models.vehicle import VehicleModel
 from ecoacc.sim.loop import EpisodeMetrics, EpisodeResult, Trace
 
 CONTROLLER = "glosa"
@@ -78,14 +77,7 @@ class GlosaCorridor(SumoCorridor):
                  glosa: GlosaOptions | None = None) -> None:
         super().__init__(scenario, options=options)
         self.glosa = glosa if glosa is not None else GlosaOptions()
-        opt, veh = self.options, scenario.vehicle
-        try:
-            plant_cfg = dataclasses.replace(veh, mass_kg=veh.mass_kg * opt.mass_factor,
-                                            drag_coef=veh.drag_coef * opt.drag_factor)
-        except ConfigError as exc:
-            raise ConfigError("options.mass_factor", opt.mass_factor,
-                              f"a factor giving a valid plant ({exc})") from None
-        self.vehicle = VehicleModel(plant_cfg)  # the torque our plant would need (metrics only)
+        self.vehicle = plant_model(scenario.vehicle, self.options)  # the torque our plant would need
 
     def _ego_vtype(self, api) -> list[tuple[Any, float]]:
         veh, acc = self.scenario.vehicle, self.scenario.acc

@@ -1,10 +1,7 @@
 """The built-in corridor environment: one lane, the scenario's signals, enhanced-IDM traffic.
 
-Ego plant: :class:`~ecoacc.models.vehicle.VehicleModel` (paper eq. 1-2) built from the
-scenario's vehicle with optional model mismatch (``mass_factor``, ``drag_factor``), the wheel
-torque clamped to ``[T_w^min, min(T_w^max, P_max R_w / v)]`` and passed through a first-order
-actuator lag ``T_a(k+1) = T_a(k) + (1 - exp(-dt / tau)) (T_cmd(k) - T_a(k))`` (``tau = 0``: no
-lag), then clamped again. Positions are the ego's *front bumper*.
+Ego plant: :class:`~ecoacc.envs.plant.EgoPlant` (paper eq. 1-2 with model mismatch, torque
+clamps and actuator lag), the same as in SUMO. Positions are the ego's *front bumper*.
 
 Signals: each signal's timeline is realised once per episode with
 :meth:`SignalTimeline.sample` (adaptive signals draw a red extension per cycle; fixed-time ones
@@ -26,7 +23,6 @@ Conventions (documented behaviour)
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -36,12 +32,12 @@ from ecoacc.choices import BUILTIN_TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, TrafficEvent
 from ecoacc.config.schema import check_field_bounds, field
 from ecoacc.envs.base import SignalCrossing, StepInfo, crossing_offset_s
+from ecoacc.envs.plant import EgoPlant, PlantOptions
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.traffic import CorridorTraffic
 from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalTimeline
-from ecoacc.models.vehicle import VehicleModel
 from ecoacc.units import M_PER_KM
 
 MIN_SIGNAL_HORIZON_S = 1200.0  # [s] signal timelines are realised at least this far ahead
@@ -55,18 +51,10 @@ CLOCK_EPS_S = 1e-9  # [s] a phase is recomputed this close to its change time (f
 
 
 @dataclass(frozen=True, kw_only=True)
-class EnvOptions:
-    """Options of :class:`BuiltinCorridorEnv` (validated on construction)."""
+class EnvOptions(PlantOptions):
+    """Options of :class:`BuiltinCorridorEnv` (validated on construction); the plant's are
+    :class:`~ecoacc.envs.plant.PlantOptions`'."""
 
-    mass_factor: float = field(
-        1.0, doc="plant mass / scenario mass (model mismatch) [-]", gt=0.2, le=5.0
-    )
-    drag_factor: float = field(
-        1.0, doc="plant drag coefficient / scenario drag coefficient [-]", gt=0.0, le=5.0
-    )
-    actuator_tau_s: float = field(
-        0.0, doc="first-order actuator lag time constant (0: none) [s]", ge=0.0, le=5.0
-    )
     initial_s_m: float = field(0.0, doc="ego front-bumper position at reset [m]", ge=0.0)
     initial_v_mps: float = field(0.0, doc="ego speed at reset [m/s]", ge=0.0, le=70.0)
     initial_t_s: float = field(0.0, doc="simulation time at reset [s]")
@@ -177,21 +165,7 @@ class BuiltinCorridorEnv:
                 opt.initial_s_m,
                 f"a position < road.length_m ({scenario.road.length_m})",
             )
-        veh = scenario.vehicle
-        try:
-            plant_cfg = dataclasses.replace(
-                veh,
-                mass_kg=veh.mass_kg * opt.mass_factor,
-                drag_coef=veh.drag_coef * opt.drag_factor,
-            )
-        except ConfigError as exc:
-            raise ConfigError(
-                "options.mass_factor", opt.mass_factor, f"a factor giving a valid plant ({exc})"
-            ) from None
-        self.plant = VehicleModel(plant_cfg)
-        self._lag_gain = (
-            1.0 if opt.actuator_tau_s == 0.0 else 1.0 - math.exp(-self.dt_s / opt.actuator_tau_s)
-        )
+        self.plant = EgoPlant(scenario.vehicle, opt, self.dt_s)
         self._radar = Radar(
             opt.radar_range_m, opt.radar_gap_noise_std_m, opt.radar_speed_noise_std_mps
         )
@@ -228,7 +202,7 @@ class BuiltinCorridorEnv:
             traffic.populate(opt.initial_s_m, sc.road.length_m, density, clock.at(t0).phase_ints)
         v0 = opt.initial_v_mps
         grade = sc.road.grade_rad_at(opt.initial_s_m)
-        torque0 = float(self.plant.torque_for_accel_nm(0.0, v0, grade)) if v0 > 0.0 else 0.0
+        torque0 = self.plant.initial_torque_nm(v0, grade)
         self._ep = _Episode(
             t0_s=t0,
             n_steps=0,
@@ -258,12 +232,8 @@ class BuiltinCorridorEnv:
             ep.remove_id = None
         dt, road = self.dt_s, self.scenario.road
         t0, s0, v0 = ep.t_s, ep.s_m, ep.v_mps
-        lo, hi = float(self.plant.torque_min_nm(v0)), float(self.plant.torque_max_nm(v0))
-        cmd = min(max(float(torque_nm), lo), hi)
-        ep.torque_nm = min(max(ep.torque_nm + self._lag_gain * (cmd - ep.torque_nm), lo), hi)
-        ds, v1, a = self.plant.step(v0, ep.torque_nm, dt, road.grade_rad_at(s0))
-        ds, v1 = float(ds), float(v1)
-        ep.s_m, ep.v_mps, ep.a_mps2 = s0 + ds, v1, float(a)
+        ep.torque_nm, ds, v1, a = self.plant.step(torque_nm, ep.torque_nm, v0, road.grade_rad_at(s0))
+        ep.s_m, ep.v_mps, ep.a_mps2 = s0 + ds, v1, a
         crossings = self._crossings(t0, s0, v0, ds, v1)
         if ep.traffic is not None:
             ep.traffic.step(t0, dt, ep.clock.at(t0).phase_ints, ep.s_m, ep.v_mps)

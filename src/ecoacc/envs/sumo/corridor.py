@@ -53,6 +53,7 @@ import numpy as np
 from ecoacc.config.scenario import Scenario
 from ecoacc.config.schema import check_field_bounds, field
 from ecoacc.envs.base import SignalCrossing, StepInfo, crossing_offset_s
+from ecoacc.envs.plant import PlantOptions
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.sumo import network as sn
 from ecoacc.envs.sumo.backend import BACKENDS, SumoProcess, resolve_backend
@@ -85,18 +86,15 @@ def link_phase(ch: str) -> Phase:
 
 
 @dataclass(frozen=True, kw_only=True)
-class SumoOptions:
-    """Options of a SUMO corridor run (validated on construction)."""
+class SumoOptions(PlantOptions):
+    """Options of a SUMO corridor run (validated on construction); the plant's are
+    :class:`~ecoacc.envs.plant.PlantOptions`'."""
 
     signals: str = field("fixed", doc="signal programs: 'fixed' (the scenario's) or 'actuated'")
     backend: str = field("auto", doc="'libsumo' (in process), 'traci' (subprocess) or 'auto'")
     warmup_s: float = field(240.0, doc="SUMO time without the ego before t = 0 [s]", ge=0.0,
                             le=7200.0)
     demand_scale: float = field(1.0, doc="factor on every traffic volume [-]", ge=0.0, le=3.0)
-    mass_factor: float = field(1.0, doc="plant mass / scenario mass [-]", gt=0.2, le=5.0)
-    drag_factor: float = field(1.0, doc="plant drag / scenario drag [-]", gt=0.0, le=5.0)
-    actuator_tau_s: float = field(0.0, doc="first-order actuator lag (0: none) [s]", ge=0.0,
-                                  le=5.0)
     radar_range_m: float = field(DEFAULT_RADAR_RANGE_M, doc="radar range [m]", gt=0.0, le=400.0)
     radar_gap_noise_std_m: float = field(0.0, doc="radar gap noise std [m]", ge=0.0, le=10.0)
     radar_speed_noise_std_mps: float = field(0.0, doc="radar speed noise std [m/s]", ge=0.0,

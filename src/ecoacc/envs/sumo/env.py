@@ -1,8 +1,8 @@
 """The SUMO corridor environment: our ego plant driven through SUMO microsimulated traffic.
 
-The ego is *our* plant, as in :class:`~ecoacc.envs.builtin.BuiltinCorridorEnv`:
-:class:`~ecoacc.models.vehicle.VehicleModel` (paper eq. 1-2) with the same torque clamps,
-first-order actuator lag and model mismatch. Everything else (SUMO, signals, sensors,
+The ego is *our* plant, the same :class:`~ecoacc.envs.plant.EgoPlant` as in
+:class:`~ecoacc.envs.builtin.BuiltinCorridorEnv` (paper eq. 1-2 with model mismatch, torque
+clamps and actuator lag). Everything else (SUMO, signals, sensors,
 collisions) is :class:`~ecoacc.envs.sumo.corridor.SumoCorridor`'s.
 
 Ego coupling (every step of ``dt_s = scenario.acc.dt_s``)
@@ -18,17 +18,16 @@ Ego coupling (every step of ``dt_s = scenario.acc.dt_s``)
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Any
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.envs.base import StepInfo
+from ecoacc.envs.plant import EgoPlant
 from ecoacc.envs.sumo.backend import SumoProcess
 from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoEpisode, SumoOptions
 from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.models.observation import Observation
-from ecoacc.models.vehicle import VehicleModel
 
 EGO_MAX_SPEED_MPS = 70.0  # [m/s] SUMO vType cap for the ego (never binding)
 EGO_DECEL_MPS2 = 9.0  # [m/s^2] SUMO vType decelerations of the ego (speed mode 0: unused)
@@ -48,17 +47,7 @@ class SumoCorridorEnv(SumoCorridor):
 
     def __init__(self, scenario: Scenario, *, options: SumoOptions | None = None) -> None:
         super().__init__(scenario, options=options)
-        opt = self.options
-        veh = scenario.vehicle
-        try:
-            plant_cfg = dataclasses.replace(veh, mass_kg=veh.mass_kg * opt.mass_factor,
-                                            drag_coef=veh.drag_coef * opt.drag_factor)
-        except ConfigError as exc:
-            raise ConfigError("options.mass_factor", opt.mass_factor,
-                              f"a factor giving a valid plant ({exc})") from None
-        self.plant = VehicleModel(plant_cfg)
-        self._lag_gain = (1.0 if opt.actuator_tau_s == 0.0
-                          else 1.0 - math.exp(-self.dt_s / opt.actuator_tau_s))
+        self.plant = EgoPlant(scenario.vehicle, self.options, self.dt_s)
 
     # -- the ego: a passive shell that follows our plant --------------------------------------------
     def _ego_vtype(self, api) -> list[tuple[Any, float]]:
@@ -81,16 +70,12 @@ class SumoCorridorEnv(SumoCorridor):
             raise ConfigError("torque_nm", torque_nm, "a finite wheel torque [N*m]")
         dt, road, api = self.dt_s, self.scenario.road, ep.sim.api
         t0, s0, v0 = self._t(ep), ep.s_m, ep.v_mps
-        lo, hi = float(self.plant.torque_min_nm(v0)), float(self.plant.torque_max_nm(v0))
-        cmd = min(max(float(torque_nm), lo), hi)
-        ep.torque_nm = min(max(ep.torque_nm + self._lag_gain * (cmd - ep.torque_nm), lo), hi)
-        ds, v1, a = self.plant.step(v0, ep.torque_nm, dt, road.grade_rad_at(s0))
-        ds, v1 = float(ds), float(v1)
+        ep.torque_nm, ds, v1, a = self.plant.step(torque_nm, ep.torque_nm, v0, road.grade_rad_at(s0))
         phases_before = list(ep.phases)
         try:
             ep.sim.call(api.vehicle.setSpeed, EGO_ID, ds / dt)
             self._sumo_step(ep)
-            ep.s_m, ep.v_mps, ep.a_mps2 = s0 + ds, v1, float(a)
+            ep.s_m, ep.v_mps, ep.a_mps2 = s0 + ds, v1, a
             ep.done = ep.s_m >= road.length_m
             self._sync_ego(ep)
             collided = self._after_sumo_step(ep)
