@@ -38,7 +38,7 @@ def main() -> None:
             t0 = time.perf_counter()
             res = run_one(sc, controller=ctrl, traffic=args.traffic, seed=seed)
             walls.append(time.perf_counter() - t0)
-            s = res.summary
+            s = res.summary.to_dict()
             plan.append(s["planner_solve_ms"]["median"])
             out["controllers"].setdefault(ctrl, {"runs": []})["runs"].append(
                 {"seed": seed, "wall_s": walls[-1], "sim_time_s": s["travel_time_s"], "steps": s["steps"],

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 CONTROLLERS = ("eco-acc", "acc-only", "eco-offline")  # controllers of the closed loop (ecoacc.sim.loop)
 EXTERNAL_CONTROLLERS = ("glosa",)  # baselines driven by the simulator itself (ecoacc.baselines)
+EXTERNAL_CONTROLLER_TRAFFIC = {"glosa": "sumo"}  # ... and the traffic mode each one needs
 TRAFFIC_MODES = ("none", "builtin", "sumo")  # environments (ecoacc.envs.make_env)
 BUILTIN_TRAFFIC_MODES = ("builtin", "none")  # of the built-in environment (ecoacc.envs.builtin)
 CAMPAIGN_TRAFFIC_MODES = ("builtin", "none", "sumo")  # the reliability campaign: built-in environment or SUMO
+PROCESS_EXCLUSIVE_TRAFFIC = ("sumo",)  # a run needs a process of its own (libsumo: one simulation per process)
 RED_EXTENSION_MODELS = ("fixed-cycle", "stretch")  # how an adaptive signal's red extension moves its schedule
 SUMO_SIGNAL_MODES = ("fixed", "actuated")  # SUMO signal programs (ecoacc.envs.sumo.network)
 HISTORY_LANES = ("ego", "all")  # lanes whose queue is measured by ``ecoacc history``

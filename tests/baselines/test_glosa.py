@@ -16,7 +16,8 @@ pytestmark = pytest.mark.sumo
 from ecoacc.baselines.glosa import GlosaCorridor, GlosaOptions, run_glosa_episode  # noqa: E402
 from ecoacc.envs.base import Environment  # noqa: E402
 from ecoacc.envs.sumo import SumoCorridorEnv, SumoOptions  # noqa: E402
-from ecoacc.sim.loop import TRACE_COLUMNS, LoopOptions, run_episode  # noqa: E402
+from ecoacc.sim.loop import LoopOptions, run_episode  # noqa: E402
+from ecoacc.sim.summary import TRACE_COLUMNS  # noqa: E402
 
 SHORT_TRIP_S = 20.0  # [s] reference episode, only for its keys
 SUMMARY_KEYS_NULL = ("mpc_solve_ms", "planner_solve_ms")
@@ -35,7 +36,7 @@ def _glosa_trip():
 def test_glosa_trip_completes_safely():
     """A whole GLOSA trip on arcadia: reaches the end, no collision, no red-light crossing."""
     res = _glosa_trip()
-    s = res.summary
+    s = res.summary.to_dict()
     assert s["completed"], f"stopped at {s['distance_m']:.0f} m after {s['travel_time_s']} s"
     assert s["collisions"] == 0, s
     assert s["red_light_violations"] == 0, s["red_light_violation_events"]
@@ -57,7 +58,7 @@ def test_glosa_has_the_summary_and_trace_of_run_episode():
     finally:
         env.close()
     res = _glosa_trip()
-    assert list(res.summary) == list(ref.summary)
+    assert list(res.summary.to_dict()) == list(ref.summary.to_dict())
     assert tuple(res.trace.columns) == TRACE_COLUMNS
     assert len({len(v) for v in res.trace.columns.values()}) == 1
     assert set(res.trace.columns["source"]) == {"glosa"}
@@ -75,7 +76,7 @@ def test_glosa_energy_is_the_plant_energy_of_sumos_motion():
     ds = list(s[1:] - s[:-1]) + [sc.road.length_m - s[-1]]
     e = sum(max(t / sc.vehicle.wheel_radius_m * d, 0.0) for t, d in zip(torque, ds, strict=True))
     # the last step overshoots the road end: it is counted in full by the run
-    assert res.summary["wheel_energy_kwh"] * 3.6e6 == pytest.approx(e, rel=2e-2)
+    assert res.summary.wheel_energy_kwh * 3.6e6 == pytest.approx(e, rel=2e-2)
 
 
 def test_glosa_corridor_is_driven_by_sumo_not_commanded():

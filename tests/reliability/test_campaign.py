@@ -68,7 +68,7 @@ def test_campaign_writes_summary_and_replays(base, tmp_path, monkeypatch):
     assert json.loads(campaign.to_json(again.evaluation))["collisions"] == rec["evaluation"]["collisions"]
     assert again.evaluation["travel_time_s"] == rec["evaluation"]["travel_time_s"]
     first = replay(rec["replay"])
-    assert strip_timing(first.summary) == strip_timing(replay(rec["replay"]).summary)
+    assert strip_timing(first.summary.to_dict()) == strip_timing(replay(rec["replay"]).summary.to_dict())
     assert not list(tmp_path.rglob("*.tmp"))
 
 

@@ -147,7 +147,7 @@ def test_sumo_campaign_writes_counts_and_a_replay_reruns_a_run_exactly(base, tmp
     for rec in recs.values():
         assert rec["status"] == "ok" and rec["traffic"] == "sumo"
         ev = rec["evaluation"]
-        assert set(ev["sumo"]) == {"collisions_all_vehicles", "ego_collision_reports", "junction_false_alarms",
+        assert set(ev["simulator"]) == {"collisions_all_vehicles", "ego_collision_reports", "junction_false_alarms",
                                   "start_cleared_every_lane"}
         assert ev["collisions_avoidable"] + ev["collisions_unavoidable"] == len(ev["collisions"])
         assert (rec["summary"]["collisions"] == 0) == (ev["collisions"] == [])  # SUMO's reports counted too
@@ -163,5 +163,5 @@ def test_sumo_campaign_writes_counts_and_a_replay_reruns_a_run_exactly(base, tmp
     assert replayed["traffic"] == "sumo"
     assert {k: replayed[k] for k in SUMMARY_KEYS} == recs["run000001"]["summary"]
     again = replay_episode(path)  # and a second time, in this process
-    assert {k: again.result.summary[k] for k in SUMMARY_KEYS} == recs["run000001"]["summary"]
+    assert {k: again.result.summary.to_dict()[k] for k in SUMMARY_KEYS} == recs["run000001"]["summary"]
     assert json.loads(to_json(again.evaluation)) == recs["run000001"]["evaluation"]

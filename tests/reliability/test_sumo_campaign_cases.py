@@ -53,7 +53,7 @@ def test_eco_acc_follows_a_drifting_actuated_corridor_without_crawling():
     sc, _ = _spec_parts(spec)
     assert all(s.red_extension_model == "stretch" for s in sc.signals)
     res = run_spec(spec).result
-    s, tr = res.summary, res.trace
+    s, tr = res.summary.to_dict(), res.trace
     assert s["completed"], (s["travel_time_s"], spec["max_time_s"])
     assert s["red_light_violations"] == 0
     gap = np.nan_to_num(tr.array("gap_m"), nan=np.inf)

@@ -91,7 +91,7 @@ class ManeuverResult:
     @property
     def final_s_m(self) -> float:
         """Front bumper at the end (the trace's last row is the state before the last step)."""
-        return float(self.col("s_m")[0] + self.summary["distance_m"])
+        return float(self.col("s_m")[0] + self.summary.distance_m)
 
     def col(self, name: str) -> np.ndarray:
         return self.episode.trace.array(name)
@@ -214,16 +214,16 @@ def _first(mask: np.ndarray) -> int | None:
 
 
 def no_collision(r: ManeuverResult) -> str | None:
-    n = r.summary["collisions"]
+    n = r.summary.collisions
     if n:
-        return f"{n} collision(s); min true gap {r.summary['min_gap_m']:.2f} m"
+        return f"{n} collision(s); min true gap {r.summary.min_gap_m:.2f} m"
     return None
 
 
 def no_red_violation(r: ManeuverResult) -> str | None:
-    n = r.summary["red_light_violations"]
+    n = r.summary.red_light_violations
     if n:
-        return f"{n} red-light violation(s): {r.summary['red_light_violation_events']}"
+        return f"{n} red-light violation(s): {r.summary.red_light_violation_events}"
     return None
 
 
@@ -245,7 +245,7 @@ def stopped_before_line(max_m: float, signal_index: int = 0, stopped_mps: float 
 
     def check(r: ManeuverResult) -> str | None:
         line = r.scenario.signals[signal_index].position_m
-        v_end, s_end = r.summary["final_speed_mps"], r.final_s_m
+        v_end, s_end = r.summary.final_speed_mps, r.final_s_m
         d = line - s_end
         problems = []
         if v_end >= stopped_mps:
@@ -269,7 +269,7 @@ def crossed_line(signal_index: int = 0) -> Check:
 
 
 def no_stop(r: ManeuverResult) -> str | None:
-    n = r.summary["stops"]
+    n = r.summary.stops
     return f"{n} stop(s)" if n else None
 
 

@@ -12,7 +12,8 @@ from ecoacc.envs.builtin import BuiltinCorridorEnv
 from ecoacc.errors import ConfigError
 from ecoacc.models.observation import Observation, SpatMessage
 from ecoacc.models.signals import Phase, SignalTimeline
-from ecoacc.sim.loop import LoopOptions, SpatTracker, run_episode
+from ecoacc.sim.eco_task import SpatTracker
+from ecoacc.sim.loop import LoopOptions, run_episode
 
 
 @pytest.fixture(scope="module")
@@ -147,7 +148,7 @@ def test_spat_tracker_learns_nothing_from_a_guards_synthetic_red(arcadia, adapti
 def test_resolves_reuse_the_value_function(arcadia):
     env = BuiltinCorridorEnv(arcadia, traffic="none")
     res = run_episode(arcadia, env, seed=0, options=LoopOptions(controller="eco-acc"), traffic="none")
-    s = res.summary
+    s = res.summary.to_dict()
     assert s["completed"] and s["planner_solves"] > 10
     # fixed-time signals: periodic re-solves find no window changed; all of them together
     # recompute fewer stages than one full solve (only where the time range grew)
@@ -161,8 +162,8 @@ def test_adaptive_signal_triggers_a_resolve_and_is_obeyed(arcadia):
     for seed in range(3):
         env = BuiltinCorridorEnv(sc, traffic="none")
         res = run_episode(sc, env, seed=seed, options=LoopOptions(controller="eco-acc"), traffic="none")
-        assert res.summary["completed"]
-        assert res.summary["red_light_violations"] == 0
+        assert res.summary.completed
+        assert res.summary.red_light_violations == 0
 
 
 def test_realtime_mode_runs_the_planner_concurrently(arcadia):
@@ -170,7 +171,7 @@ def test_realtime_mode_runs_the_planner_concurrently(arcadia):
     env = BuiltinCorridorEnv(sc, traffic="none")
     opts = LoopOptions(controller="eco-acc", realtime=True, time_scale=20.0)
     res = run_episode(sc, env, seed=0, options=opts, traffic="none")
-    s = res.summary
+    s = res.summary.to_dict()
     assert s["completed"] and s["red_light_violations"] == 0
     assert s["realtime"] is True and isinstance(s["deadline_misses"], int)
     assert s["planner_solves"] >= 2

@@ -90,7 +90,7 @@ def stopped_behind_lead(max_gap_m: float):
     """At the end: standing, with the lead ahead at a gap in [d_min - tol, max_gap_m]."""
 
     def check(r: ManeuverResult) -> str | None:
-        v_end, g_end = r.summary["final_speed_mps"], r.col("gap_m")[-1]
+        v_end, g_end = r.summary.final_speed_mps, r.col("gap_m")[-1]
         problems = []
         if v_end >= STOPPED_MPS:
             problems.append(f"still moving at {v_end:.2f} m/s")
@@ -520,9 +520,9 @@ def test_closed_loop_outcome_does_not_depend_on_host_speed(monkeypatch: pytest.M
     monkeypatch.setattr(mpc_module, "time", _SlowHostClock())
     slow = run_maneuver(m)
     problems = []
-    if slow.summary["fallback_steps"]:
+    if slow.summary.fallback_steps:
         problems.append(
-            f"{slow.summary['fallback_steps']} fallback steps {slow.summary['control_sources']}"
+            f"{slow.summary.fallback_steps} fallback steps {slow.summary.control_sources}"
         )
     dv = np.max(np.abs(slow.col("v_mps") - fast.array("v_mps")))
     if dv > 1e-9:
@@ -532,7 +532,7 @@ def test_closed_loop_outcome_does_not_depend_on_host_speed(monkeypatch: pytest.M
 
 def test_arcadia_free_flow_eco_acc_completes_without_stops() -> None:
     """The full 2.6 km corridor, no traffic: eco-acc gets through every green window."""
-    s = _arcadia_run(0, "none").summary
+    s = _arcadia_run(0, "none").summary.to_dict()
     problems = []
     if not s["completed"]:
         problems.append(f"did not complete (travel {s['travel_time_s']:.1f} s)")
@@ -587,7 +587,7 @@ def test_infeasible_plan_falls_back_to_the_cruise_reference() -> None:
         res = run_episode(sc, env, seed=0, options=LoopOptions(controller="eco-acc", max_time_s=600.0), traffic="none")
     finally:
         env.close()
-    s = res.summary
+    s = res.summary.to_dict()
     assert s["initial_plan_feasible"] is False
     assert s["completed"], f"stopped at {res.trace.array('s_m')[-1]:.0f} m"
     assert s["planner_infeasible_steps"] > 0

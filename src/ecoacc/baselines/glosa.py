@@ -40,11 +40,11 @@ from ecoacc.envs.sumo.backend import SumoProcess
 from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoOptions
 from ecoacc.errors import SimulatorError
 from ecoacc.models.observation import Observation
-from ecoacc.sim.loop import EpisodeMetrics, EpisodeResult, Trace
+from ecoacc.sim.loop import PROGRESS_PERIOD_S, TIME_TOL_S, EpisodeResult
+from ecoacc.sim.summary import EpisodeRecorder
 
 CONTROLLER = "glosa"
 SOURCE = "glosa"  # trace column ``source``: SUMO drove the ego
-PROGRESS_PERIOD_S = 10.0  # [s] simulated time between progress calls
 GLOSA_EMERGENCY_DECEL_MPS2 = 9.0  # [m/s^2] SUMO emergency deceleration of the GLOSA ego
 GLOSA_SIGMA = 0.0  # [-] Krauss driver imperfection of the GLOSA ego (an automated car)
 
@@ -185,56 +185,36 @@ def run_glosa_episode(
         env.close()
 
 
-def _drive(scenario: Scenario, env, *, seed: int, progress, max_time_s, traffic) -> EpisodeResult:
+def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_time_s,
+           traffic) -> EpisodeResult:
     """The measurement loop of :func:`~ecoacc.sim.loop.run_episode`, with SUMO as the driver."""
     max_t = max_time_s if max_time_s is not None else scenario.eco.max_travel_time_s
     length = scenario.road.length_m
+    # lambda and eta do not apply to GLOSA; recorded so that its summary reads like the others'
+    recorder = EpisodeRecorder(scenario, controller=CONTROLLER, traffic=traffic, seed=seed,
+                               lam=scenario.eco.lam, reliability=scenario.eco.reliability)
     obs = env.reset(seed)
     t0 = obs.t_s
-    trace = Trace()
-    metrics = EpisodeMetrics(scenario)
     completed = False
     next_progress = t0
     wall0 = time.perf_counter()
     while True:
         t = obs.t_s
         if obs.done:
-            completed = t - t0 <= max_t + 1e-9
+            completed = t - t0 <= max_t + TIME_TOL_S
             break
         if t - t0 >= max_t:
             break
         nxt = obs.next_signal()
         s_prev, v_prev = obs.s_m, obs.v_mps
         obs_new, info = env.advance()
-        metrics.update(s_prev, v_prev, obs_new, info)
-        trace.add(
-            t_s=t, s_m=s_prev, v_mps=v_prev, a_mps2=obs_new.a_mps2,
-            wheel_torque_nm=info.applied_torque_nm, v_ref_mps=math.nan,
-            gap_m=info.true_gap_m if info.true_gap_m is not None else math.nan,
-            lead_v_mps=info.lead_v_mps if info.lead_v_mps is not None else math.nan,
-            next_signal_m=nxt.position_m if nxt else math.nan,
-            next_signal_state=int(nxt.phase) if nxt else -1,
-            source=SOURCE, mpc_status=None, planner_version=0,
-        )
+        recorder.step(s_prev, v_prev, obs_new, info, t_s=t, v_ref_mps=math.nan, next_signal=nxt,
+                      source=SOURCE, mpc_status=None, planner_version=0)
         obs = obs_new
         if progress is not None and t >= next_progress:
             progress(obs.s_m, length)
             next_progress = t + PROGRESS_PERIOD_S
-    wall_s = time.perf_counter() - wall0
-    null_ms = {"median": None, "p99": None, "max": None}
-    summary = {
-        "scenario": scenario.name, "controller": CONTROLLER, "traffic": traffic,
-        "seed": int(seed),
-        # not used by GLOSA; kept so that tables and summaries format as for the other runs
-        "lambda": scenario.eco.lam, "reliability": scenario.eco.reliability,
-        **metrics.summary_fields(trace, obs, t0, completed),
-        "mpc_solve_ms": dict(null_ms), "planner_solve_ms": dict(null_ms),
-        "planner_solves": 0, "planner_infeasible_steps": 0, "planner_reused_stages_mean": None,
-        "planner_recomputed_stages": 0,
-        "fallback_steps": 0, "control_sources": {SOURCE: len(trace)},
-        "steps": len(trace), "wall_time_s": wall_s,
-        "realtime": False, "deadline_misses": None, "initial_plan_feasible": None,
-    }
+    summary = recorder.summary(obs, t0_s=t0, completed=completed, wall_time_s=time.perf_counter() - wall0)
     reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))
-    return EpisodeResult(summary=summary, trace=trace, initial_plan=None,
+    return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=None,
                          red_windows=tuple(np.asarray(r) for r in reds))

@@ -78,7 +78,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                          time_scale=float(args.time_scale), progress=show)
     finally:
         done()
-    print(format_summary(result.summary))
+    print(format_summary(result.summary.to_dict()))
     if out is not None:
         try:
             paths = write_run(result, scenario, out)
@@ -95,7 +95,7 @@ def _run_replay(args: argparse.Namespace, out: Path | None) -> int:
     from ecoacc.reliability.campaign import replay_episode
 
     ep = replay_episode(args.replay)
-    print(format_summary(ep.result.summary))
+    print(format_summary(ep.result.summary.to_dict()))
     ev = ep.evaluation
     coll = ev.get("collisions")
     print(f"  replay verdict   collisions {len(coll) if isinstance(coll, list) else coll}, "

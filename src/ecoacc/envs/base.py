@@ -74,6 +74,15 @@ class Environment(Protocol):
         """True red intervals of a signal within [t0_s, t1_s] (n, 2) array, for plots/metrics."""
         ...
 
+    def diagnostics(self) -> dict:
+        """The simulator's own counts of the current episode (``{}`` when it has none)."""
+        ...
+
+    def collision_reports(self) -> list[dict]:
+        """Collisions involving the ego that the simulator itself reported in the current episode
+        (beyond the true gap of ``StepInfo``; ``[]`` when it reports none)."""
+        ...
+
     def close(self) -> None:
         """Release every resource (idempotent)."""
         ...

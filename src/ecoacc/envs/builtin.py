@@ -253,6 +253,14 @@ class BuiltinCorridorEnv:
             )
         return self._ep.timelines[signal_index].red_windows(t0_s, t1_s)
 
+    def diagnostics(self) -> dict:
+        """No simulator counts beyond the ground truth of :class:`StepInfo`."""
+        return {}
+
+    def collision_reports(self) -> list[dict]:
+        """Collisions are the true gap's (``StepInfo.collision``): nothing more to report."""
+        return []
+
     def close(self) -> None:
         """Drop the episode; further reset/step raise :class:`SimulatorError` (idempotent)."""
         self._closed = True

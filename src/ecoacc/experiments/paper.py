@@ -67,8 +67,8 @@ def fig6_cumulative_fuel(
                 "battery_kwh": f.battery_kwh,
                 "soc_start": f.soc_start,
                 "soc_end": f.soc_end,
-                "travel_time_s": res.summary["travel_time_s"],
-                "wheel_energy_kwh": res.summary["wheel_energy_kwh"],
+                "travel_time_s": res.summary.travel_time_s,
+                "wheel_energy_kwh": res.summary.wheel_energy_kwh,
                 "fuel_status": f.status,
                 "fuel_message": f.message,
             }
@@ -227,7 +227,7 @@ def fig8_speed_time(
         ax1.plot(s, v, color=CONTROLLER_COLORS[c], lw=1.0, label=c)
         ax2.plot(s, t, color=CONTROLLER_COLORS[c], lw=1.2, label=c)
         moving = v[np.argmax(v > 1.0) :] if np.any(v > 1.0) else v
-        sm = res.summary
+        sm = res.summary.to_dict()
         data[c] = {
             "travel_time_s": sm["travel_time_s"],
             "stops": sm["stops"],
@@ -304,7 +304,7 @@ def fig9_online_offline(
         res = run_one(sc, controller=c, traffic=traffic if tr == "traffic" else "none", seed=seed)
         runs[label] = res
         s, t, v = (res.trace.array(k) for k in ("s_m", "t_s", "v_mps"))
-        sm = res.summary
+        sm = res.summary.to_dict()
         color, ls = FIG9_STYLE[label]
         ax.plot(
             s,

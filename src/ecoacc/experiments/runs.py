@@ -9,6 +9,7 @@ file.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 from collections.abc import Callable, Sequence
@@ -18,49 +19,36 @@ from pathlib import Path
 import numpy as np
 
 from ecoacc import __version__
-from ecoacc.choices import CONTROLLERS, TRAFFIC_MODES
+from ecoacc.choices import CONTROLLERS, EXTERNAL_CONTROLLER_TRAFFIC, EXTERNAL_CONTROLLERS
 from ecoacc.config.scenario import Scenario, scenario_to_toml
-from ecoacc.envs.base import Environment
+from ecoacc.envs.factory import make_env
 from ecoacc.errors import ConfigError
 from ecoacc.io import atomic_write_text, to_json
-from ecoacc.sim.loop import TRACE_COLUMNS, EpisodeResult, LoopOptions, run_episode
+from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
+from ecoacc.sim.summary import TRACE_COLUMNS, FuelSummary
 
 BASELINE = "acc-only"
-
-
-def make_env(scenario: Scenario, traffic: str) -> Environment:
-    """The environment for a traffic mode (``none`` / ``builtin`` / ``sumo``)."""
-    if traffic not in TRAFFIC_MODES:
-        raise ConfigError("--traffic", traffic, "one of " + ", ".join(TRAFFIC_MODES))
-    if traffic == "sumo":
-        from ecoacc.envs.sumo.env import SumoCorridorEnv  # imports libsumo lazily, with an install hint
-
-        return SumoCorridorEnv(scenario)
-    from ecoacc.envs.builtin import BuiltinCorridorEnv
-
-    return BuiltinCorridorEnv(scenario, traffic=traffic)
 
 
 def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam: float | None = None,
             reliability: float | None = None, realtime: bool = False, time_scale: float = 1.0,
             progress: Callable[[float, float], None] | None = None) -> EpisodeResult:
-    """One closed-loop episode (builds the environment, runs, closes it).
+    """One closed-loop episode (builds the environment, runs, closes it), with its equivalent fuel.
 
-    ``controller="glosa"`` is SUMO's own GLOSA device driving the ego (``traffic="sumo"`` only),
-    the external baseline of the [sumo] comparison; lambda, reliability and realtime do not apply.
+    ``controller`` is one of :data:`~ecoacc.choices.CONTROLLERS` (the closed loop with our ACC)
+    or an external baseline (:data:`~ecoacc.choices.EXTERNAL_CONTROLLERS`: ``"glosa"``, SUMO's
+    own GLOSA device driving the ego, with ``traffic="sumo"`` only; lambda, reliability and
+    realtime do not apply to it).
     """
-    if controller == "glosa":
-        if traffic != "sumo":
-            raise ConfigError("--controller", controller, "glosa only with --traffic sumo (SUMO's GLOSA device)")
+    if controller in EXTERNAL_CONTROLLERS:
+        need = EXTERNAL_CONTROLLER_TRAFFIC[controller]
+        if traffic != need:
+            raise ConfigError("--controller", controller, f"{controller} only with --traffic {need}")
         from ecoacc.baselines.glosa import run_glosa_episode
 
-        result = run_glosa_episode(scenario, seed=seed, progress=progress)
-        from ecoacc.fuel import fuel_for_trace_of_run
-
-        result.summary.update(fuel_for_trace_of_run(result.trace, scenario).summary_fields())
-        return result
+        return _with_fuel(run_glosa_episode(scenario, seed=seed, progress=progress), scenario)
     if controller not in CONTROLLERS:
-        raise ConfigError("--controller", controller, "one of " + ", ".join((*CONTROLLERS, "glosa")))
+        raise ConfigError("--controller", controller, "one of " + ", ".join((*CONTROLLERS, *EXTERNAL_CONTROLLERS)))
     options = LoopOptions(controller=controller, lam=lam, reliability=reliability, realtime=realtime,
                           time_scale=time_scale)
     env = make_env(scenario, traffic)
@@ -68,10 +56,20 @@ def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam
         result = run_episode(scenario, env, seed=seed, options=options, traffic=traffic, progress=progress)
     finally:
         env.close()
-    from ecoacc.fuel import fuel_for_trace_of_run  # FASTSim equivalent fuel (or nulls + hint)
+    return _with_fuel(result, scenario)
 
-    result.summary.update(fuel_for_trace_of_run(result.trace, scenario).summary_fields())
-    return result
+
+def _with_fuel(result: EpisodeResult, scenario: Scenario) -> EpisodeResult:
+    """The result with FASTSim's equivalent fuel in its summary (or nulls and the install hint)."""
+    from ecoacc.fuel import fuel_for_trace_of_run
+
+    fuel = FuelSummary(**fuel_for_trace_of_run(result.trace, scenario).summary_fields())
+    return dataclasses.replace(result, summary=result.summary.with_fuel(fuel))
+
+
+def controllers_for(traffic: str) -> tuple[str, ...]:
+    """The controllers a comparison runs on ``traffic``: ours, and the external baselines it allows."""
+    return (*CONTROLLERS, *(c for c in EXTERNAL_CONTROLLERS if EXTERNAL_CONTROLLER_TRAFFIC[c] == traffic))
 
 
 def trace_csv(result: EpisodeResult) -> str:
@@ -88,8 +86,7 @@ def trace_csv(result: EpisodeResult) -> str:
 def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figures: bool = True) -> list[Path]:
     """``summary.json``, ``trace.csv``, ``scenario.toml`` and the figures in ``out_dir``."""
     out_dir = Path(out_dir)
-    summary = dict(result.summary)
-    summary["ecoacc_version"] = __version__
+    summary = result.summary.to_dict()
     written = []
     paths = {
         "trace.csv": trace_csv(result),
@@ -226,7 +223,7 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
     Default controllers: eco-acc, acc-only, eco-offline, and SUMO's GLOSA with ``traffic="sumo"``.
     """
     if controllers is None:
-        controllers = (*CONTROLLERS, "glosa") if traffic == "sumo" else CONTROLLERS
+        controllers = controllers_for(traffic)
     runs = []
     total = len(controllers) * len(seeds)
     done = 0
@@ -235,10 +232,10 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
             res = run_one(scenario, controller=c, traffic=traffic, seed=seed, lam=lam, reliability=reliability)
             if out_dir is not None:
                 write_run(res, scenario, Path(out_dir) / f"{c}_seed{seed}", figures=(seed == seeds[0]))
-            runs.append(res.summary)
+            runs.append(res.summary.to_dict())
             done += 1
             if progress is not None:
-                s = res.summary
+                s = res.summary.to_dict()
                 progress(f"[{done}/{total}] {c} seed {seed}: {s['travel_time_s']:.1f} s, "
                          f"{s['wheel_energy_kwh_at_equal_final_speed']:.4f} kWh, stops {s['stops']}")
     rows = aggregate(runs, controllers)

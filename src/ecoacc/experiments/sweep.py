@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ecoacc import __version__
-from ecoacc.choices import CONTROLLERS, TRAFFIC_MODES
+from ecoacc.choices import CONTROLLERS, PROCESS_EXCLUSIVE_TRAFFIC, TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.executor import run_jobs
@@ -98,7 +98,7 @@ class RunSpec:
     @property
     def needs_own_process(self) -> bool:
         """A SUMO run needs a process of its own (libsumo holds one simulation per process)."""
-        return self.traffic == "sumo"
+        return self.traffic in PROCESS_EXCLUSIVE_TRAFFIC
 
     def run(self, scenario: Scenario) -> dict:
         """Run it and return its record (:func:`execute`)."""
@@ -175,7 +175,7 @@ def execute(scenario: Scenario, spec: RunSpec) -> dict:
         )
         rec.update(
             status="ok",
-            summary=json.loads(to_json(res.summary)),
+            summary=json.loads(to_json(res.summary.to_dict())),
             crossings=signal_crossings(scenario, res.trace.array("t_s"), res.trace.array("s_m")),
         )
     except Exception as exc:  # recorded, the sweep goes on

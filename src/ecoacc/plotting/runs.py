@@ -43,8 +43,8 @@ def speed_time_figure(result: EpisodeResult, scenario: Scenario):
     ax1.set_ylabel("speed [m/s]")
     ax1.legend(loc="lower right")
     summ = result.summary
-    ax1.set_title(f"{summ['scenario']}: {summ['controller']}, traffic {summ['traffic']}, seed {summ['seed']} — "
-                  f"{summ['travel_time_s']:.1f} s, {summ['wheel_energy_kwh']:.3f} kWh")
+    ax1.set_title(f"{summ.scenario}: {summ.controller}, traffic {summ.traffic}, seed {summ.seed} — "
+                  f"{summ.travel_time_s:.1f} s, {summ.wheel_energy_kwh:.3f} kWh")
     t_max = float(t[-1]) if len(t) else 1.0
     draw_red_bars(ax2, scenario, result.red_windows, t_max + TIME_HEADROOM_S)
     ax2.plot(s, t, color="k", lw=1.2, label="ego")
@@ -74,6 +74,6 @@ def plot_run_torque(result: EpisodeResult, scenario: Scenario, path: Path) -> No
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("wheel torque [N m]")
-    ax.set_title(f"{result.summary['controller']}: wheel torque")
+    ax.set_title(f"{result.summary.controller}: wheel torque")
     ax.grid(alpha=0.3)
     save_png(fig, path)

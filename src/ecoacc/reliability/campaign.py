@@ -57,13 +57,14 @@ import sys
 import time
 import tomllib
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ecoacc import __version__
-from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES
+from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES, PROCESS_EXCLUSIVE_TRAFFIC
 from ecoacc.config.scenario import (
     Pmf,
     RoadConfig,
@@ -72,7 +73,7 @@ from ecoacc.config.scenario import (
     scenario_from_mapping,
     scenario_to_toml,
 )
-from ecoacc.envs.builtin import EnvOptions
+from ecoacc.envs.factory import env_options_type
 from ecoacc.envs.sumo import network as sumo_net
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.executor import run_jobs
@@ -252,6 +253,42 @@ def _traffic_error(field: str, value) -> ConfigError:
     )
 
 
+def _builtin_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario, float, dict | None]:
+    sc, t_limit = random_corridor(base, rng)
+    return sc, t_limit, None  # the environment options are drawn after the controller
+
+
+def _builtin_env_options(sc: Scenario, rng: np.random.Generator) -> dict:
+    return {
+        "initial_v_mps": round(float(rng.uniform(0.0, sc.road.speed_limit_mps)), 2),
+        "density_veh_per_km": round(_u(rng, DENSITY_VEH_PER_KM), 2),
+    }
+
+
+def _sumo_check(base: Scenario) -> None:
+    """The shipped network's stop lines are fixed: the base scenario must fit them."""
+    sumo_net.check_scenario_fits(sumo_net.load_corridor(), base)
+
+
+@dataclass(frozen=True)
+class _Draws:
+    """How a traffic mode's runs are drawn: the base check, the corridor (with the environment
+    options when they depend on it only), the environment options after the controller, and the
+    options a spec may not set."""
+
+    check: Callable[[Scenario], None]
+    corridor: Callable[[Scenario, np.random.Generator], tuple[Scenario, float, dict | None]]
+    env_options: Callable[[Scenario, np.random.Generator], dict] | None
+    fixed_options: tuple[str, ...]
+
+
+DRAWS = {
+    "builtin": _Draws(lambda base: None, _builtin_corridor, _builtin_env_options, ("events",)),
+    "none": _Draws(lambda base: None, _builtin_corridor, _builtin_env_options, ("events",)),
+    "sumo": _Draws(_sumo_check, random_sumo_corridor, None, SUMO_FIXED_OPTIONS),
+}
+
+
 def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "builtin") -> list[dict]:
     """The run specifications (replay documents) of a campaign (module docstring)."""
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
@@ -260,23 +297,17 @@ def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "
         raise ConfigError("seed", seed, "an integer in [0, 2^31)")
     if not isinstance(traffic, str) or traffic not in CAMPAIGN_TRAFFIC_MODES:
         raise _traffic_error("traffic", traffic)
-    if traffic == "sumo":  # the shipped network's stop lines are fixed: the base scenario must fit them
-        sumo_net.check_scenario_fits(sumo_net.load_corridor(), scenario)
+    draws = DRAWS[traffic]
+    draws.check(scenario)
     specs = []
     for i in range(runs):
         rng = np.random.default_rng(np.random.SeedSequence([seed, i]))
-        if traffic == "sumo":
-            sc, t_limit, env_options = random_sumo_corridor(scenario, rng)
-        else:
-            sc, t_limit = random_corridor(scenario, rng)
+        sc, t_limit, env_options = draws.corridor(scenario, rng)
         families, faults = random_faults(rng)
         run_seed = int(rng.integers(0, 2**31 - 1))
         controller = "eco-acc" if rng.random() < ECO_ACC_PROB else "acc-only"
-        if traffic != "sumo":
-            env_options = {
-                "initial_v_mps": round(float(rng.uniform(0.0, sc.road.speed_limit_mps)), 2),
-                "density_veh_per_km": round(_u(rng, DENSITY_VEH_PER_KM), 2),
-            }
+        if draws.env_options is not None:
+            env_options = draws.env_options(sc, rng)
         specs.append(
             {
                 "format": REPLAY_FORMAT,
@@ -298,13 +329,8 @@ def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "
 
 
 def _env_options(traffic: str, eo: dict):
-    """``EnvOptions`` (built-in) or ``SumoOptions`` (sumo) from a spec's ``env_options``."""
-    if traffic == "sumo":
-        from ecoacc.envs.sumo.corridor import SumoOptions  # no libsumo import here
-
-        cls, fixed = SumoOptions, set(SUMO_FIXED_OPTIONS)
-    else:
-        cls, fixed = EnvOptions, {"events"}
+    """The environment's options (``EnvOptions`` or ``SumoOptions``) from a spec's ``env_options``."""
+    cls, fixed = env_options_type(traffic), set(DRAWS[traffic].fixed_options)
     if not isinstance(eo, dict):
         raise ConfigError("replay.env_options", eo, f"a table of {cls.__name__} fields")
     known = {f.name for f in dataclasses.fields(cls)} - fixed
@@ -385,6 +411,7 @@ def campaign_run(spec: dict) -> dict:
     try:
         ep = run_spec(spec)
         ev = ep.evaluation
+        summary = ep.result.summary.to_dict()
         reasons = failure_reasons(ev)
         rec.update(
             status="ok",
@@ -392,7 +419,7 @@ def campaign_run(spec: dict) -> dict:
             reasons=reasons,
             evaluation=json.loads(to_json({k: v for k, v in ev.items()})),
             summary={
-                k: ep.result.summary[k]
+                k: summary[k]
                 for k in (
                     "completed",
                     "travel_time_s",
@@ -447,7 +474,7 @@ class CampaignJob:
 
     @property
     def needs_own_process(self) -> bool:
-        return self.spec.get("traffic") == "sumo"  # libsumo: one simulation per process
+        return self.spec.get("traffic") in PROCESS_EXCLUSIVE_TRAFFIC  # libsumo: one simulation per process
 
     def run(self, context=None) -> dict:
         return campaign_run(self.spec)

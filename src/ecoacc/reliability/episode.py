@@ -27,8 +27,7 @@ import numpy as np
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.control.controller import AccController
-from ecoacc.envs.builtin import BuiltinCorridorEnv, EnvOptions
-from ecoacc.errors import ConfigError
+from ecoacc.envs.factory import make_env
 from ecoacc.models.kinematics import STOP_SPEED_MPS
 from ecoacc.reliability.faults import FaultSpec, FaultyEnv, FaultyMpc
 from ecoacc.reliability.metrics import collision_avoidable, episode_metrics
@@ -59,40 +58,23 @@ def run_faulty_episode(
     """Run one episode under ``faults`` and evaluate it on ground truth.
 
     ``traffic`` ``builtin`` / ``none``: the built-in corridor with ``env_options`` an
-    :class:`EnvOptions`; ``sumo``: :class:`~ecoacc.envs.sumo.SumoCorridorEnv` with ``env_options``
-    a :class:`~ecoacc.envs.sumo.SumoOptions` (the scenario must fit the SUMO network).
+    :class:`~ecoacc.envs.builtin.EnvOptions`; ``sumo``:
+    :class:`~ecoacc.envs.sumo.env.SumoCorridorEnv` with ``env_options`` a
+    :class:`~ecoacc.envs.sumo.corridor.SumoOptions` (the scenario must fit the SUMO network)
+    (:func:`~ecoacc.envs.factory.make_env`).
     """
     faults = faults or FaultSpec()
-    loop_options = loop_options or LoopOptions()
-    if traffic == "sumo":
-        from ecoacc.envs.sumo.env import SumoCorridorEnv, SumoOptions  # libsumo is imported at reset
-
-        opt = env_options if env_options is not None else SumoOptions()
-        if not isinstance(opt, SumoOptions):
-            raise ConfigError("env_options", type(opt).__name__, "SumoOptions with traffic='sumo'")
-        t0_s = 0.0  # SUMO environment time starts at 0 after the warm-up
-        base_env = SumoCorridorEnv(scenario, options=opt)
-    else:
-        opt = env_options if env_options is not None else EnvOptions()
-        if not isinstance(opt, EnvOptions):
-            raise ConfigError("env_options", type(opt).__name__, f"EnvOptions with traffic={traffic!r}")
-        t0_s = opt.initial_t_s
-        base_env = BuiltinCorridorEnv(scenario, traffic=traffic, options=opt)
-    env_collisions = None
-    loop_options = dataclasses.replace(loop_options, guard=guard)
+    loop_options = dataclasses.replace(loop_options or LoopOptions(), guard=guard)
+    base_env = make_env(scenario, traffic, env_options)
+    # the MPC's failure schedule runs on nominal time from the episode's start
+    t0_s = float(getattr(env_options, "initial_t_s", 0.0) or 0.0)
     mpc = FaultyMpc(scenario, faults, seed=seed, t0_s=t0_s, enforce_deadline=loop_options.realtime)
     acc = AccController(scenario, mpc=mpc, realtime=loop_options.realtime)
     try:
         fenv = FaultyEnv(base_env, faults)
         result = run_episode(scenario, fenv, seed=seed, options=loop_options, traffic=traffic, acc=acc)
-        if traffic == "sumo":
-            env_collisions = list(base_env.ego_collisions)
-            sumo_counts = {
-                "collisions_all_vehicles": int(base_env.collisions),
-                "ego_collision_reports": len(base_env.ego_collisions),
-                "junction_false_alarms": int(base_env.junction_false_alarms),
-                "start_cleared_every_lane": bool(base_env.start_cleared_every_lane),
-            }
+        env_collisions = list(base_env.collision_reports())
+        diagnostics = dict(base_env.diagnostics())
     finally:
         base_env.close()
     evaluation = evaluate(scenario, result, fenv.truth, env_collisions=env_collisions)
@@ -100,8 +82,8 @@ def run_faulty_episode(
     evaluation["faults_injected"]["mpc_failures"] = mpc.injected
     evaluation["mpc_faults_applied"] = True
     evaluation["guard"] = "control stack" if guard else "none"
-    if traffic == "sumo":
-        evaluation["sumo"] = sumo_counts
+    if diagnostics:  # the simulator's own counts (SUMO's collision reports, insertion retries)
+        evaluation["simulator"] = diagnostics
     return FaultyEpisode(result=result, truth=fenv.truth, evaluation=evaluation)
 
 
@@ -182,14 +164,14 @@ def evaluate(
         collisions=collisions,
         collisions_avoidable=sum(c["avoidable"] for c in collisions),
         collisions_unavoidable=sum(not c["avoidable"] for c in collisions),
-        red_light_violations=int(summ["red_light_violations"]),
-        red_light_violation_events=summ["red_light_violation_events"],
-        stranded=bool(not summ["completed"]),
+        red_light_violations=int(summ.red_light_violations),
+        red_light_violation_events=[dataclasses.asdict(e) for e in summ.red_light_violation_events],
+        stranded=bool(not summ.completed),
         longest_standstill_s=float(longest),
-        fallback_steps=int(summ["fallback_steps"]),
-        control_sources=dict(summ["control_sources"]),
-        completed=bool(summ["completed"]),
-        travel_time_s=float(summ["travel_time_s"]),
+        fallback_steps=int(summ.fallback_steps),
+        control_sources=dict(summ.control_sources),
+        completed=bool(summ.completed),
+        travel_time_s=float(summ.travel_time_s),
         min_gap_m=(float(np.nanmin(gap)) if np.isfinite(gap).any() else None),
         final_s_m=float(s[-1]) if len(s) else math.nan,
         final_v_mps=float(v[-1]) if len(v) else math.nan,

@@ -157,6 +157,12 @@ class FaultyEnv:
     def red_windows(self, signal_index: int, t0_s: float, t1_s: float):
         return self.env.red_windows(signal_index, t0_s, t1_s)
 
+    def diagnostics(self) -> dict:
+        return self.env.diagnostics()
+
+    def collision_reports(self) -> list[dict]:
+        return self.env.collision_reports()
+
     def close(self) -> None:
         self.env.close()
 

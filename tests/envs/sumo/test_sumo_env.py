@@ -34,7 +34,7 @@ def test_acc_only_closed_loop_smoke():
         assert env.collisions == 0, f"{env.collisions} SUMO collisions"
     finally:
         env.close()
-    s = res.summary
+    s = res.summary.to_dict()
     assert s["collisions"] == 0, s
     assert s["red_light_violations"] == 0, s["red_light_violation_events"]
     assert res.trace is not None

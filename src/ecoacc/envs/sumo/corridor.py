@@ -250,6 +250,10 @@ class SumoCorridor:
             "start_cleared_every_lane": bool(self.start_cleared_every_lane),
         }
 
+    def collision_reports(self) -> list[dict]:
+        """SUMO's collision reports involving the ego in this episode (see ``_log_hit``)."""
+        return list(self.ego_collisions)
+
     def release(self) -> None:
         """End the current episode and stop SUMO (a later :meth:`reset` starts a new one)."""
         self._end_episode()
