@@ -150,7 +150,7 @@ def _cycles() -> list[list[str]]:
 def test_the_graph_is_read():
     """The walker sees the imports it must see (guards the test itself)."""
     assert "ecoacc.control.mpc" in GRAPH["ecoacc.control.controller"]
-    assert "ecoacc.envs.sumo.env" in GRAPH["ecoacc.experiments.runs"]  # a lazy import in a function
+    assert "ecoacc.envs.sumo.env" in GRAPH["ecoacc.envs.factory"]  # a lazy import in a function
     assert "ecoacc.planning.dp" not in GRAPH["ecoacc.plotting.timespace"]  # TYPE_CHECKING only
     assert len(MODULES) > 50
 
