@@ -90,7 +90,7 @@ def test_comfort_rows_bound_the_first_step_and_an_emergency_lifts_them():
     assert res.success, res.status
     a0 = _first_accel(mpc, res)
     jerk_step = ACC.comfort_fraction * float(jerk_limit_mps3(15.0)) * mpc.ts  # from a = 0 (coasting torque 0)
-    assert a0 >= -max(jerk_step, 0.0) - mpc._roll - mpc._kd_m * 15.0**2 - A_TOL_MPS2
+    assert a0 >= -max(jerk_step, 0.0) - mpc.roll_mps2 - mpc.kd_per_m * 15.0**2 - A_TOL_MPS2
     assert np.min(np.diff(res.v_mps) / mpc.ts) >= -ACC.comfort_fraction * float(decel_limit_mps2(0.0)) - A_TOL_MPS2
     mpc.reset()
     hard = mpc.solve(_cut_in_inputs(False))

@@ -44,8 +44,12 @@ the SPaT logic in :mod:`ecoacc.control.signal_logic`):
   ``x_N in C_f(vL_N)`` with a lead (both when both apply: they share the stopping bound, so the
   intersection is again invariant).
 
-Build once, solve many: the sparsity of ``P`` and ``A`` is fixed in the constructor; a solve
+The problem is declared once (:class:`~ecoacc.control.qp_layout.QpLayout`: every block of
+variables and of constraint rows by name, in :meth:`AccMpc._declare_layout`), then built once
+and solved many times: the sparsity of ``P`` and ``A`` is fixed in the constructor; a solve
 updates ``q``, ``l``, ``u`` and the drag-dependent values of ``A`` only, and is warm started.
+Adding a constraint is one row block in the declaration, its entries in
+:meth:`AccMpc._constraint_matrix` and its bounds in :meth:`AccMpc._fill`.
 """
 
 from __future__ import annotations
@@ -59,6 +63,7 @@ import scipy.sparse as sp
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.control.invariant_sets import FrontVehicleSet, StoppingSet, build_sets
+from ecoacc.control.qp_layout import QpLayout, SparseTriplets
 from ecoacc.models.comfort import decel_limit_mps2, jerk_limit_mps3
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.units import GRAVITY_MPS2, NM_PER_KNM
@@ -161,163 +166,29 @@ class AccMpc:
         self.scenario = scenario
         self.acc = acc
         self.vehicle = VehicleModel(veh)
-        self.N = N = acc.horizon_steps
-        self.ts = ts = acc.dt_s
+        self.N = acc.horizon_steps
+        self.ts = acc.dt_s
         limits = [scenario.road.speed_limit_mps, *(z.limit_mps for z in scenario.road.speed_zones)]
         self.v_set_max_mps = max(limits)
         self.stop_set: StoppingSet
         self.front_set: FrontVehicleSet
         self.stop_set, self.front_set = build_sets(veh, acc, self.v_set_max_mps)
         m, R = veh.mass_kg, veh.wheel_radius_m
-        self._beta = NM_PER_KNM / (m * R)  # [m/s^2 per kN*m]
-        self._roll = GRAVITY_MPS2 * veh.rolling_coef
-        self._kd_m = self.vehicle.drag_k / m  # [1/m]
+        self.beta = NM_PER_KNM / (m * R)  # [m/s^2 per kN*m] acceleration per unit of wheel torque
+        self.roll_mps2 = GRAVITY_MPS2 * veh.rolling_coef  # [m/s^2] rolling-resistance deceleration
+        self.kd_per_m = self.vehicle.drag_k / m  # [1/m] drag deceleration per (m/s)^2
         self._tmin_knm = veh.wheel_torque_min_nm / NM_PER_KNM
-        S = acc.set_segments
-
-        # variable layout
-        self.nx = nx = 3 * (N + 1)
-        self.iT = nx
-        self.iphi = nx + N
-        self.ipsi = nx + 2 * N
-        self.isig = nx + 3 * N
-        self.idec = nx + 3 * N + 1  # comfort slacks: deceleration, then negative jerk [m/s^2]
-        self.ijerk = self.idec + N
-        self.n = n = nx + 5 * N + 1
-        iv = lambda k: 3 * k + 2  # noqa: E731
-        idt = lambda k: 3 * k  # noqa: E731
-        idf = lambda k: 3 * k + 1  # noqa: E731
-        self._iv = np.array([iv(k) for k in range(N + 1)])
-
-        rows, cols, vals = [], [], []
-        var_entries: list[tuple[int, int, int]] = []  # (entry id, kind, k): kind 0 travel, 1 speed
-
-        def add(r: int, c: int, v: float, kind: int = -1, k: int = -1) -> None:
-            if kind >= 0:
-                var_entries.append((len(vals), kind, k))
-            rows.append(r)
-            cols.append(c)
-            vals.append(v)
-
-        r = 0
-        half_b = 0.5 * ts * ts * self._beta
-        for k in range(N):
-            t = self.iT + k
-            # d_TL,k+1 - d_TL,k + c_k v_k + (ts^2/2) beta T_k = -(ts^2/2) delta_k
-            add(r, idt(k + 1), 1.0)
-            add(r, idt(k), -1.0)
-            add(r, iv(k), ts, 0, k)
-            add(r, t, half_b)
-            add(r + 1, idf(k + 1), 1.0)
-            add(r + 1, idf(k), -1.0)
-            add(r + 1, iv(k), ts, 0, k)
-            add(r + 1, t, half_b)
-            add(r + 2, iv(k + 1), 1.0)
-            add(r + 2, iv(k), -1.0, 1, k)
-            add(r + 2, t, -ts * self._beta)
-            r += 3
-        self.r_init = r
-        for j in range(3):
-            add(r + j, j, 1.0)
-        r += 3
-        self.r_v = r
-        for k in range(1, N + 1):
-            add(r + k - 1, iv(k), 1.0)
-        r += N
-        self.r_T = r
-        for k in range(N):
-            add(r + k, self.iT + k, 1.0)
-        r += N
-        self.r_df = r
-        for k in range(1, N + 1):
-            add(r + k - 1, idf(k), 1.0)
-        r += N
-        self.r_tl = r  # d_TL,k + phi_k: >= 0 (stop) or <= -clear (go); phi's sign row says soft/hard
-        for k in range(1, N + 1):
-            add(r + k - 1, idt(k), 1.0)
-            add(r + k - 1, self.iphi + k - 1, 1.0)
-        r += N
-        self.r_slack = r  # bounds of phi_k, then psi_k >= 0, sigma >= 0, comfort slacks >= 0
-        for j in range(4 * N + 1):
-            add(r + j, self.iphi + j, 1.0)
-        r += 4 * N + 1
-        beta = self._beta
-        self.r_dec = r  # beta T_k + xi_k >= -a_comfort(vbar_k) + roll + drag(vbar_k)
-        for k in range(N):
-            add(r + k, self.iT + k, beta)
-            add(r + k, self.idec + k, 1.0)
-        r += N
-        self.r_jerk = r  # beta (T_k - T_k-1) + zeta_k >= -j_comfort(vbar_k) t_s   (T_-1: applied last)
-        for k in range(N):
-            add(r + k, self.iT + k, beta)
-            if k:
-                add(r + k, self.iT + k - 1, -beta)
-            add(r + k, self.ijerk + k, 1.0)
-        r += N
-        self.r_gap = r
-        for k in range(1, N + 1):
-            add(r + k - 1, idf(k), 1.0)
-            add(r + k - 1, iv(k), -acc.time_gap_s)
-            add(r + k - 1, self.ipsi + k - 1, 1.0)
-        r += N
-        alpha = self.stop_set.slopes_spm
-        self._beta_set = self.stop_set.intercepts_m
-        self.r_rob = r  # d_f,1 - alpha v_1 + sigma >= beta + offset
-        for i in range(S):
-            add(r + i, idf(1), 1.0)
-            add(r + i, iv(1), -alpha[i])
-            add(r + i, self.isig, 1.0)
-        r += S
-        self.r_tf = r
-        for i in range(S):
-            add(r + i, idf(N), 1.0)
-            add(r + i, iv(N), -alpha[i])
-        r += S
-        self.r_ttl = r
-        for i in range(S):
-            add(r + i, idt(N), 1.0)
-            add(r + i, iv(N), -alpha[i])
-        r += S
-        self.m = r
-
-        ids = np.arange(1, len(vals) + 1, dtype=float)
-        A = sp.csc_matrix((ids, (rows, cols)), shape=(self.m, n))
-        A.sort_indices()
-        order = A.data.astype(int) - 1  # entry id at each CSC position
-        pos_of_id = np.empty(len(vals), dtype=int)
-        pos_of_id[order] = np.arange(len(vals))
-        A.data = np.asarray(vals, dtype=float)[order]
-        self._A = A
-        self._Ax = A.data.copy()
-        var = np.array(var_entries)
-        self._pos_travel = pos_of_id[var[var[:, 1] == 0, 0]].reshape(N, 2)  # two rows per k
-        self._pos_speed = pos_of_id[var[var[:, 1] == 1, 0]]
-
-        # cost
-        P = sp.lil_matrix((n, n))
-        for k in range(N + 1):
-            P[iv(k), iv(k)] = 2.0 * acc.w_v
-        for k in range(N):
-            t = self.iT + k
-            P[t, t] = 2.0 * acc.w_u + 2.0 * acc.w_du * (2.0 if k < N - 1 else 1.0)
-            if k < N - 1:
-                P[t, t + 1] = -2.0 * acc.w_du
-        for k in range(N):
-            P[self.iphi + k, self.iphi + k] = 2.0 * acc.w_phi
-            P[self.ipsi + k, self.ipsi + k] = 2.0 * acc.w_gap
-        P[self.isig, self.isig] = 2.0 * acc.w_safe
-        for j in range(2 * N):  # the comfort penalty is linear (exact); a unit quadratic keeps P definite
-            P[self.idec + j, self.idec + j] = 2.0 * COMFORT_QUAD_WEIGHT
-        self._P = sp.triu(P.tocsc(), format="csc")
-        self._q = np.zeros(n)
-        self._q[self.ipsi : self.ipsi + N] = acc.w_gap_lin
-        self._q[self.isig] = acc.w_safe
-        self._q[self.idec : self.idec + 2 * N] = acc.w_comfort
-        self._l = np.full(self.m, -INF)
-        self._u = np.full(self.m, INF)
-        self._l[self.r_slack : self.r_slack + 4 * N + 1] = 0.0
-        self._u[self.r_slack : self.r_slack + N] = 0.0  # phi = 0 unless a mode frees it
-        self._vA = np.zeros(N)  # speeds whose drag slope is in A
+        self.layout = self._declare_layout(self.N, acc.set_segments)
+        L = self.layout
+        self.n, self.m = L.n_vars, L.n_rows
+        self._iv = np.array([self._v(k) for k in range(self.N + 1)])
+        self._A, tagged = self._constraint_matrix()
+        self._Ax = self._A.data.copy()
+        self._pos_travel = tagged["travel"].reshape(self.N, 2)  # the two travel rows of each step k
+        self._pos_speed = tagged["speed"]
+        self._P = self._cost_matrix()
+        self._q, self._l, self._u = self._constant_vectors()
+        self._vA = np.zeros(self.N)  # speeds whose drag slope is in A
         self._settings = dict(
             eps_abs=eps if eps is not None else acc.solver_eps,
             eps_rel=eps if eps is not None else acc.solver_eps,
@@ -331,6 +202,144 @@ class AccMpc:
         self._solver = osqp.OSQP()
         self._solver.setup(self._P, self._q, self._A, self._l, self._u, **self._settings)
         self._v_prev: np.ndarray | None = None
+
+    # -- the QP, declared once ---------------------------------------------------------------------
+    @staticmethod
+    def _declare_layout(N: int, S: int) -> QpLayout:
+        """Variables and constraint rows of eq. 17 (see the module docstring), in their order."""
+        L = QpLayout()
+        L.add_variables("x", 3 * (N + 1))  # (d_TL, d_f, v) at k = 0..N, interleaved
+        L.add_variables("torque", N)  # T_k [kN*m], k = 0..N-1
+        L.add_variables("phi", N)  # stop-line slack of step k = 1..N
+        L.add_variables("psi", N)  # time-gap slack of step k = 1..N
+        L.add_variables("sigma", 1)  # robust lead-safety slack
+        L.add_variables("xi", N)  # comfort slack of the deceleration [m/s^2]
+        L.add_variables("zeta", N)  # comfort slack of the negative jerk [m/s^2]
+        L.add_rows("dynamics", 3 * N)  # (d_TL, d_f, v)_{k+1} from step k
+        L.add_rows("initial", 3)  # x_0 = the measurement
+        L.add_rows("speed", N)  # v_min <= v_k <= v_max, k = 1..N
+        L.add_rows("torque", N)  # T_min <= T_k <= T_max(vbar_k)
+        L.add_rows("front_gap", N)  # d_f,k >= d_min (eq. 18), k = 1..N
+        L.add_rows("stop_line", N)  # d_TL,k + phi_k: >= 0 (stop) or <= -clear (go)
+        L.add_rows("phi_bounds", N)  # phi_k's sign says soft / hard / go
+        L.add_rows("psi_bounds", N)
+        L.add_rows("sigma_bound", 1)
+        L.add_rows("xi_bounds", N)
+        L.add_rows("zeta_bounds", N)
+        L.add_rows("comfort_decel", N)  # beta T_k + xi_k >= -a_comfort(vbar_k) + roll + drag(vbar_k)
+        L.add_rows("comfort_jerk", N)  # beta (T_k - T_k-1) + zeta_k >= -j_comfort(vbar_k) t_s
+        L.add_rows("time_gap", N)  # d_f,k - t_gap v_k + psi_k >= d_min + stop_margin
+        L.add_rows("robust_front", S)  # (d_f,1, v_1) in C_f of the lead's current speed (+ sigma)
+        L.add_rows("terminal_front", S)  # x_N in C_f(vL_N)
+        L.add_rows("terminal_stop", S)  # x_N in C_TL
+        return L
+
+    def _v(self, k: int) -> int:
+        return self.layout.v("x", 3 * k + 2)
+
+    def _dtl(self, k: int) -> int:
+        return self.layout.v("x", 3 * k)
+
+    def _df(self, k: int) -> int:
+        return self.layout.v("x", 3 * k + 1)
+
+    def _constraint_matrix(self):
+        """``A``, with the drag-dependent entries tagged ``travel`` and ``speed``."""
+        L, N, ts, acc = self.layout, self.N, self.ts, self.acc
+        beta = self.beta
+        A = SparseTriplets(L)
+        half_b = 0.5 * ts * ts * beta
+        for k in range(N):
+            t = L.v("torque", k)
+            r = L.r("dynamics", 3 * k)
+            # d_TL,k+1 - d_TL,k + c_k v_k + (ts^2/2) beta T_k = -(ts^2/2) delta_k
+            A.add(r, self._dtl(k + 1), 1.0)
+            A.add(r, self._dtl(k), -1.0)
+            A.add(r, self._v(k), ts, "travel")
+            A.add(r, t, half_b)
+            A.add(r + 1, self._df(k + 1), 1.0)
+            A.add(r + 1, self._df(k), -1.0)
+            A.add(r + 1, self._v(k), ts, "travel")
+            A.add(r + 1, t, half_b)
+            A.add(r + 2, self._v(k + 1), 1.0)
+            A.add(r + 2, self._v(k), -1.0, "speed")
+            A.add(r + 2, t, -ts * beta)
+        for j in range(3):
+            A.add(L.r("initial", j), L.v("x", j), 1.0)
+        for k in range(1, N + 1):
+            A.add(L.r("speed", k - 1), self._v(k), 1.0)
+        for k in range(N):
+            A.add(L.r("torque", k), L.v("torque", k), 1.0)
+        for k in range(1, N + 1):
+            A.add(L.r("front_gap", k - 1), self._df(k), 1.0)
+        for k in range(1, N + 1):
+            A.add(L.r("stop_line", k - 1), self._dtl(k), 1.0)
+            A.add(L.r("stop_line", k - 1), L.v("phi", k - 1), 1.0)
+        for block, var in (("phi_bounds", "phi"), ("psi_bounds", "psi"), ("sigma_bound", "sigma"),
+                           ("xi_bounds", "xi"), ("zeta_bounds", "zeta")):
+            rows, cols = L.rows(block), L.var(var)
+            for r, c in zip(range(rows.start, rows.stop), range(cols.start, cols.stop), strict=True):
+                A.add(r, c, 1.0)
+        for k in range(N):
+            A.add(L.r("comfort_decel", k), L.v("torque", k), beta)
+            A.add(L.r("comfort_decel", k), L.v("xi", k), 1.0)
+        for k in range(N):
+            A.add(L.r("comfort_jerk", k), L.v("torque", k), beta)
+            if k:
+                A.add(L.r("comfort_jerk", k), L.v("torque", k - 1), -beta)
+            A.add(L.r("comfort_jerk", k), L.v("zeta", k), 1.0)
+        for k in range(1, N + 1):
+            A.add(L.r("time_gap", k - 1), self._df(k), 1.0)
+            A.add(L.r("time_gap", k - 1), self._v(k), -acc.time_gap_s)
+            A.add(L.r("time_gap", k - 1), L.v("psi", k - 1), 1.0)
+        alpha = self.stop_set.slopes_spm
+        self._beta_set = self.stop_set.intercepts_m
+        for i in range(acc.set_segments):  # d_f,1 - alpha v_1 + sigma >= beta + offset
+            A.add(L.r("robust_front", i), self._df(1), 1.0)
+            A.add(L.r("robust_front", i), self._v(1), -alpha[i])
+            A.add(L.r("robust_front", i), L.v("sigma"), 1.0)
+        for i in range(acc.set_segments):
+            A.add(L.r("terminal_front", i), self._df(N), 1.0)
+            A.add(L.r("terminal_front", i), self._v(N), -alpha[i])
+        for i in range(acc.set_segments):
+            A.add(L.r("terminal_stop", i), self._dtl(N), 1.0)
+            A.add(L.r("terminal_stop", i), self._v(N), -alpha[i])
+        return A.csc()
+
+    def _cost_matrix(self) -> sp.csc_matrix:
+        """``P`` (upper triangle) of the cost of eq. 17 (see the module docstring)."""
+        L, N, acc = self.layout, self.N, self.acc
+        P = sp.lil_matrix((L.n_vars, L.n_vars))
+        for k in range(N + 1):
+            P[self._v(k), self._v(k)] = 2.0 * acc.w_v
+        for k in range(N):
+            t = L.v("torque", k)
+            P[t, t] = 2.0 * acc.w_u + 2.0 * acc.w_du * (2.0 if k < N - 1 else 1.0)
+            if k < N - 1:
+                P[t, t + 1] = -2.0 * acc.w_du
+        for k in range(N):
+            P[L.v("phi", k), L.v("phi", k)] = 2.0 * acc.w_phi
+            P[L.v("psi", k), L.v("psi", k)] = 2.0 * acc.w_gap
+        P[L.v("sigma"), L.v("sigma")] = 2.0 * acc.w_safe
+        for var in ("xi", "zeta"):  # the comfort penalty is linear (exact); a unit quadratic keeps P definite
+            for k in range(N):
+                P[L.v(var, k), L.v(var, k)] = 2.0 * COMFORT_QUAD_WEIGHT
+        return sp.triu(P.tocsc(), format="csc")
+
+    def _constant_vectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``q``, ``l``, ``u`` before the first solve (the parts no solve changes included)."""
+        L, acc = self.layout, self.acc
+        q = np.zeros(L.n_vars)
+        q[L.var("psi")] = acc.w_gap_lin
+        q[L.var("sigma")] = acc.w_safe
+        q[L.var("xi")] = acc.w_comfort
+        q[L.var("zeta")] = acc.w_comfort
+        lo = np.full(L.n_rows, -INF)
+        up = np.full(L.n_rows, INF)
+        for block in ("phi_bounds", "psi_bounds", "sigma_bound", "xi_bounds", "zeta_bounds"):
+            lo[L.rows(block)] = 0.0  # every slack >= 0 (phi: unless a mode frees it)
+        up[L.rows("phi_bounds")] = 0.0  # phi = 0 unless a mode frees it
+        return q, lo, up
 
     # ------------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -355,7 +364,7 @@ class AccMpc:
         return np.minimum(veh.torque_max_nm(vbar_mps), veh.torque_for_accel_nm(a_max, vbar_mps))
 
     def _fill(self, inp: MpcInputs, vbar: np.ndarray) -> None:
-        acc, N, ts = self.acc, self.N, self.ts
+        acc, N, ts, L = self.acc, self.N, self.ts, self.layout
         l, u, q = self._l, self._u, self._q
         x0 = np.asarray(inp.x0, dtype=float)
         # drag k v^2 / m ~ k (vbar^2 + 2 vA (v - vbar)) / m: exact value at vbar, slope taken at vA,
@@ -364,11 +373,11 @@ class AccMpc:
         self._refresh_A = bool(np.max(np.abs(vb - self._vA)) > acc.drag_slope_refresh_mps)
         if self._refresh_A:
             self._vA = vb.copy()
-            gamma = 2.0 * self._kd_m * vb
+            gamma = 2.0 * self.kd_per_m * vb
             self._Ax[self._pos_travel[:, 0]] = ts - 0.5 * ts * ts * gamma
             self._Ax[self._pos_travel[:, 1]] = ts - 0.5 * ts * ts * gamma
             self._Ax[self._pos_speed] = -(1.0 - ts * gamma)
-        delta = -self._roll - self._kd_m * (vb * vb - 2.0 * self._vA * vb)
+        delta = -self.roll_mps2 - self.kd_per_m * (vb * vb - 2.0 * self._vA * vb)
         dyn = np.empty(3 * N)
         dyn[0::3] = -0.5 * ts * ts * delta
         lead = inp.lead_speed_mps
@@ -378,50 +387,47 @@ class AccMpc:
         else:
             dyn[1::3] = -0.5 * ts * ts * delta
         dyn[2::3] = ts * delta
-        l[: 3 * N] = dyn
-        u[: 3 * N] = dyn
-        l[self.r_init : self.r_init + 3] = x0
-        u[self.r_init : self.r_init + 3] = x0
-        l[self.r_v : self.r_v + N] = acc.v_min_mps
-        u[self.r_v : self.r_v + N] = inp.v_max_mps
-        l[self.r_T : self.r_T + N] = self._tmin_knm
-        u[self.r_T : self.r_T + N] = np.maximum(self.torque_upper_nm(vb), 0.0) / NM_PER_KNM
-        S = acc.set_segments
+        rows = L.rows
+        l[rows("dynamics")] = dyn
+        u[rows("dynamics")] = dyn
+        l[rows("initial")] = x0
+        u[rows("initial")] = x0
+        l[rows("speed")] = acc.v_min_mps
+        u[rows("speed")] = inp.v_max_mps
+        l[rows("torque")] = self._tmin_knm
+        u[rows("torque")] = np.maximum(self.torque_upper_nm(vb), 0.0) / NM_PER_KNM
         if lead is not None:
-            l[self.r_df : self.r_df + N] = acc.d_min_m
-            l[self.r_gap : self.r_gap + N] = acc.d_min_m + acc.stop_margin_m
+            l[rows("front_gap")] = acc.d_min_m
+            l[rows("time_gap")] = acc.d_min_m + acc.stop_margin_m
             travel0 = 0.5 * ts * (lead[0] + lead[1])
-            l[self.r_rob : self.r_rob + S] = self._beta_set + self.front_set.offset_m(lead[0]) + travel0
-            l[self.r_tf : self.r_tf + S] = self._beta_set + self.front_set.offset_m(lead[N])
+            l[rows("robust_front")] = self._beta_set + self.front_set.offset_m(lead[0]) + travel0
+            l[rows("terminal_front")] = self._beta_set + self.front_set.offset_m(lead[N])
         else:
-            l[self.r_df : self.r_df + N] = -INF
-            l[self.r_gap : self.r_gap + N] = -INF
-            l[self.r_rob : self.r_rob + S] = -INF
-            l[self.r_tf : self.r_tf + S] = -INF
+            for block in ("front_gap", "time_gap", "robust_front", "terminal_front"):
+                l[rows(block)] = -INF
         mode = np.zeros(N + 1, dtype=int) if inp.tl_mode is None else np.asarray(inp.tl_mode)
         md = mode[1:]
         stop, go, soft = md == TL_HARD, md == TL_GO, md == TL_SOFT
         # a hard red keeps the bumper RED_LINE_MARGIN_M behind the line at the sampled instants:
         # OSQP's tolerance and the linearised drag otherwise let the plant creep a few cm over
         # the line just before the green (measured: 2 cm, 11 ms early, in closed loop)
-        margin = min(RED_LINE_MARGIN_M, max(float(np.asarray(inp.x0, dtype=float)[0]), 0.0))
-        l[self.r_tl : self.r_tl + N] = np.where(stop, margin, np.where(soft, 0.0, -INF))
-        u[self.r_tl : self.r_tl + N] = np.where(go, -acc.clear_margin_m, INF)
-        rp = self.r_slack
-        l[rp : rp + N] = np.where(go, -INF, 0.0)  # go: phi <= 0 relaxes "d_TL <= -clear"
-        u[rp : rp + N] = np.where(soft, INF, 0.0)  # soft: phi >= 0 relaxes "d_TL >= 0"
-        q[self.iphi : self.iphi + N] = np.where(go, -acc.w_phi_lin, acc.w_phi_lin)
-        l[self.r_ttl : self.r_ttl + S] = self._beta_set if inp.terminal_tl else -INF
+        margin = min(RED_LINE_MARGIN_M, max(float(x0[0]), 0.0))
+        l[rows("stop_line")] = np.where(stop, margin, np.where(soft, 0.0, -INF))
+        u[rows("stop_line")] = np.where(go, -acc.clear_margin_m, INF)
+        l[rows("phi_bounds")] = np.where(go, -INF, 0.0)  # go: phi <= 0 relaxes "d_TL <= -clear"
+        u[rows("phi_bounds")] = np.where(soft, INF, 0.0)  # soft: phi >= 0 relaxes "d_TL >= 0"
+        q[L.var("phi")] = np.where(go, -acc.w_phi_lin, acc.w_phi_lin)
+        l[rows("terminal_stop")] = self._beta_set if inp.terminal_tl else -INF
         if inp.comfort and acc.w_comfort > 0.0 and x0[2] >= COMFORT_MIN_SPEED_MPS:
             frac = acc.comfort_fraction
-            l[self.r_dec : self.r_dec + N] = -frac * decel_limit_mps2(vb) + self._roll + self._kd_m * vb * vb
-            l[self.r_jerk : self.r_jerk + N] = -frac * jerk_limit_mps3(vb) * ts
-            l[self.r_jerk] += self._beta * inp.torque_prev_nm / NM_PER_KNM
+            l[rows("comfort_decel")] = -frac * decel_limit_mps2(vb) + self.roll_mps2 + self.kd_per_m * vb * vb
+            l[rows("comfort_jerk")] = -frac * jerk_limit_mps3(vb) * ts
+            l[L.r("comfort_jerk", 0)] += self.beta * inp.torque_prev_nm / NM_PER_KNM
         else:
-            l[self.r_dec : self.r_jerk + N] = -INF
-        iv = self._iv
-        q[iv] = -2.0 * acc.w_v * np.asarray(inp.v_ref_mps, dtype=float)
-        q[self.iT] = -2.0 * acc.w_du * inp.torque_prev_nm / NM_PER_KNM
+            l[rows("comfort_decel")] = -INF
+            l[rows("comfort_jerk")] = -INF
+        q[self._iv] = -2.0 * acc.w_v * np.asarray(inp.v_ref_mps, dtype=float)
+        q[L.v("torque", 0)] = -2.0 * acc.w_du * inp.torque_prev_nm / NM_PER_KNM
 
     def solve(self, inp: MpcInputs) -> MpcResult:
         """Solve eq. 17 for ``inp``; never raises for solver trouble (see ``status``)."""
@@ -449,14 +455,14 @@ class AccMpc:
             return MpcResult(success=False, status=status, message=f"OSQP: {info.status}",
                              solve_time_s=wall, solver_time_s=info.run_time, iterations=info.iter)
         z = res.x
-        N = self.N
-        xs = z[: self.nx].reshape(N + 1, 3)
+        N, L = self.N, self.layout
+        xs = z[L.var("x")].reshape(N + 1, 3)
         v = xs[:, 2].copy()
         self._v_prev = v
-        slack = float(max(np.max(np.abs(z[self.iphi : self.iphi + N])), z[self.isig], 0.0))
+        slack = float(max(np.max(np.abs(z[L.var("phi")])), z[L.v("sigma")], 0.0))
         return MpcResult(
             success=True, status="solved", message="OSQP: solved", solve_time_s=wall,
             solver_time_s=info.run_time, iterations=info.iter,
-            torque_nm=z[self.iT : self.iT + N] * NM_PER_KNM, v_mps=v, d_tl_m=xs[:, 0].copy(),
+            torque_nm=z[L.var("torque")] * NM_PER_KNM, v_mps=v, d_tl_m=xs[:, 0].copy(),
             d_f_m=xs[:, 1].copy(), slack_max_m=slack, objective=float(info.obj_val),
         )

@@ -66,7 +66,7 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
     xi = opti.variable(N)  # comfort slacks: deceleration, negative jerk [m/s^2]
     zeta = opti.variable(N)
     dtl, df, v = X[0, :], X[1, :], X[2, :]
-    beta, roll, kd = mpc._beta, mpc._roll, mpc._kd_m
+    beta, roll, kd = mpc.beta, mpc.roll_mps2, mpc.kd_per_m
     lead = None if inp.lead_speed_mps is None else np.maximum(np.asarray(inp.lead_speed_mps, float), 0.0)
     mode = np.zeros(N + 1, int) if inp.tl_mode is None else np.asarray(inp.tl_mode)
     opti.subject_to(X[:, 0] == np.asarray(inp.x0, float))

@@ -1,0 +1,54 @@
+"""The ACC's QP declared once: blocks partition the variables and rows, none is dead or doubled."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ecoacc.config.scenario import load_scenario
+from ecoacc.control.mpc import AccMpc
+from ecoacc.control.qp_layout import QpLayout, SparseTriplets
+
+
+def test_offsets_follow_the_declaration_order():
+    L = QpLayout()
+    assert L.add_variables("x", 3) == slice(0, 3) and L.add_variables("u", 2) == slice(3, 5)
+    assert L.add_rows("dyn", 3) == slice(0, 3) and L.add_rows("bound", 2) == slice(3, 5)
+    assert (L.n_vars, L.n_rows) == (5, 5) and L.v("u", 1) == 4 and L.r("bound", 0) == 3
+    with pytest.raises(ValueError, match="twice"):
+        L.add_variables("x", 1)
+    with pytest.raises(IndexError):
+        L.v("u", 2)
+
+
+def test_tagged_entries_are_found_in_the_csc_data():
+    L = QpLayout()
+    L.add_variables("z", 3)
+    L.add_rows("r", 2)
+    T = SparseTriplets(L)
+    T.add(1, 2, 5.0, "a")
+    T.add(0, 0, 7.0)
+    T.add(0, 2, 9.0, "a")
+    A, tags = T.csc()
+    assert A.toarray().tolist() == [[7.0, 0.0, 9.0], [0.0, 0.0, 5.0]]
+    assert A.data[tags["a"]].tolist() == [5.0, 9.0]  # in the order added
+    T.add(1, 2, 1.0)
+    with pytest.raises(ValueError, match="share a position"):
+        T.csc()
+
+
+def test_acc_qp_blocks_partition_it_and_every_row_constrains_something():
+    mpc = AccMpc(load_scenario("arcadia"), enforce_deadline=False)
+    L, A = mpc.layout, mpc._A.tocsr()
+    for blocks, n in ((L.variable_blocks(), L.n_vars), (L.row_blocks(), L.n_rows)):
+        cover = np.zeros(n, dtype=int)
+        for sl in blocks.values():
+            cover[sl] += 1
+        assert np.all(cover == 1)  # consecutive, no gap, no overlap
+    assert A.shape == (L.n_rows, L.n_vars)
+    nnz_per_row = np.diff(A.indptr)
+    for name, sl in L.row_blocks().items():
+        assert np.all(nnz_per_row[sl] > 0), f"row block {name} has an empty row"
+    used = np.zeros(L.n_vars, dtype=bool)
+    used[A.indices] = True
+    assert used.all()  # every variable appears in some constraint
