@@ -170,15 +170,31 @@ def test_layers_are_imported_downward_only():
     assert bad == [], "imports against the layering:\n" + "\n".join(bad)
 
 
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
 def test_no_reach_into_other_modules_private_names():
+    """Neither ``from ecoacc.x import _name`` nor ``x._name`` on an imported ecoacc module."""
     bad = []
     for module, path in sorted(MODULES.items()):
         tree = ast.parse(path.read_text("utf-8"))
+        module_aliases: set[str] = set()
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("ecoacc"):
                 for alias in node.names:
-                    if alias.name.startswith("_") and not alias.name.startswith("__"):
+                    if _private(alias.name):
                         bad.append(f"{module}: from {node.module} import {alias.name}")
+                    if f"{node.module}.{alias.name}" in MODULES:
+                        module_aliases.add(alias.asname or alias.name)
+            elif isinstance(node, ast.Import):
+                for alias in node.names:
+                    if alias.name in MODULES and alias.asname:
+                        module_aliases.add(alias.asname)
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id in module_aliases and _private(node.attr)):
+                bad.append(f"{module}: {node.value.id}.{node.attr}")
     assert bad == [], "\n".join(bad)
 
 

@@ -283,3 +283,16 @@ def test_import_has_no_side_effects() -> None:
 def test_console_script_is_declared() -> None:
     meta = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text("utf-8"))
     assert meta["project"]["scripts"]["ecoacc"] == "ecoacc.cli:main"
+
+
+def test_version_has_one_source(capsys: pytest.CaptureFixture[str]) -> None:
+    """``ecoacc --version`` prints the package version, which is also the installed metadata's."""
+    import importlib.metadata
+
+    import ecoacc
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out == f"ecoacc {ecoacc.__version__}\n"
+    assert importlib.metadata.version("ecoacc") == ecoacc.__version__
+    meta = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text("utf-8"))
+    assert "version" not in meta["project"] and "version" in meta["project"]["dynamic"]

@@ -31,7 +31,8 @@ def scenario_with_signal(signal: SignalConfig | None, **acc_changes) -> Scenario
     return sc
 
 
-def fixed_signal(position_m: float, *, green_until_s: float, yellow_s: float = 4.0, red_s: float = 30.0) -> SignalConfig:
+def fixed_signal(position_m: float, *, green_until_s: float, yellow_s: float = 4.0,
+                 red_s: float = 30.0) -> SignalConfig:
     """A signal that is green until ``green_until_s`` (then yellow, then red) in its first cycle."""
     cycle = 90.0
     green = cycle - yellow_s - red_s

@@ -51,7 +51,8 @@ def test_spat_tracker_ignores_programmed_onsets_and_records_extensions(arcadia):
     assert tracker.update(_obs(t, [late])) is True
     assert tracker.forecasts()[0].known_onsets_s == ((n, onset + 4.0),)
     # the same news again is not news
-    assert tracker.update(_obs(t + 0.2, [dataclasses.replace(late, time_to_change_s=8.8, timestamp_s=t + 0.2)])) is False
+    again = dataclasses.replace(late, time_to_change_s=8.8, timestamp_s=t + 0.2)
+    assert tracker.update(_obs(t + 0.2, [again])) is False
 
 
 def _stretch_corridor(arcadia, ext: Pmf):

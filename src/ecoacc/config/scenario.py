@@ -209,11 +209,16 @@ class VehicleConfig:
     rolling_coef: float = field(doc="rolling resistance C_r1 [-]", ge=0.0, le=0.1)
     rolling_coef_speed_spm: float = field(0.0, doc="speed term C_r2 of C_r = C_r1 + C_r2 v [s/m]", ge=0.0, le=0.01)
     air_density_kgpm3: float = field(1.2, doc="air density rho [kg/m^3]", gt=0.5, le=1.5)
-    wheel_torque_max_nm: float = field(doc="max wheel torque T_w^max = r_gb T_eng^max / R_w ... at the wheels [N*m]", gt=0.0)
+    wheel_torque_max_nm: float = field(
+        doc="max wheel torque T_w^max = r_gb T_eng^max / R_w ... at the wheels [N*m]",
+        gt=0.0)
     wheel_torque_min_nm: float = field(doc="min (braking) wheel torque T_w^min, negative [N*m]", lt=0.0)
     power_max_w: float = field(doc="max tractive power at the wheels [W]", gt=0.0)
     accel_max_mps2: float = field(2.0, doc="max acceleration used by the planner [m/s^2]", gt=0.0, le=10.0)
-    accel_min_mps2: float = field(-2.5, doc="min (comfort braking) acceleration used by the planner [m/s^2]", lt=0.0, ge=-10.0)
+    accel_min_mps2: float = field(
+        -2.5,
+        doc="min (comfort braking) acceleration used by the planner [m/s^2]",
+        lt=0.0, ge=-10.0)
     length_m: float = field(4.86, doc="vehicle length [m] (radar gap is bumper to bumper)", gt=0.0, le=25.0)
     source: str = field("", doc="where the numbers come from")
 
@@ -230,16 +235,26 @@ class VehicleConfig:
 class EcoConfig:
     """Eco-driving planner settings (paper eq. 3-12)."""
 
-    lam: float = field(50.0, key="lambda", doc="travel-time weight lambda [kN^2 m^2 s^-2 ... see docs/units]", ge=0.0, le=1000.0)
+    lam: float = field(
+        50.0, key="lambda",
+        doc="travel-time weight lambda [kN^2 m^2 s^-2 ... see docs/units]",
+        ge=0.0, le=1000.0)
     reliability: float = field(0.9, doc="chance-constraint reliability eta: P(can cross) >= eta", ge=0.0, le=1.0)
-    ds_m: float = field(10.0, doc="max space step of the DP [m] (stages also break at every stop line)", gt=0.0, le=100.0)
+    ds_m: float = field(
+        10.0,
+        doc="max space step of the DP [m] (stages also break at every stop line)",
+        gt=0.0, le=100.0)
     dv_mps: float = field(0.2, doc="speed grid step [m/s]", gt=0.0, le=5.0)
     dt_s: float = field(0.25, doc="time grid step of the value function [s]", gt=0.0, le=10.0)
     max_travel_time_s: float = field(400.0, doc="t_f: arrival at the road end no later than this [s]", gt=0.0)
     min_speed_mps: float = field(0.6, doc="v_min of the planner after the start [m/s]", gt=0.0)
     final_speed_mps: float | None = field(None, doc="speed at the road end (default: the limit there) [m/s]", ge=0.0)
     replan_period_s: float = field(2.0, doc="online re-solve period of the closed loop [s]", gt=0.0)
-    planner_latency_s: float = field(0.4, doc="solve latency modelled in simulated time by the deterministic loop (the realtime mode measures it) [s]", ge=0.0, le=30.0)
+    planner_latency_s: float = field(
+        0.4,
+        doc="solve latency modelled in simulated time by the deterministic loop (the realtime mode "
+            "measures it) [s]",
+        ge=0.0, le=30.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -257,23 +272,49 @@ class AccConfig:
     v_min_mps: float = field(0.0, doc="v_min of the MPC [m/s]", ge=0.0)
     brake_decel_mps2: float = field(4.0, doc="deceleration of the deterministic braking fallback [m/s^2]", gt=0.0)
     max_solve_ms: float = field(20.0, doc="a solve slower than this is treated as late [ms]", gt=0.0)
-    terminal_decel_mps2: float = field(5.0, doc="ego deceleration behind the invariant sets C_TL, C_f (< brake limit) [m/s^2]", gt=0.0, le=10.0)
-    set_segments: int = field(8, doc="chords of the piecewise-linear stopping-distance bound of C_TL, C_f [-]", ge=1, le=64)
-    lead_decel_max_mps2: float = field(6.0, doc="assumed maximum deceleration of the lead vehicle (C_f) [m/s^2]", gt=0.0, le=12.0)
-    comfort_decel_mps2: float = field(2.0, doc="deceleration of the comfort braking envelope shaping v_ref [m/s^2]", gt=0.0, le=10.0)
-    yellow_decel_mps2: float = field(3.5, doc="on yellow, stop if this deceleration suffices, else go [m/s^2]", gt=0.0, le=10.0)
+    terminal_decel_mps2: float = field(
+        5.0,
+        doc="ego deceleration behind the invariant sets C_TL, C_f (< brake limit) [m/s^2]",
+        gt=0.0, le=10.0)
+    set_segments: int = field(
+        8,
+        doc="chords of the piecewise-linear stopping-distance bound of C_TL, C_f [-]",
+        ge=1, le=64)
+    lead_decel_max_mps2: float = field(
+        6.0,
+        doc="assumed maximum deceleration of the lead vehicle (C_f) [m/s^2]",
+        gt=0.0, le=12.0)
+    comfort_decel_mps2: float = field(
+        2.0,
+        doc="deceleration of the comfort braking envelope shaping v_ref [m/s^2]",
+        gt=0.0, le=10.0)
+    yellow_decel_mps2: float = field(
+        3.5,
+        doc="on yellow, stop if this deceleration suffices, else go [m/s^2]",
+        gt=0.0, le=10.0)
     stop_margin_m: float = field(1.0, doc="target standstill distance before the stop line [m]", ge=0.0, le=20.0)
-    clear_margin_m: float = field(1.0, doc="on a go decision, be this far past the stop line before red [m]", ge=0.0, le=20.0)
-    green_margin_s: float = field(2.0, doc="while red is observed, hold the line until this long after the broadcast green onset (actuated timing can run late) [s]", ge=0.0, le=30.0)
+    clear_margin_m: float = field(
+        1.0,
+        doc="on a go decision, be this far past the stop line before red [m]",
+        ge=0.0, le=20.0)
+    green_margin_s: float = field(
+        2.0,
+        doc="while red is observed, hold the line until this long after the broadcast green onset "
+            "(actuated timing can run late) [s]",
+        ge=0.0, le=30.0)
     w_phi_lin: float = field(100.0, doc="linear yellow-slack weight [1/m]", ge=0.0)
-    w_gap: float = field(0.0, doc="time-gap slack weight (0: the shaped reference alone keeps the time gap) [1/m^2]", ge=0.0)
+    w_gap: float = field(
+        0.0,
+        doc="time-gap slack weight (0: the shaped reference alone keeps the time gap) [1/m^2]",
+        ge=0.0)
     w_gap_lin: float = field(0.0, doc="linear time-gap slack weight [1/m]", ge=0.0)
     w_safe: float = field(100.0, doc="weight of the robust lead-safety slack (exact penalty) [1/m^2]", ge=0.0)
     comfort_fraction: float = field(
         0.9, doc="the MPC plans its deceleration and negative jerk within this fraction of the ISO 15622 limits "
         "(soft constraints: only the hard safety constraints make it brake harder) [-]", gt=0.0, le=1.0)
     w_comfort: float = field(
-        3.0e3, doc="weight of the comfort slacks (exact penalty; 0 turns the comfort constraints off) [1/(m/s^2)]", ge=0.0)
+        3.0e3, doc="weight of the comfort slacks (exact penalty; 0 turns the comfort constraints off) "
+        "[1/(m/s^2)]", ge=0.0)
     gap_open_speed_mps: float = field(
         2.0, doc="behind a lead closer than the time gap, the reference runs at most this much below the lead [m/s]",
         ge=0.0, le=10.0)
@@ -281,10 +322,16 @@ class AccConfig:
         1.0, doc="... and opens the missing gap with this time constant [s]", gt=0.0, le=60.0)
     solver_eps: float = field(1.0e-3, doc="OSQP absolute and relative tolerance [-]", gt=0.0, le=1.0e-1)
     solver_max_iter: int = field(4000, doc="OSQP iteration limit [-]", ge=10, le=1_000_000)
-    plan_v_tol_mps: float = field(0.5, doc="a shifted plan is consistent if its speed is within this of the measurement [m/s]", gt=0.0)
+    plan_v_tol_mps: float = field(
+        0.5,
+        doc="a shifted plan is consistent if its speed is within this of the measurement [m/s]",
+        gt=0.0)
     plan_gap_tol_m: float = field(1.0, doc="... and its predicted lead gap within this of the radar [m]", gt=0.0)
     log_period_s: float = field(5.0, doc="at most one fallback log line per status per this sim time [s]", gt=0.0)
-    drag_slope_refresh_mps: float = field(2.0, doc="refresh the drag slope in the QP matrix when the linearisation speed moved more [m/s]", ge=0.0)
+    drag_slope_refresh_mps: float = field(
+        2.0,
+        doc="refresh the drag slope in the QP matrix when the linearisation speed moved more [m/s]",
+        ge=0.0)
 
 
 TRAFFIC_EVENT_KINDS = ("cut_in", "hard_brake", "slow_vehicle")
@@ -344,7 +391,10 @@ class TrafficConfig:
         60.0, doc="Poisson rate of vehicles entering from the side streets at each intersection [veh/h]",
         ge=0.0, le=1800.0,
     )
-    turn_prob: float = field(0.1, doc="probability that a vehicle turns off at each stop line it crosses [-]", ge=0.0, le=1.0)
+    turn_prob: float = field(
+        0.1,
+        doc="probability that a vehicle turns off at each stop line it crosses [-]",
+        ge=0.0, le=1.0)
     entry_speed_mps: float = field(5.0, doc="speed of a vehicle entering from a side street [m/s]", ge=0.0, le=30.0)
     events: tuple[TrafficEvent, ...] = field((), doc="scripted events (cut-ins, hard braking, slow vehicles)")
 
@@ -374,7 +424,8 @@ class Scenario:
                 )
         v_end = self.final_speed_mps
         if v_end > self.road.speed_limit_at(L) + 1e-9:
-            raise ConfigError("eco.final_speed_mps", v_end, f"a speed <= the limit at the road end ({self.road.speed_limit_at(L)})")
+            raise ConfigError("eco.final_speed_mps", v_end,
+                              f"a speed <= the limit at the road end ({self.road.speed_limit_at(L)})")
         limits = [self.road.speed_limit_mps, *(z.limit_mps for z in self.road.speed_zones)]
         t_min = L / max(limits)
         if self.eco.max_travel_time_s <= t_min:

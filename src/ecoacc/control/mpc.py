@@ -15,7 +15,8 @@ are only refreshed when ``|vbar - vA|`` exceeds ``AccConfig.drag_slope_refresh_m
 value stays exact at ``vbar``, only its small slope ``2 k_d vA / m`` lags.)
 
 Cost (eq. 17 plus a time-gap term): ``sum W_v (v_k - vref_k)^2 + W_u T_k^2 + W_du (T_k - T_k-1)^2``
-(``T_-1`` = the torque applied last) ``+ W_phi phi_k^2 + w_phi_lin phi_k`` (yellow slack; its linear term flips sign with ``phi`` in GO mode)
+(``T_-1`` = the torque applied last) ``+ W_phi phi_k^2 + w_phi_lin phi_k`` (yellow slack; its linear term
+flips sign with ``phi`` in GO mode)
 ``+ w_gap psi_k^2 + w_gap_lin psi_k`` (time-gap slack) ``+ w_safe (sigma^2 + sigma)``
 ``+ sum w_comfort (xi_k + zeta_k) + (xi_k^2 + zeta_k^2)`` (comfort slacks, below).
 
@@ -365,7 +366,7 @@ class AccMpc:
 
     def _fill(self, inp: MpcInputs, vbar: np.ndarray) -> None:
         acc, N, ts, L = self.acc, self.N, self.ts, self.layout
-        l, u, q = self._l, self._u, self._q
+        lo, up, q = self._l, self._u, self._q
         x0 = np.asarray(inp.x0, dtype=float)
         # drag k v^2 / m ~ k (vbar^2 + 2 vA (v - vbar)) / m: exact value at vbar, slope taken at vA,
         # the speeds last written into A (refreshed, with a refactorisation, when vbar drifts).
@@ -388,23 +389,23 @@ class AccMpc:
             dyn[1::3] = -0.5 * ts * ts * delta
         dyn[2::3] = ts * delta
         rows = L.rows
-        l[rows("dynamics")] = dyn
-        u[rows("dynamics")] = dyn
-        l[rows("initial")] = x0
-        u[rows("initial")] = x0
-        l[rows("speed")] = acc.v_min_mps
-        u[rows("speed")] = inp.v_max_mps
-        l[rows("torque")] = self._tmin_knm
-        u[rows("torque")] = np.maximum(self.torque_upper_nm(vb), 0.0) / NM_PER_KNM
+        lo[rows("dynamics")] = dyn
+        up[rows("dynamics")] = dyn
+        lo[rows("initial")] = x0
+        up[rows("initial")] = x0
+        lo[rows("speed")] = acc.v_min_mps
+        up[rows("speed")] = inp.v_max_mps
+        lo[rows("torque")] = self._tmin_knm
+        up[rows("torque")] = np.maximum(self.torque_upper_nm(vb), 0.0) / NM_PER_KNM
         if lead is not None:
-            l[rows("front_gap")] = acc.d_min_m
-            l[rows("time_gap")] = acc.d_min_m + acc.stop_margin_m
+            lo[rows("front_gap")] = acc.d_min_m
+            lo[rows("time_gap")] = acc.d_min_m + acc.stop_margin_m
             travel0 = 0.5 * ts * (lead[0] + lead[1])
-            l[rows("robust_front")] = self._beta_set + self.front_set.offset_m(lead[0]) + travel0
-            l[rows("terminal_front")] = self._beta_set + self.front_set.offset_m(lead[N])
+            lo[rows("robust_front")] = self._beta_set + self.front_set.offset_m(lead[0]) + travel0
+            lo[rows("terminal_front")] = self._beta_set + self.front_set.offset_m(lead[N])
         else:
             for block in ("front_gap", "time_gap", "robust_front", "terminal_front"):
-                l[rows(block)] = -INF
+                lo[rows(block)] = -INF
         mode = np.zeros(N + 1, dtype=int) if inp.tl_mode is None else np.asarray(inp.tl_mode)
         md = mode[1:]
         stop, go, soft = md == TL_HARD, md == TL_GO, md == TL_SOFT
@@ -412,20 +413,20 @@ class AccMpc:
         # OSQP's tolerance and the linearised drag otherwise let the plant creep a few cm over
         # the line just before the green (measured: 2 cm, 11 ms early, in closed loop)
         margin = min(RED_LINE_MARGIN_M, max(float(x0[0]), 0.0))
-        l[rows("stop_line")] = np.where(stop, margin, np.where(soft, 0.0, -INF))
-        u[rows("stop_line")] = np.where(go, -acc.clear_margin_m, INF)
-        l[rows("phi_bounds")] = np.where(go, -INF, 0.0)  # go: phi <= 0 relaxes "d_TL <= -clear"
-        u[rows("phi_bounds")] = np.where(soft, INF, 0.0)  # soft: phi >= 0 relaxes "d_TL >= 0"
+        lo[rows("stop_line")] = np.where(stop, margin, np.where(soft, 0.0, -INF))
+        up[rows("stop_line")] = np.where(go, -acc.clear_margin_m, INF)
+        lo[rows("phi_bounds")] = np.where(go, -INF, 0.0)  # go: phi <= 0 relaxes "d_TL <= -clear"
+        up[rows("phi_bounds")] = np.where(soft, INF, 0.0)  # soft: phi >= 0 relaxes "d_TL >= 0"
         q[L.var("phi")] = np.where(go, -acc.w_phi_lin, acc.w_phi_lin)
-        l[rows("terminal_stop")] = self._beta_set if inp.terminal_tl else -INF
+        lo[rows("terminal_stop")] = self._beta_set if inp.terminal_tl else -INF
         if inp.comfort and acc.w_comfort > 0.0 and x0[2] >= COMFORT_MIN_SPEED_MPS:
             frac = acc.comfort_fraction
-            l[rows("comfort_decel")] = -frac * decel_limit_mps2(vb) + self.roll_mps2 + self.kd_per_m * vb * vb
-            l[rows("comfort_jerk")] = -frac * jerk_limit_mps3(vb) * ts
-            l[L.r("comfort_jerk", 0)] += self.beta * inp.torque_prev_nm / NM_PER_KNM
+            lo[rows("comfort_decel")] = -frac * decel_limit_mps2(vb) + self.roll_mps2 + self.kd_per_m * vb * vb
+            lo[rows("comfort_jerk")] = -frac * jerk_limit_mps3(vb) * ts
+            lo[L.r("comfort_jerk", 0)] += self.beta * inp.torque_prev_nm / NM_PER_KNM
         else:
-            l[rows("comfort_decel")] = -INF
-            l[rows("comfort_jerk")] = -INF
+            lo[rows("comfort_decel")] = -INF
+            lo[rows("comfort_jerk")] = -INF
         q[self._iv] = -2.0 * acc.w_v * np.asarray(inp.v_ref_mps, dtype=float)
         q[L.v("torque", 0)] = -2.0 * acc.w_du * inp.torque_prev_nm / NM_PER_KNM
 

@@ -512,12 +512,13 @@ class EcoPlanner:
                     win = _containing_window(t_c, ws[wp[sig]:wp[sig + 1]], we[wp[sig]:wp[sig + 1]])
                     crossings.append(Crossing(int(sig), float(g.s_m[b]), float(t_c), float(v_c), win))
                     if win is None:
-                        dist = kernel._window_distance(t_c, ws, we, wp[sig], wp[sig + 1])
+                        dist = kernel.window_distance(t_c, ws, we, wp[sig], wp[sig + 1])
                         label = self.scenario.signals[sig].name or f"signal {sig}"
                         violations.append(Violation(
                             "window", float(g.s_m[b]),
-                            f"signals[{sig}] ({label}) at {g.s_m[b]:.0f} m crossed at {t_c:.1f} s, {dist:.1f} s outside "
-                            f"every crossing window (eta = {self.reliability})", float(dist)))
+                            f"signals[{sig}] ({label}) at {g.s_m[b]:.0f} m crossed at {t_c:.1f} s, "
+                            f"{dist:.1f} s outside every crossing window (eta = {self.reliability})",
+                            float(dist)))
                 dist = g.s_m[tk] - s
                 energy_j += max(T, 0.0) / veh.wheel_radius_m * dist
                 torque_cost += (T / NM_PER_KNM) ** 2 * dist * dist
@@ -530,8 +531,9 @@ class EcoPlanner:
                 v_l.append(v)
         T_l.append(T_l[-1] if T_l else 0.0)
         if t > self.t_f + WINDOW_TOL_S and not any(x.constraint == "no_admissible_control" for x in violations):
-            violations.append(Violation("deadline", float(length),
-                                        f"arrival at {t:.1f} s > max_travel_time_s = {self.t_f:.1f} s", float(t - self.t_f)))
+            violations.append(Violation(
+                "deadline", float(length), f"arrival at {t:.1f} s > max_travel_time_s = {self.t_f:.1f} s",
+                float(t - self.t_f)))
         feasible = not violations
         if feasible:
             message = f"optimal: {t - state.t_s:.1f} s, {energy_j / J_PER_KWH:.4f} kWh"

@@ -132,7 +132,8 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
             dt = np.where(vi + vj > 0, 2.0 * ds / np.maximum(vi + vj, 1e-12), np.inf)
         v_mean = 0.5 * (vi + vj)
         f_res = (
-            veh.mass_kg * GRAVITY_MPS2 * (math.cos(grade) * (veh.rolling_coef + veh.rolling_coef_speed_spm * v_mean) + math.sin(grade))
+            veh.mass_kg * GRAVITY_MPS2
+            * (math.cos(grade) * (veh.rolling_coef + veh.rolling_coef_speed_spm * v_mean) + math.sin(grade))
             + model.drag_k * 0.5 * (vi * vi + vj * vj)
         )
         torque = veh.wheel_radius_m * (veh.mass_kg * a + f_res)

@@ -22,7 +22,7 @@ BIG = np.float32(1e30)  # value of cells that can never be entered
 
 
 @njit(cache=True, nogil=True, fastmath=True, inline="always")
-def _window_distance(t, w_start, w_end, p0, p1):
+def window_distance(t, w_start, w_end, p0, p1):
     """Distance [s] from time ``t`` to the union of windows ``p0:p1`` (0 inside)."""
     best = 1e9
     for w in range(p0, p1):
@@ -279,7 +279,7 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
         dt = 2.0 * dist / (v + vj)
         val = (T / 1000.0) ** 2 * dist * dist + lam * dt * dt
         if sig_t >= 0:
-            val += penalty * _window_distance(t + dt, w_start, w_end, w_ptr[sig_t], w_ptr[sig_t + 1])
+            val += penalty * window_distance(t + dt, w_start, w_end, w_ptr[sig_t], w_ptr[sig_t + 1])
         if mid_sig >= 0:
             # time to cover d_mid under constant acceleration a from speed v
             if abs(a) < 1e-12:
@@ -287,7 +287,7 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
             else:
                 v_mid = np.sqrt(max(v * v + 2.0 * a * d_mid, 0.0))
                 t_mid = (v_mid - v) / a
-            val += penalty * _window_distance(t + t_mid, w_start, w_end, w_ptr[mid_sig], w_ptr[mid_sig + 1])
+            val += penalty * window_distance(t + t_mid, w_start, w_end, w_ptr[mid_sig], w_ptr[mid_sig + 1])
         val += _interp(V[tk, j], base[tk], t + dt, dt_grid, lo_cell[tk], hi_cell[tk], penalty)
         if val < best_val:
             best_val = val
