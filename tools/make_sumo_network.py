@@ -36,8 +36,6 @@ not published)
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -46,6 +44,7 @@ from pathlib import Path
 
 from ecoacc.config.scenario import load_scenario
 from ecoacc.envs.sumo import network as sn
+from ecoacc.envs.sumo.backend import sumo_tool
 
 MAIN_EB_VPH = 900.0  # [veh/h] eastbound main-road entry volume
 MAIN_WB_VPH = 800.0  # [veh/h] westbound main-road entry volume
@@ -63,21 +62,10 @@ S_PER_H = 3600.0  # [s/h]
 
 
 def find_netconvert() -> str:
-    try:
-        import sumo  # the eclipse-sumo wheel
-
-        cand = Path(sumo.SUMO_HOME) / "bin" / "netconvert"
-        if cand.exists():
-            return str(cand)
-    except ImportError:
-        pass
-    home = os.environ.get("SUMO_HOME")
-    if home and (Path(home) / "bin" / "netconvert").exists():
-        return str(Path(home) / "bin" / "netconvert")
-    exe = shutil.which("netconvert")
-    if exe:
-        return exe
-    sys.exit("netconvert not found: pip install 'eclipse-sumo==1.28.*' or set SUMO_HOME")
+    exe = sumo_tool("netconvert")
+    if exe is None:
+        sys.exit("netconvert not found: pip install 'eclipse-sumo==1.28.*' or set SUMO_HOME")
+    return exe
 
 
 def write_plain(tmp: Path, xs: list[float], length_m: float, v_main: float) -> None:

@@ -40,7 +40,7 @@ from ecoacc.envs.sumo.backend import SumoProcess
 from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoOptions
 from ecoacc.errors import SimulatorError
 from ecoacc.models.observation import Observation
-from ecoacc.sim.loop import PROGRESS_PERIOD_S, TIME_TOL_S, EpisodeResult
+from ecoacc.sim.loop import EpisodeClock, EpisodeResult
 from ecoacc.sim.summary import EpisodeRecorder
 
 CONTROLLER = "glosa"
@@ -195,26 +195,18 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
                                lam=scenario.eco.lam, reliability=scenario.eco.reliability)
     obs = env.reset(seed)
     t0 = obs.t_s
-    completed = False
-    next_progress = t0
+    clock = EpisodeClock(t0, max_t, length, progress)
     wall0 = time.perf_counter()
-    while True:
+    while not clock.over(obs):
         t = obs.t_s
-        if obs.done:
-            completed = t - t0 <= max_t + TIME_TOL_S
-            break
-        if t - t0 >= max_t:
-            break
         nxt = obs.next_signal()
         s_prev, v_prev = obs.s_m, obs.v_mps
         obs_new, info = env.advance()
         recorder.step(s_prev, v_prev, obs_new, info, t_s=t, v_ref_mps=math.nan, next_signal=nxt,
                       source=SOURCE, mpc_status=None, planner_version=0)
         obs = obs_new
-        if progress is not None and t >= next_progress:
-            progress(obs.s_m, length)
-            next_progress = t + PROGRESS_PERIOD_S
-    summary = recorder.summary(obs, t0_s=t0, completed=completed, wall_time_s=time.perf_counter() - wall0)
+        clock.stepped(t, obs)
+    summary = recorder.summary(obs, t0_s=t0, completed=clock.completed, wall_time_s=time.perf_counter() - wall0)
     reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))
     return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=None,
                          red_windows=tuple(np.asarray(r) for r in reds))

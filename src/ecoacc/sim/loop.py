@@ -77,6 +77,31 @@ class EpisodeResult:
     red_windows: tuple[np.ndarray, ...]  # true red periods per signal over the episode
 
 
+class EpisodeClock:
+    """When an episode ends (the road end reached, or the time limit) and when to report progress
+    (about every ``PROGRESS_PERIOD_S`` of simulated time): the one definition for every driver."""
+
+    def __init__(self, t0_s: float, max_time_s: float, length_m: float,
+                 progress: Callable[[float, float], None] | None) -> None:
+        self.t0_s, self.max_time_s, self.length_m, self.progress = t0_s, max_time_s, length_m, progress
+        self.completed = False
+        self._next_progress_s = t0_s
+
+    def over(self, obs: Observation) -> bool:
+        """The episode ends at ``obs``; ``completed`` says whether the road end was reached in time."""
+        elapsed = obs.t_s - self.t0_s
+        if obs.done:
+            self.completed = elapsed <= self.max_time_s + TIME_TOL_S
+            return True
+        return elapsed >= self.max_time_s
+
+    def stepped(self, t_s: float, obs: Observation) -> None:
+        """The step that began at ``t_s`` ended at ``obs``: report progress when it is due."""
+        if self.progress is not None and t_s >= self._next_progress_s:
+            self.progress(obs.s_m, self.length_m)
+            self._next_progress_s = t_s + PROGRESS_PERIOD_S
+
+
 def _guarded(guard: ObservationGuard) -> Callable[[Observation], Observation]:
     """``guard.filter`` that never stops the loop: if the guard itself fails, the raw observation
     goes on to the ACC, whose own checks and fallback chain handle it."""
@@ -122,20 +147,14 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
     t0 = obs.t_s
     if not ego_state_problem(obs):
         controller.start(obs)  # the initial plan, before the clock of the 200 ms task starts
+    clock = EpisodeClock(t0, max_t, length, progress)
     deadline_misses = 0
     wall0 = time.perf_counter()
-    next_progress = t0
-    completed = False
     step_wall_s = dt / options.time_scale
     last_v_ref: np.ndarray | None = None
     try:
-        while True:
+        while not clock.over(obs):
             t = obs.t_s
-            if obs.done:
-                completed = t - t0 <= max_t + TIME_TOL_S
-                break
-            if t - t0 >= max_t:
-                break
             step_start = time.perf_counter()
             valid = not ego_state_problem(obs)
             if valid and not controller.started:
@@ -154,9 +173,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                           source=res.source, mpc_status=res.status, planner_version=controller.planner_version,
                           solve_time_s=res.solve_time_s)
             obs = obs_new
-            if progress is not None and t >= next_progress:
-                progress(obs.s_m, length)
-                next_progress = t + PROGRESS_PERIOD_S
+            clock.stepped(t, obs)
             if options.realtime:
                 busy = time.perf_counter() - step_start
                 if busy > step_wall_s:
@@ -167,7 +184,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                     time.sleep(pause)
     finally:
         controller.close()
-    summary = recorder.summary(obs, t0_s=t0, completed=completed, wall_time_s=time.perf_counter() - wall0,
+    summary = recorder.summary(obs, t0_s=t0, completed=clock.completed, wall_time_s=time.perf_counter() - wall0,
                                planner=controller.planner_stats(), realtime=options.realtime,
                                deadline_misses=deadline_misses)
     reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))

@@ -15,6 +15,7 @@ Errors (SUMO's own split, kept): a recoverable ``TraCIException`` becomes
 from __future__ import annotations
 
 import itertools
+import os
 import shutil
 import threading
 from collections.abc import Callable
@@ -45,17 +46,28 @@ def resolve_backend(backend: str) -> str:
     return "libsumo"
 
 
-def sumo_binary() -> str:
-    """The ``sumo`` executable for the traci backend (the eclipse-sumo wheel, else PATH)."""
+def sumo_tool(name: str) -> str | None:
+    """The path of a SUMO executable (``sumo``, ``netconvert``): from the eclipse-sumo wheel, then
+    ``$SUMO_HOME/bin``, then PATH; ``None`` when there is none."""
+    homes = []
     try:
-        import sumo
+        import sumo  # the eclipse-sumo wheel
 
-        cand = Path(sumo.SUMO_HOME) / "bin" / "sumo"
-        if cand.exists():
-            return str(cand)
+        homes.append(Path(sumo.SUMO_HOME))
     except ImportError:
         pass
-    exe = shutil.which("sumo")
+    if os.environ.get("SUMO_HOME"):
+        homes.append(Path(os.environ["SUMO_HOME"]))
+    for home in homes:
+        cand = home / "bin" / name
+        if cand.exists():
+            return str(cand)
+    return shutil.which(name)
+
+
+def sumo_binary() -> str:
+    """The ``sumo`` executable for the traci backend."""
+    exe = sumo_tool("sumo")
     if exe is None:
         raise SimulatorError(
             "the traci backend needs the 'sumo' binary: pip install 'eclipse-sumo==1.28.*' or put "
