@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from ecoacc.config.scenario import RoadConfig, SignalConfig, load_scenario
@@ -86,3 +87,51 @@ def test_invalid_radar_values_are_coasted(guard):
     guard.filter(obs(0.0, 100.0, 10.0, radar=RadarTrack(gap_m=20.0, rel_speed_mps=0.0)))
     r = guard.filter(obs(0.2, 102.0, 10.0, radar=RadarTrack(gap_m=-1.0, rel_speed_mps=math.nan))).radar
     assert r.gap_m == pytest.approx(20.0) and r.rel_speed_mps == 0.0
+
+
+# -- SPaT that never arrives (closed loop) -------------------------------------------------------
+def _red_at_start_scenario():
+    """One signal 40 m ahead, red from t = -5 s to 25 s (cycle 60 s: green, 3 s yellow, 30 s red)."""
+
+    sc = load_scenario("arcadia")
+    sig = SignalConfig(position_m=40.0, cycle_s=60.0, red_s=30.0, yellow_s=3.0, offset_s=-35.0)
+    return sc.replace(road=RoadConfig(length_m=200.0, speed_limit_mps=15.0), signals=(sig,)).with_eco(
+        max_travel_time_s=120.0)
+
+
+@pytest.mark.parametrize("controller", ["acc-only", "eco-acc"])
+def test_spat_outage_from_the_start_holds_the_line(controller):
+    """No message during the first 10 s: the signal is red within stopping reach from t = 0, also
+    for a car standing just before the line; the car crosses after the outage, on green."""
+    from ecoacc.reliability.episode import run_faulty_episode
+    from ecoacc.reliability.faults import FaultSpec
+    from ecoacc.sim.loop import LoopOptions
+
+    sc = _red_at_start_scenario()
+    ep = run_faulty_episode(sc, seed=0, faults=FaultSpec(spat_outage_s=10.0), traffic="none",
+                            loop_options=LoopOptions(controller=controller))
+    s = ep.result.summary
+    assert s.red_light_violations == 0, s.red_light_violation_events
+    assert s.completed
+    tr = ep.result.trace
+    t, pos = tr.array("t_s"), tr.array("s_m")
+    assert pos[t < 10.0].max() < 40.0  # never past the line while blind
+    crossed = t[np.argmax(pos >= 40.0)]
+    assert crossed >= 25.0 - 0.2  # the red lasts until 25 s: crossed on the next green
+
+
+@pytest.mark.parametrize("controller", ["acc-only", "eco-acc"])
+def test_spat_never_received_is_a_red_of_unknown_end(controller):
+    """Every message lost from the start: the car stops before the line and stays there (it never
+    learns the green); no red crossed, and the episode ends at its time limit, not past the line."""
+    from ecoacc.reliability.episode import run_faulty_episode
+    from ecoacc.reliability.faults import FaultSpec
+    from ecoacc.sim.loop import LoopOptions
+
+    sc = _red_at_start_scenario()
+    ep = run_faulty_episode(sc, seed=0, faults=FaultSpec(spat_loss_prob=1.0), traffic="none",
+                            loop_options=LoopOptions(controller=controller))
+    s = ep.result.summary
+    assert s.red_light_violations == 0 and not s.completed
+    assert ep.result.trace.array("s_m").max() < 40.0
+    assert ep.result.trace.array("v_mps")[-50:].max() < 0.1  # standing, not creeping

@@ -13,8 +13,9 @@ map of stop lines comes from the scenario):
   change by the message age). **SPaT older than ``spat_max_age_s`` (1 s) means the signal ahead
   is treated as red**, with an unknown end (longer than the MPC horizon), **once it is within
   stopping reach**: while the ego can stop before the line at ``acc.yellow_decel_mps2`` (the
-  same deceleration the yellow rule counts on). Closer than that the ego is committed and the
-  last (aged) message is passed on. A signal of the map ahead with no message at all is stale.
+  same deceleration the yellow rule counts on), a car standing just before the line included.
+  Closer than that the ego is committed and the last (aged) message is passed on. A signal of
+  the map ahead with no message at all, from the start of the episode on, is stale.
 - a red whose broadcast countdown has run out while the phase is still red (possible with
   actuated timing) is a red with an unknown end, too.
 
@@ -67,7 +68,6 @@ class ObservationGuard:
         self.positions_m = [sig.position_m for sig in scenario.signals]
         self.unknown_red_s = scenario.acc.horizon_steps * scenario.acc.dt_s + UNKNOWN_RED_EXTRA_S
         self.reach_decel_mps2 = scenario.acc.yellow_decel_mps2
-        self.stop_margin_m = scenario.acc.stop_margin_m
         self.reset()
 
     def reset(self) -> None:
@@ -148,8 +148,10 @@ class ObservationGuard:
             if fresh and not expired_red:
                 out.append(m)
                 continue
-            d = self.positions_m[i] - float(s) - self.stop_margin_m
-            reach = d > 0.0 and float(v) ** 2 <= 2.0 * self.reach_decel_mps2 * d
+            # still able to stop before the line itself (a car standing or creeping just before
+            # it included): then a signal without fresh SPaT is red; past that, it is committed
+            d = self.positions_m[i] - float(s)
+            reach = float(v) ** 2 <= 2.0 * self.reach_decel_mps2 * d
             if expired_red or reach:
                 self._count("expired_red" if expired_red else "stale_spat_red")
                 out.append(
