@@ -132,6 +132,23 @@ class RoadConfig:
             g = pct[i] + w * (pct[i + 1] - pct[i])
         return math.atan(g / 100.0)
 
+    def grade_range_rad(self, s0_m: float | None = None, s1_m: float | None = None) -> tuple[float, float]:
+        """``(min, max)`` grade angle [rad] over ``[s0_m, s1_m]`` (default: the whole road).
+
+        Exact for the piecewise-linear profile: its extremes lie at the ends or at breakpoints.
+        """
+        if self.grade is None:
+            return 0.0, 0.0
+        lo = 0.0 if s0_m is None else s0_m
+        hi = self.length_m if s1_m is None else s1_m
+        pts = [lo, hi, *(p for p in self.grade.positions_m if lo < p < hi)]
+        grades = [self.grade_rad_at(p) for p in pts]
+        return min(grades), max(grades)
+
+    def speed_limit_changes(self) -> tuple[float, ...]:
+        """Positions [m] where the speed limit may change (the zones' starts and ends), sorted."""
+        return tuple(sorted({p for z in self.speed_zones for p in (z.start_m, z.end_m)}))
+
 
 @dataclass(frozen=True, kw_only=True)
 class SignalConfig:

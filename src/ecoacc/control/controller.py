@@ -49,6 +49,7 @@ from ecoacc.models.kinematics import (
 from ecoacc.models.observation import Observation, finite_value, observation_problem
 from ecoacc.models.signals import Phase
 from ecoacc.models.vehicle import VehicleModel
+from ecoacc.units import GRAVITY_MPS2
 
 logger = logging.getLogger(__name__)
 
@@ -87,13 +88,20 @@ def shape_reference(
     desired_gap_m: float,
     open_speed_mps: float = 0.0,
     open_time_s: float = 1.0,
+    speed_caps: tuple[tuple[float, float], ...] = (),
 ) -> np.ndarray:
-    """``v_ref`` capped by the comfort braking envelopes (see the module docstring)."""
+    """``v_ref`` capped by the comfort braking envelopes (see the module docstring).
+
+    ``speed_caps``: ``(distance [m], speed [m/s])`` of lower speed limits ahead; the reference
+    reaches each at its start, ``sqrt(v_c^2 + 2 b_c (d_c - s))``, and keeps it beyond.
+    """
     out = np.array(v_ref_mps, dtype=float)
     s, v = 0.0, v0_mps
     two_b = 2.0 * comfort_decel_mps2
     for k in range(len(out)):
         cap = out[k]
+        for d_c, v_c in speed_caps:
+            cap = min(cap, math.sqrt(v_c * v_c + two_b * max(d_c - s, 0.0)))
         if stop_distance_m is not None and (k - 1) * dt_s < stop_until_s:
             cap = min(cap, math.sqrt(two_b * max(stop_distance_m - s, 0.0)))
         if gap_m is not None:
@@ -132,7 +140,7 @@ class AccController:
         self.vehicle = VehicleModel(scenario.vehicle)
         self.mpc = mpc if mpc is not None else AccMpc(scenario, enforce_deadline=realtime)
         self.signal_logic = SignalLogic(scenario)
-        self.brake_limit_mps2 = -self.vehicle.max_decel_mps2
+        self.brake_limit_mps2 = -self.vehicle.max_decel_mps2  # on a flat road
         self.log = RateLimitedLog(logger, self.acc.log_period_s)
         self.reset()
 
@@ -237,6 +245,29 @@ class AccController:
             self._emergency_until_s = float(obs.t_s) + EMERGENCY_HOLD_S
         return float(obs.t_s) >= self._emergency_until_s
 
+    def _grade(self, s_m: float) -> float:
+        road = self.scenario.road
+        return road.grade_rad_at(min(max(float(s_m), 0.0), road.length_m)) if road.grade is not None else 0.0
+
+    def _brake_limit_mps2(self, grade_rad: float) -> float:
+        """The deceleration the brakes give at ``grade_rad`` (less downhill) [m/s^2]."""
+        veh = self.vehicle.config
+        return float(-veh.wheel_torque_min_nm / (veh.mass_kg * veh.wheel_radius_m)
+                     + GRAVITY_MPS2 * (math.cos(grade_rad) * veh.rolling_coef + math.sin(grade_rad)))
+
+    def speed_caps(self, s_m: float, v_max_mps: float) -> tuple[tuple[float, float], ...]:
+        """``(distance, limit)`` of every speed limit ahead lower than ``v_max_mps``, within the
+        distance a comfort stop from it takes plus the horizon (the map is the scenario's)."""
+        road = self.scenario.road
+        reach = v_max_mps**2 / (2.0 * self.acc.comfort_decel_mps2) + v_max_mps * self.N * self.acc.dt_s
+        out = []
+        for p in road.speed_limit_changes():
+            if s_m < p <= s_m + reach:
+                lim = road.speed_limit_at(p)
+                if lim < v_max_mps:
+                    out.append((p - s_m, lim))
+        return tuple(out)
+
     def _inputs(self, obs: Observation, v_ref: np.ndarray, stop: StopLinePlan) -> MpcInputs:
         acc, N = self.acc, self.N
         comfort = self._comfort_applies(obs, stop)
@@ -249,12 +280,13 @@ class AccController:
             stop_until_s=stop.red_end_s, gap_m=gap, lead_speed_mps=vl,
             desired_gap_m=acc.d_min_m + acc.stop_margin_m + acc.time_gap_s * vl,
             open_speed_mps=acc.gap_open_speed_mps, open_time_s=acc.gap_open_time_s,
+            speed_caps=self.speed_caps(obs.s_m, v_max),
         )
         return MpcInputs(
             x0=np.array([stop.distance_m, gap if gap is not None else 0.0, obs.v_mps]),
             torque_prev_nm=self._torque_prev_nm, v_ref_mps=ref, v_max_mps=v_max,
             lead_speed_mps=None if gap is None else np.full(N + 1, vl),
-            tl_mode=stop.tl_mode, terminal_tl=stop.terminal_tl, comfort=comfort,
+            tl_mode=stop.tl_mode, terminal_tl=stop.terminal_tl, comfort=comfort, s0_m=float(obs.s_m),
         )
 
     def _context(self, obs: Observation, stop: StopLinePlan | None) -> tuple:
@@ -268,7 +300,10 @@ class AccController:
 
     def _accept(self, obs: Observation, stop: StopLinePlan, res: MpcResult, emergency: bool = False) -> ControlResult:
         self._plan = StoredPlan(obs.t_s, res.torque_nm, res.v_mps, res.d_tl_m, res.d_f_m, self._context(obs, stop))
-        torque = float(res.torque_nm[0])
+        # the QP meets its bounds only to the solver's tolerance (up to ~20 N*m): the command is
+        # clamped to the tractive and comfort-acceleration bound at the measured speed and grade
+        upper = float(self.mpc.torque_upper_nm(np.array([obs.v_mps]), self._grade(obs.s_m))[0])
+        torque = float(min(res.torque_nm[0], max(upper, 0.0)))
         self._torque_prev_nm = torque
         self._v_last_mps = obs.v_mps
         return ControlResult(
@@ -297,12 +332,16 @@ class AccController:
             source = SOURCE_SHIFTED
         else:
             if valid:
+                grade = self._grade(obs.s_m)
                 stop_d = d_tl - self.acc.stop_margin_m * 0.5 if decision == DECISION_STOP else None
-                decel = braking_decel_mps2(v, acc=self.acc, brake_limit_mps2=self.brake_limit_mps2,
-                                           stop_distance_m=stop_d, gap_m=gap, lead_speed_mps=vl)
-            else:  # blind: a firm deterministic stop
+                v_here = self.scenario.road.speed_limit_at(min(max(obs.s_m, 0.0), self.scenario.road.length_m))
+                decel = braking_decel_mps2(v, acc=self.acc, brake_limit_mps2=self._brake_limit_mps2(grade),
+                                           stop_distance_m=stop_d, gap_m=gap, lead_speed_mps=vl,
+                                           speed_targets=((0.0, v_here), *self.speed_caps(obs.s_m, v_here)))
+            else:  # blind: a firm deterministic stop, with the brake torque of the steepest downhill
+                grade = self.mpc.grade_range_rad[0]
                 decel = self.acc.brake_decel_mps2
-            torque = braking_torque_nm(self.vehicle, v, decel)
+            torque = braking_torque_nm(self.vehicle, v, decel, grade)
             v_pred = np.maximum(v - decel * self.acc.dt_s * np.arange(self.N + 1), 0.0)
             t_pred = np.full(self.N, torque)
             source = SOURCE_BRAKING

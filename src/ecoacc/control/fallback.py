@@ -31,6 +31,7 @@ from ecoacc.models.kinematics import MIN_DISTANCE_M
 from ecoacc.models.vehicle import VehicleModel
 
 REQUIRED_MARGIN = 1.1  # [-] brake this much harder than the bare required deceleration
+SPEED_RECOVERY_S = 1.0  # [s] above the local limit, the braking fallback removes the excess this fast
 
 
 @dataclass(frozen=True)
@@ -87,11 +88,14 @@ def braking_decel_mps2(
     stop_distance_m: float | None,
     gap_m: float | None,
     lead_speed_mps: float | None,
+    speed_targets: tuple[tuple[float, float], ...] = (),
 ) -> float:
     """Deceleration (>= 0) of the deterministic braking profile [m/s^2].
 
     ``stop_distance_m``: distance to the stop line to stop before (``None``: no stop line);
-    ``gap_m`` / ``lead_speed_mps``: the lead (``None``: no lead).
+    ``gap_m`` / ``lead_speed_mps``: the lead (``None``: no lead); ``speed_targets``: ``(distance,
+    speed)`` of speed limits to be down to at that distance (``(0, limit here)`` included: above
+    the limit, it brakes the excess off within ``SPEED_RECOVERY_S``).
     """
     v = max(v_mps, 0.0)
     overshoot = 0.5 * acc.dt_s * v  # travel of the last, partial step of a stop
@@ -101,23 +105,35 @@ def braking_decel_mps2(
     if gap_m is not None:
         vl = max(lead_speed_mps or 0.0, 0.0)
         distances.append(gap_m - acc.d_min_m + vl * vl / (2.0 * acc.lead_decel_max_mps2) - overshoot)
+    limit_decel = 0.0  # what the speed limits ask for
+    for d_z, v_z in speed_targets:
+        if v <= v_z:
+            continue
+        if d_z <= MIN_DISTANCE_M:
+            limit_decel = max(limit_decel, (v - v_z) / SPEED_RECOVERY_S)
+        else:
+            need = REQUIRED_MARGIN * (v * v - v_z * v_z) / (2.0 * d_z)
+            if d_z <= (v * v - v_z * v_z) / (2.0 * acc.brake_decel_mps2) + v * acc.dt_s:
+                limit_decel = max(limit_decel, need)
+    limit_decel = min(limit_decel, brake_limit_mps2)
     if not distances or v <= 0.0:
-        return brake_limit_mps2 if distances and v <= 0.0 else 0.0
+        return brake_limit_mps2 if distances and v <= 0.0 else limit_decel
     d = min(distances)
     if d <= MIN_DISTANCE_M:
         return brake_limit_mps2
     required = REQUIRED_MARGIN * v * v / (2.0 * d)
     trigger = v * v / (2.0 * acc.brake_decel_mps2) + v * acc.dt_s
     if d > trigger and required < acc.brake_decel_mps2:
-        return 0.0  # coast: nothing needs braking yet
-    return float(min(max(required, acc.brake_decel_mps2), brake_limit_mps2))
+        return limit_decel  # coast (or hold the limit): no obstacle needs braking yet
+    return float(max(min(max(required, acc.brake_decel_mps2), brake_limit_mps2), limit_decel))
 
 
-def braking_torque_nm(vehicle: VehicleModel, v_mps: float, decel_mps2: float) -> float:
-    """Wheel torque [N*m] for ``-decel_mps2`` at ``v_mps`` (0 torque to coast), within limits."""
+def braking_torque_nm(vehicle: VehicleModel, v_mps: float, decel_mps2: float, grade_rad: float = 0.0) -> float:
+    """Wheel torque [N*m] for ``-decel_mps2`` at ``v_mps`` on ``grade_rad`` (0 torque to coast),
+    within ``[T_w^min, 0]`` (downhill, the same deceleration takes more brake torque)."""
     if decel_mps2 <= 0.0:
         return 0.0
-    t = float(vehicle.torque_for_accel_nm(-decel_mps2, max(v_mps, 0.0)))
+    t = float(vehicle.torque_for_accel_nm(-decel_mps2, max(v_mps, 0.0), grade_rad))
     return float(np.clip(t, vehicle.config.wheel_torque_min_nm, 0.0))
 
 

@@ -110,14 +110,25 @@ class UncertainLongitudinalModel:
     drag_sector_per_s: float
 
     @classmethod
-    def from_config(cls, vehicle: VehicleConfig, acc: AccConfig, v_max_mps: float) -> UncertainLongitudinalModel:
+    def from_config(cls, vehicle: VehicleConfig, acc: AccConfig, v_max_mps: float,
+                    grade_range_rad: tuple[float, float] = (0.0, 0.0)) -> UncertainLongitudinalModel:
+        """The model of a vehicle on a road whose grade lies in ``grade_range_rad``.
+
+        The rolling and grade resistance ``g (cos(theta) C_r + sin(theta))`` is taken at its
+        worst for each bound: the steepest downhill for the braking bound ``u_min`` (less
+        deceleration is left), the steepest uphill for the tractive bound ``u_max``. On a flat
+        road that is ``g C_r`` for both, eq. 15.
+        """
         model = VehicleModel(vehicle)
-        rolling = GRAVITY_MPS2 * vehicle.rolling_coef
-        u_max = float(model.torque_max_nm(v_max_mps)) / (vehicle.mass_kg * vehicle.wheel_radius_m) - rolling
+        m_r = vehicle.mass_kg * vehicle.wheel_radius_m
+        lo, hi = grade_range_rad
+        resist_min = GRAVITY_MPS2 * (np.cos(lo) * vehicle.rolling_coef + np.sin(lo))
+        resist_max = GRAVITY_MPS2 * (np.cos(hi) * vehicle.rolling_coef + np.sin(hi))
+        u_max = float(model.torque_max_nm(v_max_mps)) / m_r - resist_max
         return cls(
             dt_s=acc.dt_s,
-            u_min_mps2=model.max_decel_mps2,
-            u_max_mps2=u_max,
+            u_min_mps2=float(vehicle.wheel_torque_min_nm / m_r - resist_min),
+            u_max_mps2=float(u_max),
             v_max_mps=v_max_mps,
             drag_sector_per_s=model.drag_k * v_max_mps / vehicle.mass_kg,
         )
@@ -243,8 +254,10 @@ class FrontVehicleSet:
         return Polytope(np.vstack([base.H, [[-1.0, 0.0]]]), np.concatenate([h, [-self.d_min_m]]))
 
 
-def build_sets(vehicle: VehicleConfig, acc: AccConfig, v_max_mps: float) -> tuple[StoppingSet, FrontVehicleSet]:
-    """``(C_TL, C_f)`` for a vehicle, the ACC settings and the speed bound ``v_max_mps``."""
-    model = UncertainLongitudinalModel.from_config(vehicle, acc, v_max_mps)
+def build_sets(vehicle: VehicleConfig, acc: AccConfig, v_max_mps: float,
+               grade_range_rad: tuple[float, float] = (0.0, 0.0)) -> tuple[StoppingSet, FrontVehicleSet]:
+    """``(C_TL, C_f)`` for a vehicle, the ACC settings, the speed bound ``v_max_mps`` and the
+    road's grade range (the sets are certified for every grade in it)."""
+    model = UncertainLongitudinalModel.from_config(vehicle, acc, v_max_mps, grade_range_rad)
     stop = build_stop_set(model, acc.terminal_decel_mps2, acc.set_segments)
     return stop, FrontVehicleSet(stop, acc.d_min_m, acc.lead_decel_max_mps2)

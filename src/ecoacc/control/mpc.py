@@ -73,6 +73,7 @@ TL_NONE, TL_SOFT, TL_HARD, TL_GO = 0, 1, 2, 3  # stop-line mode per prediction s
 COMFORT_QUAD_WEIGHT = 1.0  # [1/(m/s^2)^2] quadratic part of the comfort slack penalty
 COMFORT_MIN_SPEED_MPS = 1.0  # [m/s] below this (creeping to a stop) the comfort rows are off: the
 # braking needed is far below the limits, and with them OSQP took > 1,000 iterations there
+BRAKE_REACH_FRACTION = 0.9  # [-] share of the brake limit the speed rows' reachable bound counts on
 RED_LINE_MARGIN_M = 0.3  # [m] hard-red constraint d_TL >= this (capped by the current d_TL)
 NO_TIME_LIMIT_S = 1e10  # [s] OSQP 1.x default: no time limit
 INF = np.inf
@@ -102,7 +103,8 @@ class MpcInputs:
     v_ref_mps : ndarray, shape (N+1,)
         Reference speed at each prediction step [m/s].
     v_max_mps : float
-        Speed limit [m/s].
+        Speed cap [m/s] (the limit at the ego's position; with ``s0_m``, each step is also capped
+        by the limit at its predicted position).
     lead_speed_mps : ndarray, shape (N+1,) or None
         Predicted lead speed at each step; ``None``: no lead, no front constraints.
     tl_mode : ndarray of int, shape (N+1,)
@@ -114,6 +116,10 @@ class MpcInputs:
     comfort : bool
         Impose the comfort constraints (the controller clears it in an emergency, see
         :meth:`ecoacc.control.controller.AccController.emergency_decel_mps2`).
+    s0_m : float or None
+        The ego's position [m]: then the road's grade and speed limits are taken along the
+        predicted path (the linearisation speeds rolled out from it); ``None``: a flat road and
+        the constant cap ``v_max_mps``.
     """
 
     x0: np.ndarray
@@ -125,6 +131,16 @@ class MpcInputs:
     terminal_tl: bool = False
     v_lin_mps: np.ndarray | None = None
     comfort: bool = True
+    s0_m: float | None = None
+
+
+@dataclass(frozen=True)
+class PathBounds:
+    """What the road imposes along the predicted path of one solve."""
+
+    resist_mps2: np.ndarray  # (N,) rolling + grade deceleration g (cos(theta) C_r + sin(theta)) of step k
+    grade_rad: np.ndarray  # (N,) grade at the start of step k
+    v_upper_mps: np.ndarray  # (N,) speed bound of steps 1..N
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -173,7 +189,13 @@ class AccMpc:
         self.v_set_max_mps = max(limits)
         self.stop_set: StoppingSet
         self.front_set: FrontVehicleSet
-        self.stop_set, self.front_set = build_sets(veh, acc, self.v_set_max_mps)
+        self.grade_range_rad = scenario.road.grade_range_rad()
+        self.stop_set, self.front_set = build_sets(veh, acc, self.v_set_max_mps, self.grade_range_rad)
+        self._flat = scenario.road.grade is None
+        m_r = veh.mass_kg * veh.wheel_radius_m
+        # deceleration the brakes leave on the steepest downhill (the speed rows' reachable bound)
+        self.brake_reach_mps2 = BRAKE_REACH_FRACTION * (-veh.wheel_torque_min_nm / m_r + GRAVITY_MPS2 * (
+            np.cos(self.grade_range_rad[0]) * veh.rolling_coef + np.sin(self.grade_range_rad[0])))
         m, R = veh.mass_kg, veh.wheel_radius_m
         self.beta = NM_PER_KNM / (m * R)  # [m/s^2 per kN*m] acceleration per unit of wheel torque
         self.roll_mps2 = GRAVITY_MPS2 * veh.rolling_coef  # [m/s^2] rolling-resistance deceleration
@@ -358,11 +380,40 @@ class AccMpc:
         vbar[0] = v0_mps
         return vbar
 
-    def torque_upper_nm(self, vbar_mps: np.ndarray) -> np.ndarray:
-        """Per-step upper torque bound at the linearisation speeds [N*m]."""
+    def torque_upper_nm(self, vbar_mps: np.ndarray, grade_rad=0.0) -> np.ndarray:
+        """Per-step upper torque bound at the linearisation speeds (and grades) [N*m]."""
         veh = self.vehicle
         a_max = veh.config.accel_max_mps2
-        return np.minimum(veh.torque_max_nm(vbar_mps), veh.torque_for_accel_nm(a_max, vbar_mps))
+        return np.minimum(veh.torque_max_nm(vbar_mps), veh.torque_for_accel_nm(a_max, vbar_mps, grade_rad))
+
+    def path_bounds(self, inp: MpcInputs, vbar: np.ndarray) -> PathBounds:
+        """Grade and speed bounds along the predicted path: positions from the linearisation
+        speeds ``vbar`` rolled out from ``inp.s0_m`` (the held-acceleration model's travel).
+
+        The speed bound of step ``k`` is the limit at its predicted position, but never below
+        what the brakes can reach from the current speed, ``v0 - b k t_s`` (``b``: 90 % of the
+        brake limit on the steepest downhill), so that entering a lower zone too fast forces the
+        hardest admissible braking instead of an infeasible problem.
+        """
+        N, ts, veh = self.N, self.ts, self.vehicle.config
+        road = self.scenario.road
+        cap = np.full(N, float(inp.v_max_mps))
+        if inp.s0_m is None:
+            return PathBounds(np.full(N, self.roll_mps2), np.zeros(N), cap)
+        s = float(inp.s0_m) + np.concatenate([[0.0], np.cumsum(0.5 * ts * (vbar[:-1] + vbar[1:]))])
+        length = road.length_m
+        clip = np.clip(s, 0.0, length)
+        if self._flat:
+            grade = np.zeros(N)
+            resist = np.full(N, self.roll_mps2)
+        else:
+            grade = np.array([road.grade_rad_at(x) for x in clip[:N]])
+            resist = GRAVITY_MPS2 * (np.cos(grade) * veh.rolling_coef + np.sin(grade))
+        if road.speed_zones:
+            limits = np.array([road.speed_limit_at(x) for x in clip[1:]])
+            reach = float(np.asarray(inp.x0, dtype=float)[2]) - self.brake_reach_mps2 * ts * np.arange(1, N + 1)
+            cap = np.minimum(cap, np.maximum(limits, reach))
+        return PathBounds(resist, grade, cap)
 
     def _fill(self, inp: MpcInputs, vbar: np.ndarray) -> None:
         acc, N, ts, L = self.acc, self.N, self.ts, self.layout
@@ -378,7 +429,8 @@ class AccMpc:
             self._Ax[self._pos_travel[:, 0]] = ts - 0.5 * ts * ts * gamma
             self._Ax[self._pos_travel[:, 1]] = ts - 0.5 * ts * ts * gamma
             self._Ax[self._pos_speed] = -(1.0 - ts * gamma)
-        delta = -self.roll_mps2 - self.kd_per_m * (vb * vb - 2.0 * self._vA * vb)
+        path = self.path_bounds(inp, vbar)
+        delta = -path.resist_mps2 - self.kd_per_m * (vb * vb - 2.0 * self._vA * vb)
         dyn = np.empty(3 * N)
         dyn[0::3] = -0.5 * ts * ts * delta
         lead = inp.lead_speed_mps
@@ -394,9 +446,9 @@ class AccMpc:
         lo[rows("initial")] = x0
         up[rows("initial")] = x0
         lo[rows("speed")] = acc.v_min_mps
-        up[rows("speed")] = inp.v_max_mps
+        up[rows("speed")] = path.v_upper_mps
         lo[rows("torque")] = self._tmin_knm
-        up[rows("torque")] = np.maximum(self.torque_upper_nm(vb), 0.0) / NM_PER_KNM
+        up[rows("torque")] = np.maximum(self.torque_upper_nm(vb, path.grade_rad), 0.0) / NM_PER_KNM
         if lead is not None:
             lo[rows("front_gap")] = acc.d_min_m
             lo[rows("time_gap")] = acc.d_min_m + acc.stop_margin_m
@@ -421,7 +473,7 @@ class AccMpc:
         lo[rows("terminal_stop")] = self._beta_set if inp.terminal_tl else -INF
         if inp.comfort and acc.w_comfort > 0.0 and x0[2] >= COMFORT_MIN_SPEED_MPS:
             frac = acc.comfort_fraction
-            lo[rows("comfort_decel")] = -frac * decel_limit_mps2(vb) + self.roll_mps2 + self.kd_per_m * vb * vb
+            lo[rows("comfort_decel")] = -frac * decel_limit_mps2(vb) + path.resist_mps2 + self.kd_per_m * vb * vb
             lo[rows("comfort_jerk")] = -frac * jerk_limit_mps3(vb) * ts
             lo[L.r("comfort_jerk", 0)] += self.beta * inp.torque_prev_nm / NM_PER_KNM
         else:

@@ -1,7 +1,9 @@
 """Nonlinear reference of the ACC MPC: the same problem as :class:`AccMpc` with the exact drag.
 
 CasADi + IPOPT (optional dependency, imported lazily; ``pip install 'ecoacc[reference]'``).
-Differences from the QP, on purpose and nothing else: the dynamics use the exact quadratic drag
+The road (grade and speed limits along the path) is taken as the QP takes it
+(:meth:`AccMpc.path_bounds`). Differences from the QP, on purpose and nothing else: the dynamics
+use the exact quadratic drag
 ``k_d v^2 / m`` instead of its linearisation, and the tractive bound is the exact
 ``T_k <= min(T_max, P R_w / v_k, T(a_max, v_k))`` instead of its value at the linearisation
 speed, and the comfort limits are taken at ``v_k`` (the QP: at the linearisation speed).
@@ -66,7 +68,10 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
     xi = opti.variable(N)  # comfort slacks: deceleration, negative jerk [m/s^2]
     zeta = opti.variable(N)
     dtl, df, v = X[0, :], X[1, :], X[2, :]
-    beta, roll, kd = mpc.beta, mpc.roll_mps2, mpc.kd_per_m
+    beta, kd = mpc.beta, mpc.kd_per_m
+    # the road along the path as the QP takes it (grade and limits at the linearisation path)
+    vbar = inp.v_lin_mps if inp.v_lin_mps is not None else np.full(N + 1, float(inp.x0[2]))
+    path = mpc.path_bounds(inp, np.asarray(vbar, dtype=float))
     lead = None if inp.lead_speed_mps is None else np.maximum(np.asarray(inp.lead_speed_mps, float), 0.0)
     mode = np.zeros(N + 1, int) if inp.tl_mode is None else np.asarray(inp.tl_mode)
     opti.subject_to(X[:, 0] == np.asarray(inp.x0, float))
@@ -74,6 +79,7 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
     frac = acc.comfort_fraction
     comfort = inp.comfort and acc.w_comfort > 0.0 and float(inp.x0[2]) >= COMFORT_MIN_SPEED_MPS  # as the QP
     for k in range(N):
+        roll = float(path.resist_mps2[k])
         a = beta * T[k] - roll - kd * v[k] ** 2
         vn = v[k] + ts * a
         travel = ts * v[k] + 0.5 * ts * ts * a
@@ -96,7 +102,7 @@ def solve_reference(mpc: AccMpc, inp: MpcInputs, *, tol: float = 1e-9) -> Refere
             opti.subject_to(a + xi[k] >= -frac * _iso(ca, v[k], ISO_DECEL_LOW_MPS2, ISO_DECEL_MPS2))
             opti.subject_to(beta * (T[k] - t_before) + zeta[k] >= -j_lim)
     for k in range(1, N + 1):
-        opti.subject_to(opti.bounded(acc.v_min_mps, v[k], inp.v_max_mps))
+        opti.subject_to(opti.bounded(acc.v_min_mps, v[k], float(path.v_upper_mps[k - 1])))
         md = mode[k]
         p = phi[k - 1]
         if md == TL_HARD:

@@ -44,6 +44,7 @@ from ecoacc.models.kinematics import required_decel_mps2
 from ecoacc.models.observation import Observation, SpatMessage
 from ecoacc.models.signals import Phase
 from ecoacc.models.vehicle import VehicleModel
+from ecoacc.units import GRAVITY_MPS2
 
 DECISION_NONE, DECISION_STOP, DECISION_GO = "none", "stop", "go"
 BRAKE_RESERVE = 0.9  # [-] fraction of the brake limit the decision logic may count on
@@ -69,7 +70,9 @@ class SignalLogic:
         self.acc = scenario.acc
         self.N = scenario.acc.horizon_steps
         self.signals = scenario.signals
-        self.brake_mps2 = -VehicleModel(scenario.vehicle).max_decel_mps2 * BRAKE_RESERVE
+        self.road = scenario.road
+        self.vehicle = scenario.vehicle
+        self.brake_mps2 = -VehicleModel(scenario.vehicle).max_decel_mps2 * BRAKE_RESERVE  # flat road
         self._sticky: tuple[int, str] | None = None
 
     def reset(self) -> None:
@@ -109,7 +112,7 @@ class SignalLogic:
                 self._sticky = None
             return StopLinePlan(msg.signal_index, d, DECISION_NONE, mode, False, t_red, t_green)
         prev = self._sticky[1] if self._sticky and self._sticky[0] == msg.signal_index else DECISION_NONE
-        decision = self._decide(prev, msg.phase, d, v, t_red)
+        decision = self._decide(prev, msg.phase, d, v, t_red, self._brake_mps2(obs.s_m, msg.position_m))
         self._sticky = (msg.signal_index, decision)
         k = np.arange(N + 1)
         red = (k * ts >= t_red - 1e-9) & ((k - 1) * ts < t_green)
@@ -131,12 +134,25 @@ class SignalLogic:
         mode[0] = TL_NONE
         return StopLinePlan(msg.signal_index, d, decision, mode, terminal, t_red, t_green)
 
-    def _decide(self, prev: str, phase: Phase, d: float, v: float, t_red: float) -> str:
+    def _brake_mps2(self, s_m: float, line_m: float) -> float:
+        """The deceleration the decision may count on before the line: the brake limit less the
+        steepest downhill between the ego and the line, times ``BRAKE_RESERVE``."""
+        if self.road.grade is None:
+            return self.brake_mps2
+        lo, _ = self.road.grade_range_rad(max(s_m, 0.0), max(line_m, s_m, 0.0))
+        veh = self.vehicle
+        limit = (-veh.wheel_torque_min_nm / (veh.mass_kg * veh.wheel_radius_m)
+                 + GRAVITY_MPS2 * (math.cos(lo) * veh.rolling_coef + math.sin(lo)))
+        return BRAKE_RESERVE * limit
+
+    def _decide(self, prev: str, phase: Phase, d: float, v: float, t_red: float,
+                brake_mps2: float | None = None) -> str:
         acc = self.acc
+        brake_mps2 = self.brake_mps2 if brake_mps2 is None else brake_mps2
         if t_red <= 0.0:
             return DECISION_STOP
         need = required_decel_mps2(v, d - acc.stop_margin_m)
-        can_brake = required_decel_mps2(v, d - 0.5 * acc.dt_s * v) <= self.brake_mps2
+        can_brake = required_decel_mps2(v, d - 0.5 * acc.dt_s * v) <= brake_mps2
         can_clear = d + acc.clear_margin_m <= v * t_red
         if prev == DECISION_STOP:
             return DECISION_GO if (not can_brake and can_clear) else DECISION_STOP
