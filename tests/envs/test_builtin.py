@@ -250,3 +250,26 @@ def test_random_cut_ins_follow_the_rate():
     assert obs.done
     assert 3 <= len(appeared) <= 30, f"{len(appeared)} cut-ins over 2.6 km at 5 per km"
     assert all(8.0 - 1.0 <= g <= 25.0 for g in appeared), appeared
+
+
+@pytest.mark.parametrize("v_mps", [15.0, 30.0])
+def test_a_collision_cannot_tunnel_through_a_car(v_mps):
+    """A stopped car cuts in 0.1 m ahead; the ego keeps its speed for one step. At 30 m/s it
+    moves v dt = 6 m, more than gap + car length (0.1 + 4.5 m): the bodies overlapped within
+    the step, so a collision is reported, with the gap negative, at 15 m/s as at 30 m/s."""
+    sc = _arcadia()
+    sc = sc.replace(road=dataclasses.replace(sc.road, speed_limit_mps=30.0), signals=())
+    sc = sc.replace(traffic=dataclasses.replace(sc.traffic, side_inflow_veh_per_h=0.0, turn_prob=0.0))
+    env = BuiltinCorridorEnv(sc, options=EnvOptions(density_veh_per_km=0.0, initial_v_mps=v_mps, events=(
+        TrafficEvent(kind="cut_in", t_s=1.0, gap_m=0.1, speed_mps=0.0),)))
+    model = VehicleModel(sc.vehicle)
+    obs = env.reset(0)
+    hits, first_contact_gap = 0, None
+    for _ in range(10):
+        obs, info = env.step(float(model.torque_for_accel_nm(0.0, obs.v_mps)))
+        hits += info.collision
+        if info.collision and first_contact_gap is None:
+            first_contact_gap = info.true_gap_m
+    assert hits == 1
+    # the oracle: the gap after the step is the cut-in gap minus the ego's travel in it
+    assert first_contact_gap == pytest.approx(0.1 - v_mps * env.dt_s, abs=0.2)

@@ -57,3 +57,54 @@ def test_fuel_is_attached_without_touching_the_rest(result):
     fueled = s.with_fuel(FuelSummary(fuel_equiv_g=12.5, fuel_status="ok"))
     assert fueled.to_dict()["fuel_equiv_g"] == 12.5 and fueled.to_dict()["fuel_status"] == "ok"
     assert dataclasses.replace(fueled, fuel=s.fuel) == s
+
+
+def _runs(mask) -> int:
+    """Number of maximal runs of True in ``mask`` (the oracle for event counters)."""
+    count, prev = 0, False
+    for m in mask:
+        count += bool(m) and not prev
+        prev = bool(m)
+    return count
+
+
+def test_speeding_is_counted_against_the_zone_limits():
+    """An ego that starts at 20 m/s on a 15 m/s road with a 8 m/s zone right ahead: both are
+    speeding stretches, counted as the trace shows them (oracle: the limits of the scenario)."""
+    import numpy as np
+
+    from ecoacc.config.scenario import SpeedZone
+    from ecoacc.envs.builtin import EnvOptions
+    from ecoacc.sim.summary import SPEEDING_TOL_MPS
+
+    road = RoadConfig(length_m=500.0, speed_limit_mps=15.0,
+                      speed_zones=(SpeedZone(start_m=10.0, end_m=60.0, limit_mps=8.0),))
+    sc = load_scenario("arcadia").replace(road=road, signals=())
+    env = BuiltinCorridorEnv(sc, traffic="none", options=EnvOptions(initial_v_mps=20.0))
+    res = run_episode(sc, env, seed=0, options=LoopOptions(controller="acc-only"), traffic="none")
+    s, v = res.trace.array("s_m"), res.trace.array("v_mps")
+    limit = np.where((s >= 10.0) & (s < 60.0), 8.0, 15.0)
+    over = v - limit > SPEEDING_TOL_MPS
+    assert over.any()
+    assert res.summary.speed_limit_violations == _runs(over) >= 1
+    assert res.summary.max_speed_excess_mps == pytest.approx(float(np.max(v - limit)), abs=0.3)
+    assert res.summary.max_speed_excess_mps >= 5.0 - 1e-6  # the start: 20 m/s on a 15 m/s road
+
+
+def test_d_min_breaches_are_counted():
+    """A car cutting in 1.5 m ahead at the ego's speed: the gap is below d_min until the ACC
+    has opened it; one breach, as the trace shows (oracle: gap < d_min * (1 - tol))."""
+    import numpy as np
+
+    from ecoacc.config.scenario import TrafficEvent
+    from ecoacc.envs.builtin import EnvOptions
+    from ecoacc.sim.summary import D_MIN_TOL
+
+    sc = load_scenario("arcadia").replace(road=RoadConfig(length_m=600.0, speed_limit_mps=15.0), signals=())
+    ev = TrafficEvent(kind="cut_in", t_s=4.0, gap_m=1.5, speed_mps=12.0)
+    env = BuiltinCorridorEnv(sc, options=EnvOptions(initial_v_mps=12.0, density_veh_per_km=0.0, events=(ev,)))
+    res = run_episode(sc, env, seed=0, options=LoopOptions(controller="acc-only", max_time_s=30.0))
+    gap = res.trace.array("gap_m")
+    below = np.isfinite(gap) & (gap > 0.0) & (gap < sc.acc.d_min_m * (1.0 - D_MIN_TOL))
+    assert below.any() and res.summary.collisions == 0
+    assert res.summary.d_min_violations == _runs(below) == 1

@@ -12,6 +12,9 @@ Conventions (documented behaviour)
 - Collisions: when the true gap to the vehicle ahead is ``<= 0`` at the end of a step,
   ``StepInfo.collision`` is true and the observation still shows that vehicle; the colliding
   vehicle is then removed from the road before the next step (the ego is never moved).
+  Detection is swept, not sampled: the vehicle that was ahead of the ego at the start of a
+  step is checked at its end, so an ego that moved farther than gap + vehicle length in one
+  step (a car cutting in just ahead at 30 m/s) has hit it, and the gap shown is negative.
 - Stepping before :meth:`reset`, after ``obs.done`` or after :meth:`close` raises
   :class:`~ecoacc.errors.SimulatorError`.
 - ``traffic="none"``: no other vehicles at all, scripted events included.
@@ -232,6 +235,7 @@ class BuiltinCorridorEnv:
             ep.remove_id = None
         dt, road = self.dt_s, self.scenario.road
         t0, s0, v0 = ep.t_s, ep.s_m, ep.v_mps
+        lead0 = ep.traffic.lead_of(s0) if ep.traffic is not None else None
         ep.torque_nm, ds, v1, a = self.plant.step(torque_nm, ep.torque_nm, v0, road.grade_rad_at(s0))
         ep.s_m, ep.v_mps, ep.a_mps2 = s0 + ds, v1, a
         crossings = self._crossings(t0, s0, v0, ds, v1)
@@ -241,7 +245,7 @@ class BuiltinCorridorEnv:
         self._random_cut_in(ds)
         self._apply_due_events()
         ep.done = ep.s_m >= road.length_m
-        return self._observe(crossings)
+        return self._observe(crossings, swept_lead_id=lead0[0] if lead0 is not None else None)
 
     def red_windows(self, signal_index: int, t0_s: float, t1_s: float) -> np.ndarray:
         """True red intervals of signal ``signal_index`` overlapping ``[t0_s, t1_s]``, (n, 2)."""
@@ -341,11 +345,18 @@ class BuiltinCorridorEnv:
         )
         self._insert_ahead(gap, speed, None)
 
-    def _observe(self, crossings: tuple[SignalCrossing, ...]) -> tuple[Observation, StepInfo]:
+    def _observe(self, crossings: tuple[SignalCrossing, ...],
+                 swept_lead_id: int | None = None) -> tuple[Observation, StepInfo]:
+        """The observation and ground truth at the end of a step; ``swept_lead_id``: the vehicle
+        ahead at the step's start, a collision if the ego's front is now past its rear."""
         ep = self._ep
         clock = ep.clock.at(ep.t_s)
         gap = lead_v = None
         lead = ep.traffic.lead_of(ep.s_m) if ep.traffic is not None else None
+        if swept_lead_id is not None and (lead is None or lead[0] != swept_lead_id):
+            passed = ep.traffic.vehicle(swept_lead_id)
+            if passed is not None and passed[1] <= ep.s_m:
+                lead = passed  # tunnelled through it within the step: that is the contact
         collision = False
         if lead is not None:
             gap, lead_v = lead[1] - ep.s_m, lead[2]

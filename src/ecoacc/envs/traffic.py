@@ -286,6 +286,15 @@ class CorridorTraffic:
             return None
         return int(st[k, VID]), float(st[k, X] - st[k, LEN]), float(st[k, V]), float(st[k, A])
 
+    def vehicle(self, vid: int) -> tuple[int, float, float, float] | None:
+        """``(id, rear position, speed, accel)`` of the vehicle with id ``vid`` (``None``: gone)."""
+        st = self._state
+        k = np.flatnonzero(st[:, VID] == vid)
+        if not k.size:
+            return None
+        k = int(k[0])
+        return int(st[k, VID]), float(st[k, X] - st[k, LEN]), float(st[k, V]), float(st[k, A])
+
     def snapshot(self) -> TrafficSnapshot:
         st = self._state
         return TrafficSnapshot(

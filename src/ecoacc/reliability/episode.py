@@ -8,7 +8,9 @@ control stack users run: the observation guard (:mod:`ecoacc.control.guard`) in 
 planner and the ACC, and an ``AccController`` on a :class:`~ecoacc.reliability.faults.FaultyMpc`
 (injected solver failures).
 
-Collisions (:func:`evaluate`): a contact is a true gap <= 0 in the ground-truth log, classified
+Collisions (:func:`evaluate`): a contact is a true gap <= 0 in the ground-truth log, swept
+between samples (:func:`~ecoacc.reliability.metrics.swept_gaps`: an ego that passed through the
+vehicle ahead within one step has hit it, whatever vehicle the next sample shows), classified
 by kinematic avoidability. On SUMO the environment also logs the collisions SUMO reports for the
 ego (:attr:`~ecoacc.envs.sumo.SumoCorridorEnv.ego_collisions`); one the truth log does not show
 (another vehicle hit the ego: a follower, crossing traffic) is added once per contact: as
@@ -30,8 +32,9 @@ from ecoacc.control.controller import AccController
 from ecoacc.envs.factory import make_env
 from ecoacc.models.kinematics import STOP_SPEED_MPS
 from ecoacc.reliability.faults import FaultSpec, FaultyEnv, FaultyMpc
-from ecoacc.reliability.metrics import collision_avoidable, episode_metrics
+from ecoacc.reliability.metrics import collision_avoidable, d_min_breaches, episode_metrics, swept_gaps
 from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
+from ecoacc.sim.summary import speeding
 
 TIME_EPS_S = 1e-6  # [s] float slack when matching step times
 
@@ -139,8 +142,7 @@ def evaluate(
     s = np.array([r.s_m for r in rows])
     v = np.array([r.v_mps for r in rows])
     a = np.array([r.a_mps2 for r in rows])
-    gap = np.array([r.gap_m for r in rows])
-    vl = np.array([r.lead_v_mps for r in rows])
+    gap, vl = swept_gaps(scenario.acc.dt_s, s, [r.gap_m for r in rows], [r.lead_v_mps for r in rows])
     sources = list(result.trace.columns["source"])[: len(rows)]
     m = episode_metrics(scenario, t, v, a, gap, vl, sources)
     collisions = []
@@ -160,7 +162,12 @@ def evaluate(
     for st in standing:
         run = run + 1 if st else 0
         longest = max(longest, run * scenario.acc.dt_s)
+    breaches = d_min_breaches(scenario, t, s, v, gap, vl)
+    m.update(speeding(scenario, s, v, t))
     m.update(
+        d_min_breaches=breaches,
+        d_min_violations_avoidable=sum(b["avoidable"] for b in breaches),
+        d_min_violations_unavoidable=sum(not b["avoidable"] for b in breaches),
         collisions=collisions,
         collisions_avoidable=sum(c["avoidable"] for c in collisions),
         collisions_unavoidable=sum(not c["avoidable"] for c in collisions),

@@ -41,6 +41,7 @@ from ecoacc.models.comfort import (
     jerk_limit_mps3,
 )
 from ecoacc.models.kinematics import LEAD_BRAKING_MPS2, LEAD_DECEL_WINDOW_S, MIN_ROOM_M, NEW_LEAD_JUMP_M
+from ecoacc.sim.summary import D_MIN_TOL
 
 COMFORT_TOL = 0.02  # [-] relative tolerance on the comfort limits (round-off at a limit)
 EMERGENCY_WINDOW_PAD_S = 2.0  # [s] an emergency window extends this far before and after
@@ -174,6 +175,47 @@ def episode_metrics(
     }
 
 
+LEAD_ACCEL_BOUND_MPS2 = 4.0  # [m/s^2] no lead gains more than this within a step (swept contacts)
+
+
+def swept_gaps(dt_s: float, s_m, gap_m, lead_v_mps) -> tuple[np.ndarray, np.ndarray]:
+    """The true gaps with contacts *between* samples made visible: where the vehicle ahead at row
+    ``k-1`` (gap ``g > 0``, speed ``vl``) cannot have got farther than ``g + vl dt + A dt^2/2`` and
+    the ego moved more than that, the ego passed through it within the step; row ``k`` then gets
+    that (negative) swept gap and that vehicle's speed, whatever vehicle the sample shows next.
+
+    Returns ``(gap, lead_v)`` as arrays (copies; unchanged where nothing tunnelled).
+    """
+    s = np.asarray(s_m, dtype=float)
+    gap = np.array(gap_m, dtype=float)
+    vl = np.array(lead_v_mps, dtype=float)
+    for k in range(1, len(gap)):
+        g0, v0 = gap[k - 1], vl[k - 1]
+        if not (np.isfinite(g0) and g0 > 0.0):
+            continue
+        reach = g0 + max(v0 if np.isfinite(v0) else 0.0, 0.0) * dt_s + 0.5 * LEAD_ACCEL_BOUND_MPS2 * dt_s**2
+        swept = reach - (s[k] - s[k - 1])
+        if swept < 0.0 and not (np.isfinite(gap[k]) and gap[k] <= swept + NEW_LEAD_JUMP_M):
+            gap[k], vl[k] = swept, v0
+    return gap, vl
+
+
+def d_min_breaches(scenario: Scenario, t_s, s_m, v_mps, gap_m, lead_v_mps) -> list[dict]:
+    """Stretches of the true gap below ``d_min (1 - D_MIN_TOL)`` (a collision excluded), each
+    classified by kinematic avoidability (:func:`collision_avoidable` with that threshold): could
+    braking at the brake limit one step after this lead became the vehicle ahead have kept the
+    gap above it?"""
+    gap = np.asarray(gap_m, dtype=float)
+    floor = scenario.acc.d_min_m * (1.0 - D_MIN_TOL)
+    below = np.isfinite(gap) & (gap < floor) & (gap > 0.0)
+    out = []
+    for k in np.flatnonzero(below & ~np.concatenate(([False], below[:-1]))):
+        out.append({"t_s": float(t_s[k]), "gap_m": float(gap[k]), "floor_m": floor,
+                    **collision_avoidable(scenario, t_s, s_m, v_mps, gap_m, lead_v_mps, int(k),
+                                          threshold_m=floor)})
+    return out
+
+
 def collision_avoidable(
     scenario: Scenario,
     t_s: Sequence[float],
@@ -182,11 +224,14 @@ def collision_avoidable(
     gap_m: Sequence[float],
     lead_v_mps: Sequence[float],
     k_hit: int,
+    *,
+    threshold_m: float = 0.0,
 ) -> dict:
     """Was the collision at row ``k_hit`` (gap <= 0) kinematically avoidable? (module docstring)
 
-    Returns ``{"avoidable", "acquired_t_s", "gap_at_acquisition_m", "min_gap_max_braking_m",
-    "impact_speed_mps"}``.
+    With ``threshold_m`` > 0, whether the gap could have been kept above that (a ``d_min``
+    breach). Returns ``{"avoidable", "acquired_t_s", "gap_at_acquisition_m",
+    "min_gap_max_braking_m", "impact_speed_mps"}``.
     """
     dt = scenario.acc.dt_s
     t, s, v = (np.asarray(x, dtype=float) for x in (t_s, s_m, v_mps))
@@ -221,7 +266,7 @@ def collision_avoidable(
     min_gap = float(np.min(np.asarray(lead_x) - ego_x))
     impact = float(max(v[k_hit] - (vl[k_hit] if np.isfinite(vl[k_hit]) else 0.0), 0.0))
     return {
-        "avoidable": bool(min_gap > 0.0),
+        "avoidable": bool(min_gap > threshold_m),
         "acquired_t_s": float(t[k0]),
         "gap_at_acquisition_m": float(gap[k0]),
         "min_gap_max_braking_m": min_gap,

@@ -12,7 +12,10 @@ Metric definitions (:class:`EpisodeMetrics`): wheel energy = integral of ``max(F
 the kinetic energy still missing at the end, ``m (v_limit^2 - v_final^2) / 2``, so that arriving
 slowly earns nothing; a red-light violation is the front bumper crossing a stop line while that
 signal is red; a collision is a true gap ``<= 0`` (counted once per contact); a stop is the speed
-falling below :data:`~ecoacc.models.kinematics.STOP_SPEED_MPS` after the start.
+falling below :data:`~ecoacc.models.kinematics.STOP_SPEED_MPS` after the start; speeding is a
+stretch of steps above the local speed limit (speed zones included) by more than
+:data:`SPEEDING_TOL_MPS`; a ``d_min`` violation is a stretch of the true gap below
+``acc.d_min_m (1 - D_MIN_TOL)`` (classified by avoidability in :mod:`ecoacc.reliability`).
 
 ``summary.json`` is :meth:`EpisodeSummary.to_dict`; its ``schema_version`` is
 :data:`SUMMARY_SCHEMA_VERSION` (raised whenever a field changes meaning or goes away).
@@ -37,6 +40,8 @@ from ecoacc.models.signals import Phase
 from ecoacc.units import MS_PER_S, j_to_kwh
 
 SUMMARY_SCHEMA_VERSION = 1
+SPEEDING_TOL_MPS = 0.5  # [m/s] driving above the local limit by more than this is speeding
+D_MIN_TOL = 0.1  # [-] a true gap below d_min (1 - this) is a d_min breach
 TRACE_COLUMNS = (
     "t_s", "s_m", "v_mps", "a_mps2", "wheel_torque_nm", "v_ref_mps", "gap_m", "lead_v_mps",
     "next_signal_m", "next_signal_state", "source", "mpc_status", "planner_version",
@@ -143,6 +148,9 @@ class EpisodeSummary:
     red_light_violations: int
     red_light_violation_events: tuple[RedLightEvent, ...]
     collisions: int
+    speed_limit_violations: int  # stretches above the local limit by more than SPEEDING_TOL_MPS
+    max_speed_excess_mps: float  # largest speed above the local limit (0: never above it)
+    d_min_violations: int  # stretches of the true gap below d_min (1 - D_MIN_TOL), a collision excluded
     # how the controller worked
     mpc_solve_ms: TimingStats
     planner_solve_ms: TimingStats
@@ -185,6 +193,32 @@ class EpisodeSummary:
         return out
 
 
+def speeding(scenario: Scenario, s_m: Sequence[float], v_mps: Sequence[float],
+             t_s: Sequence[float] | None = None) -> dict:
+    """Speeding on ground truth: the speed above the local limit at the front bumper.
+
+    A violation is a stretch of steps whose speed exceeds the limit there (speed zones included)
+    by more than ``SPEEDING_TOL_MPS``; ``max_speed_excess_mps`` is the largest excess (0 if the car
+    never drove above the limit).
+    """
+    s, v = np.asarray(s_m, dtype=float), np.asarray(v_mps, dtype=float)
+    road = scenario.road
+    ok = np.isfinite(s) & np.isfinite(v)
+    limit = np.array([road.speed_limit_at(min(max(x, 0.0), road.length_m)) if f else np.inf
+                      for x, f in zip(s, ok, strict=True)])
+    excess = np.where(ok, v - limit, -np.inf)
+    over = excess > SPEEDING_TOL_MPS
+    starts = np.flatnonzero(over & ~np.concatenate(([False], over[:-1])))
+    events = [{"t_s": float(t_s[k]) if t_s is not None else None, "s_m": float(s[k]),
+               "v_mps": float(v[k]), "limit_mps": float(limit[k])} for k in starts]
+    return {
+        "speed_limit_violations": len(starts),
+        "speed_limit_violation_events": events,
+        "speeding_steps": int(over.sum()),
+        "max_speed_excess_mps": float(max(np.max(excess), 0.0)) if len(excess) else 0.0,
+    }
+
+
 class EpisodeMetrics:
     """Ground-truth metrics of an episode, accumulated step by step (module docstring)."""
 
@@ -197,6 +231,12 @@ class EpisodeMetrics:
         self.min_gap_m = math.inf
         self.stops = 0
         self._moving = False
+        self.speed_limit_violations = 0
+        self.max_speed_excess_mps = 0.0
+        self._speeding = False
+        self.d_min_violations = 0
+        self._below_d_min = False
+        self._d_min_floor_m = scenario.acc.d_min_m * (1.0 - D_MIN_TOL)
 
     def update(self, s_prev: float, v_prev: float, obs_new: Observation, info) -> None:
         """Account one step from (s_prev, v_prev) to ``obs_new`` with ground truth ``info``."""
@@ -214,6 +254,17 @@ class EpisodeMetrics:
             self._moving = True
         if self._moving and v_prev >= STOP_SPEED_MPS > obs_new.v_mps:
             self.stops += 1
+        road = self.scenario.road
+        if math.isfinite(info.s_m) and math.isfinite(info.v_mps):  # speeding, on ground truth
+            excess = info.v_mps - road.speed_limit_at(min(max(info.s_m, 0.0), road.length_m))
+            self.max_speed_excess_mps = max(self.max_speed_excess_mps, excess)
+            over = excess > SPEEDING_TOL_MPS
+            self.speed_limit_violations += over and not self._speeding
+            self._speeding = over
+        gap = info.true_gap_m
+        below = gap is not None and 0.0 < gap < self._d_min_floor_m
+        self.d_min_violations += below and not self._below_d_min
+        self._below_d_min = below
 
 
 class EpisodeRecorder:
@@ -282,6 +333,9 @@ class EpisodeRecorder:
             min_gap_m=(float(m.min_gap_m) if math.isfinite(m.min_gap_m) else None),
             red_light_violations=len(m.violation_events),
             red_light_violation_events=tuple(m.violation_events), collisions=int(m.collisions),
+            speed_limit_violations=int(m.speed_limit_violations),
+            max_speed_excess_mps=float(m.max_speed_excess_mps),
+            d_min_violations=int(m.d_min_violations),
             mpc_solve_ms=TimingStats.of_ms(self.mpc_ms),
             planner_solve_ms=TimingStats.of_seconds(planner.solve_times_s),
             planner_solves=len(planner.solve_times_s),
