@@ -11,6 +11,7 @@ import ecoacc.reliability.campaign as campaign
 from ecoacc.config.scenario import load_scenario, scenario_from_mapping
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.sweep import strip_timing
+from ecoacc.reliability import draws
 from ecoacc.reliability.campaign import campaign_specs, replay, replay_episode, run_campaign
 
 REQUIRED = (
@@ -46,8 +47,8 @@ def test_builtin_corridors_fit_a_base_scenario_with_long_queue_delays():
         sc = scenario_from_mapping(tomllib.loads(spec["scenario_toml"]))
         for sig in sc.signals:
             worst = worst_qd + (sig.red_extension_s.max if sig.adaptive else 0.0)
-            assert sig.green_s >= worst + campaign.GREEN_SLACK_S - 0.15  # (red rounded to 0.1 s)
-            assert campaign.CYCLE_S[0] <= sig.cycle_s
+            assert sig.green_s >= worst + draws.GREEN_SLACK_S - 0.15  # (red rounded to 0.1 s)
+            assert draws.CYCLE_S[0] <= sig.cycle_s
 
 
 @pytest.mark.parametrize("kw,match", [({"runs": 0}, "runs"), ({"seed": -1}, "seed"), ({"traffic": "vr"}, "traffic")])

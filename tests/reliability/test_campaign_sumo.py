@@ -14,17 +14,8 @@ from ecoacc.envs.sumo import SumoOptions
 from ecoacc.envs.sumo import network as sumo_net
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.runs import to_json
-from ecoacc.reliability.campaign import (
-    CYCLE_S,
-    GREEN_SLACK_S,
-    RED_FRACTION,
-    REPLAY_FORMAT,
-    SUMO_DEMAND_SCALE,
-    _spec_parts,
-    campaign_specs,
-    replay_episode,
-    run_spec,
-)
+from ecoacc.reliability.campaign import REPLAY_FORMAT, campaign_specs, replay_episode, run_spec, spec_parts
+from ecoacc.reliability.draws import CYCLE_S, GREEN_SLACK_S, RED_FRACTION, SUMO_DEMAND_SCALE
 from ecoacc.reliability.episode import _env_contacts
 
 HAVE_LIBSUMO = importlib.util.find_spec("libsumo") is not None
@@ -82,7 +73,7 @@ def test_sumo_specs_are_deterministic_replayable_and_fit_the_network(base):
             assert sumo_net.side_green_s(sig) > 0.0  # SUMO's program can be written
         reds = sum(s.red_s + s.yellow_s for s in sc.signals)
         assert sp["max_time_s"] == sc.eco.max_travel_time_s > base.road.length_m / base.road.speed_limit_mps + reds
-        scen, parts = _spec_parts(sp)
+        scen, parts = spec_parts(sp)
         assert parts["traffic"] == "sumo" and isinstance(parts["env_options"], SumoOptions)
         assert parts["env_options"].signals == sp["env_options"]["signals"]
         assert parts["loop_options"].max_time_s == sp["max_time_s"] and scen == sc

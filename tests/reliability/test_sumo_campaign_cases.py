@@ -23,7 +23,7 @@ pytestmark = pytest.mark.sumo
 
 from ecoacc.envs.sumo import SumoCorridorEnv  # noqa: E402
 from ecoacc.models.signals import Phase  # noqa: E402
-from ecoacc.reliability.campaign import _spec_parts, campaign_specs, run_spec  # noqa: E402
+from ecoacc.reliability.campaign import campaign_specs, run_spec, spec_parts  # noqa: E402
 
 CAMPAIGN_SEED = 2019
 CRAWL_SPEED_MPS = 2.0  # [m/s] slower than this ...
@@ -50,7 +50,7 @@ def _longest_run_s(mask: np.ndarray, dt_s: float) -> float:
 def test_eco_acc_follows_a_drifting_actuated_corridor_without_crawling():
     spec = _spec(23)
     assert spec["env_options"]["signals"] == "actuated" and spec["controller"] == "eco-acc"
-    sc, _ = _spec_parts(spec)
+    sc, _ = spec_parts(spec)
     assert all(s.red_extension_model == "stretch" for s in sc.signals)
     res = run_spec(spec).result
     s, tr = res.summary.to_dict(), res.trace
@@ -66,7 +66,7 @@ def test_eco_acc_follows_a_drifting_actuated_corridor_without_crawling():
 
 def test_ego_insertion_blocked_by_a_lane_changer_is_redone_with_every_lane_cleared():
     spec = _spec(28)
-    sc, parts = _spec_parts(spec)
+    sc, parts = spec_parts(spec)
     env = SumoCorridorEnv(sc, options=parts["env_options"])
     try:
         obs = env.reset(spec["seed"])

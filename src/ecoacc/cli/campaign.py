@@ -54,8 +54,10 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     result = run_campaign(scenario, runs=runs, seed=int(args.seed), traffic=args.traffic, out_dir=out,
                           scheduler=args.scheduler, workers=None if args.workers is None else int(args.workers),
                           progress=True)
-    keys = ("runs", "collisions_avoidable", "collisions_unavoidable", "red_light_violations", "strandings",
-            "fallback_activations", "comfort_exceedances", "min_time_gap_s")
+    keys = ("runs", "failed_runs", "errors", "collisions_avoidable", "collisions_unavoidable",
+            "red_light_violations", "strandings", "comfort_exceedances", "speed_limit_violations",
+            "max_speed_excess_mps", "d_min_violations_avoidable", "d_min_violations_unavoidable",
+            "fallback_activations", "min_time_gap_s")
     print(json.dumps({k: result.get(k) for k in keys}, indent=2))
     print(f"wrote {out / 'campaign.json'}")
     return EXIT_OK

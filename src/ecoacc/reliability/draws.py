@@ -1,0 +1,219 @@
+"""What a reliability campaign draws: random corridors, signal timings, traffic and faults.
+
+Each function takes the base scenario and a ``numpy`` generator (one per run, see
+:func:`~ecoacc.reliability.campaign.campaign_specs`); :data:`DRAWS` says, per traffic mode, how
+a run is drawn.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES
+from ecoacc.config.scenario import Pmf, RoadConfig, Scenario, SignalConfig
+from ecoacc.envs.sumo import network as sumo_net
+from ecoacc.errors import ConfigError
+from ecoacc.reliability.faults import FaultSpec
+
+ROAD_LENGTH_M = (500.0, 900.0)  # [m] range of the random road length
+SIGNALS_PER_ROAD = (2, 3)  # [-] range of the number of signals
+FIRST_SIGNAL_M = 60.0  # [m] the first stop line at least this far from the start
+SIGNAL_SPACING_M = 120.0  # [m] minimum spacing of stop lines
+LAST_SIGNAL_BEFORE_END_M = 60.0  # [m] the last stop line at least this far before the end
+CYCLE_S = (60.0, 120.0)  # [s] range of cycle lengths
+RED_FRACTION = (0.3, 0.5)  # [-] range of red / cycle
+YELLOW_S = (3.0, 4.5)  # [s] range of yellows
+ADAPTIVE_PROB = 0.3  # [-] probability that a signal is adaptive
+RED_EXTENSION_S = Pmf(values=(0.0, 4.0, 8.0), probs=(0.5, 0.3, 0.2))  # adaptive signals' red extension
+SPEED_LIMIT_MPS = (12.0, 17.0)  # [m/s] range of speed limits
+DENSITY_VEH_PER_KM = (0.0, 30.0)  # [veh/km] range of initial densities
+CUT_IN_RATE_PER_KM = (0.0, 1.0)  # [1/km] range of random cut-in rates
+ECO_ACC_PROB = 0.7  # [-] probability of the eco-acc controller (else acc-only)
+FAULT_FAMILY_PROB = 0.35  # [-] probability that a fault family joins a run
+FAULT_START_S = (0.0, 45.0)  # [s] range of outage / burst start times
+TIME_LIMIT_MARGIN_S = 90.0  # [s] time limit = free-flow time + every red + this
+SUMO_ACTUATED_PROB = 0.3  # [-] probability that a SUMO run has actuated (else fixed-time) programs
+SUMO_DEMAND_SCALE = (0.25, 1.25)  # [-] range of SUMO's demand factor (--scale) on the evening peak
+SUMO_RED_EXTENSION_S = Pmf(values=(0.0, 5.0, 10.0, 15.0), probs=(0.4, 0.3, 0.2, 0.1))  # assumed
+# red extension of SUMO's actuated signals as the planner models it (the bound is SUMO's
+# ACTUATED_MAX_EXTENSION_S; the actual extension depends on the side-street arrivals)
+GREEN_SLACK_S = 1.0  # [s] campaign signals: green >= worst queue delay (+ red extension) + this
+SUMO_FIXED_OPTIONS = ("net_file", "route_file")  # SumoOptions a spec cannot set
+FAULT_MENU = {
+    "spat_latency": {"spat_latency_s": (0.0015, 0.07, 0.15)},
+    "spat_loss": {"spat_loss_prob": (0.1, 0.3, 0.5)},
+    "spat_outage": {"spat_outage_s": (1.0, 3.0, 10.0)},
+    "spat_timing": {"spat_timing_mae_s": (1.1,)},
+    "radar": {"radar_gap_noise_std_m": (0.3,), "radar_speed_noise_std_mps": (0.2,), "radar_dropout_prob": (0.02,)},
+    "mpc_rate": {"mpc_failure_prob": (0.01, 0.1)},
+    "mpc_burst": {"mpc_burst_s": (0.5, 1.0, 2.0)},
+    "invalid_values": {"invalid_value_prob": (0.02,)},
+}
+
+
+def _u(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:
+    return float(rng.uniform(*lo_hi))
+
+
+def _shortest_cycle_s(worst_delay_s: float, yellow_s: float, red_fraction: float) -> float:
+    """The shortest cycle whose green outlasts ``worst_delay_s`` by ``GREEN_SLACK_S``."""
+    return (worst_delay_s + GREEN_SLACK_S + yellow_s) / (1.0 - red_fraction)
+
+
+def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario, float]:
+    """A random corridor on the base scenario's vehicle and settings; ``(scenario, time limit)``."""
+    length = round(_u(rng, ROAD_LENGTH_M), 1)
+    n = int(rng.integers(SIGNALS_PER_ROAD[0], SIGNALS_PER_ROAD[1] + 1))
+    span = length - FIRST_SIGNAL_M - LAST_SIGNAL_BEFORE_END_M - (n - 1) * SIGNAL_SPACING_M
+    cuts = np.sort(rng.uniform(0.0, max(span, 1.0), n))
+    positions = [round(FIRST_SIGNAL_M + c + k * SIGNAL_SPACING_M, 1) for k, c in enumerate(cuts)]
+    qd = base.signals[0].queue_delay_s if base.signals else Pmf()
+    signals = []
+    reds = 0.0
+    for k, pos in enumerate(positions):
+        cycle = round(_u(rng, CYCLE_S), 1)
+        red_frac = _u(rng, RED_FRACTION)
+        yellow = round(_u(rng, YELLOW_S), 1)
+        adaptive = bool(rng.random() < ADAPTIVE_PROB)
+        # the green must outlast the worst queue delay (+ extension): stretch a short cycle
+        # (never binding on the built-in arcadia, so its campaigns keep their draws)
+        need = _shortest_cycle_s(qd.max + (RED_EXTENSION_S.max if adaptive else 0.0), yellow, red_frac)
+        if cycle < need:
+            cycle = math.ceil(need * 10.0) / 10.0
+        red = round(cycle * red_frac, 1)
+        signals.append(
+            SignalConfig(
+                position_m=pos,
+                cycle_s=cycle,
+                red_s=red,
+                yellow_s=yellow,
+                offset_s=round(float(rng.uniform(0.0, cycle)), 1),
+                queue_delay_s=qd,
+                adaptive=adaptive,
+                red_extension_s=RED_EXTENSION_S if adaptive else Pmf(),
+                name=f"random signal {k + 1}",
+            )
+        )
+        reds += red + yellow + (RED_EXTENSION_S.max if adaptive else 0.0)
+    limit = round(_u(rng, SPEED_LIMIT_MPS), 2)
+    t_limit = round(length / limit + reds + TIME_LIMIT_MARGIN_S, 1)
+    traffic = dataclasses.replace(
+        base.traffic,
+        cut_in_rate_per_km=round(_u(rng, CUT_IN_RATE_PER_KM), 3),
+        desired_speed_mps=min(base.traffic.desired_speed_mps, limit),
+        events=(),
+    )
+    sc = base.replace(
+        name=f"{base.name}-random",
+        road=RoadConfig(length_m=length, speed_limit_mps=limit),
+        signals=tuple(signals),
+        traffic=traffic,
+        eco=dataclasses.replace(base.eco, max_travel_time_s=t_limit, final_speed_mps=None),
+    )
+    return sc, t_limit
+
+
+def random_sumo_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario, float, dict]:
+    """Random timings, program kind and demand on the SUMO corridor; ``(scenario, time limit, env_options)``.
+
+    The stop lines, the road and the speed limit are the base scenario's (the network's).
+    """
+    actuated = bool(rng.random() < SUMO_ACTUATED_PROB)
+    ext = SUMO_RED_EXTENSION_S if actuated else Pmf()
+    signals = []
+    reds = 0.0
+    for sig in base.signals:
+        red_frac = _u(rng, RED_FRACTION)
+        yellow = round(_u(rng, YELLOW_S), 1)
+        need = _shortest_cycle_s(sig.queue_delay_s.max + ext.max, yellow, red_frac)
+        cycle = max(round(float(rng.uniform(max(CYCLE_S[0], need), max(CYCLE_S[1], need))), 1),
+                    math.ceil(need * 10.0) / 10.0)
+        red = round(cycle * red_frac, 1)
+        signals.append(
+            dataclasses.replace(
+                sig,
+                cycle_s=cycle,
+                red_s=red,
+                yellow_s=yellow,
+                offset_s=round(float(rng.uniform(0.0, cycle)), 1),
+                adaptive=actuated,
+                red_extension_s=ext,
+                red_extension_model="stretch" if actuated else "fixed-cycle",  # SUMO: uncoordinated
+            )
+        )
+        reds += red + yellow + (sumo_net.ACTUATED_MAX_EXTENSION_S if actuated else 0.0)
+    limit = base.road.speed_limit_mps
+    t_limit = round(base.road.length_m / limit + reds + TIME_LIMIT_MARGIN_S, 1)
+    sc = base.replace(
+        name=f"{base.name}-random",
+        signals=tuple(signals),
+        eco=dataclasses.replace(base.eco, max_travel_time_s=t_limit),
+    )
+    env_options = {
+        "signals": "actuated" if actuated else "fixed",
+        "demand_scale": round(_u(rng, SUMO_DEMAND_SCALE), 3),
+    }
+    return sc, t_limit, env_options
+
+
+def random_faults(rng: np.random.Generator) -> tuple[list[str], FaultSpec]:
+    families = [name for name in FAULT_MENU if rng.random() < FAULT_FAMILY_PROB]
+    kw: dict = {}
+    for name in families:
+        for key, choices in FAULT_MENU[name].items():
+            kw[key] = float(choices[int(rng.integers(len(choices)))])
+        if name == "spat_outage":
+            kw["spat_outage_start_s"] = round(_u(rng, FAULT_START_S), 1)
+        if name == "mpc_burst":
+            kw["mpc_burst_start_s"] = round(_u(rng, FAULT_START_S), 1)
+        if name == "radar":
+            kw["radar_dropout_s"] = round(float(rng.uniform(0.2, 1.0)), 1)
+    return families, FaultSpec(**kw)
+
+
+def traffic_error(field: str, value) -> ConfigError:
+    return ConfigError(
+        field, value, "one of " + ", ".join(map(repr, CAMPAIGN_TRAFFIC_MODES))
+        + " (the built-in environment, with or without traffic, or SUMO)",
+    )
+
+
+def _builtin_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario, float, dict | None]:
+    sc, t_limit = random_corridor(base, rng)
+    return sc, t_limit, None  # the environment options are drawn after the controller
+
+
+def _builtin_env_options(sc: Scenario, rng: np.random.Generator) -> dict:
+    return {
+        "initial_v_mps": round(float(rng.uniform(0.0, sc.road.speed_limit_mps)), 2),
+        "density_veh_per_km": round(_u(rng, DENSITY_VEH_PER_KM), 2),
+    }
+
+
+def sumo_check(base: Scenario) -> None:
+    """The shipped network's stop lines are fixed: the base scenario must fit them."""
+    sumo_net.check_scenario_fits(sumo_net.load_corridor(), base)
+
+
+@dataclass(frozen=True)
+class _Draws:
+    """How a traffic mode's runs are drawn: the base check, the corridor (with the environment
+    options when they depend on it only), the environment options after the controller, and the
+    options a spec may not set."""
+
+    check: Callable[[Scenario], None]
+    corridor: Callable[[Scenario, np.random.Generator], tuple[Scenario, float, dict | None]]
+    env_options: Callable[[Scenario, np.random.Generator], dict] | None
+    fixed_options: tuple[str, ...]
+
+
+DRAWS = {
+    "builtin": _Draws(lambda base: None, _builtin_corridor, _builtin_env_options, ("events",)),
+    "none": _Draws(lambda base: None, _builtin_corridor, _builtin_env_options, ("events",)),
+    "sumo": _Draws(sumo_check, random_sumo_corridor, None, SUMO_FIXED_OPTIONS),
+}

@@ -1,0 +1,107 @@
+"""Replay documents: the validated schema of a campaign run spec, and re-running one exactly.
+
+A spec (:func:`~ecoacc.reliability.campaign.campaign_specs`) is a plain JSON object of format
+:data:`REPLAY_FORMAT`; :func:`spec_parts` checks every field (type and bounds, naming the field)
+and turns it into the scenario and the arguments of
+:func:`~ecoacc.reliability.episode.run_faulty_episode`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from pathlib import Path
+
+from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES
+from ecoacc.config.scenario import Scenario, scenario_from_mapping
+from ecoacc.envs.factory import env_options_type
+from ecoacc.errors import ConfigError
+from ecoacc.reliability.draws import DRAWS, traffic_error
+from ecoacc.reliability.episode import FaultyEpisode, run_faulty_episode
+from ecoacc.reliability.faults import FaultSpec
+from ecoacc.sim.loop import EpisodeResult, LoopOptions
+
+REPLAY_FORMAT = "ecoacc-replay/1"
+
+
+def env_options_from_spec(traffic: str, eo: dict):
+    """The environment's options (``EnvOptions`` or ``SumoOptions``) from a spec's ``env_options``."""
+    cls, fixed = env_options_type(traffic), set(DRAWS[traffic].fixed_options)
+    if not isinstance(eo, dict):
+        raise ConfigError("replay.env_options", eo, f"a table of {cls.__name__} fields")
+    known = {f.name for f in dataclasses.fields(cls)} - fixed
+    bad = sorted(set(eo) - known)
+    if bad:
+        raise ConfigError(
+            f"replay.env_options.{bad[0]}", eo[bad[0]], f"{cls.__name__} fields: " + ", ".join(sorted(known))
+        )
+    try:
+        return cls(**eo)
+    except TypeError as exc:
+        raise ConfigError("replay.env_options", eo, f"valid {cls.__name__} ({exc})") from None
+
+
+def spec_parts(spec: dict) -> tuple[Scenario, dict]:
+    if not isinstance(spec, dict):
+        raise ConfigError("replay", spec, "a JSON object")
+    need = ("seed", "traffic", "controller", "max_time_s", "env_options", "faults", "scenario_toml")
+    for k in need:
+        if k not in spec:
+            raise ConfigError(f"replay.{k}", None, "a required field (" + ", ".join(need) + ")")
+    if not isinstance(spec["scenario_toml"], str):
+        raise ConfigError("replay.scenario_toml", spec["scenario_toml"], "the scenario as TOML text")
+    try:
+        sc = scenario_from_mapping(tomllib.loads(spec["scenario_toml"]))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("replay.scenario_toml", "...", f"valid TOML ({exc})") from None
+    traffic = spec["traffic"]
+    if not isinstance(traffic, str) or traffic not in CAMPAIGN_TRAFFIC_MODES:
+        raise traffic_error("replay.traffic", traffic)
+    env_options = env_options_from_spec(traffic, spec["env_options"])
+    seed = spec["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError("replay.seed", seed, "an integer >= 0")
+    mt = spec["max_time_s"]
+    if isinstance(mt, bool) or not isinstance(mt, int | float) or not (math.isfinite(mt) and mt > 0):
+        raise ConfigError("replay.max_time_s", mt, "a number > 0")
+    guard = spec.get("guard", True)
+    if not isinstance(guard, bool):
+        raise ConfigError("replay.guard", guard, "true or false")
+    if not isinstance(spec["faults"], dict):
+        raise ConfigError("replay.faults", spec["faults"], "a table of FaultSpec fields")
+    parts = {
+        "seed": seed,
+        "faults": FaultSpec.from_dict(spec["faults"]),
+        "env_options": env_options,
+        "traffic": traffic,
+        "loop_options": LoopOptions(controller=spec["controller"], max_time_s=float(mt)),
+        "guard": guard,
+    }
+    return sc, parts
+
+
+def run_spec(spec: dict) -> FaultyEpisode:
+    """Run a spec / replay document (raises :class:`ConfigError` for a malformed one)."""
+    sc, parts = spec_parts(spec)
+    return run_faulty_episode(sc, **parts)
+
+
+def replay(path: str | Path) -> EpisodeResult:
+    """Re-run a replay file exactly (the same scenario, options, faults and seed)."""
+    return replay_episode(path).result
+
+
+def replay_episode(path: str | Path) -> FaultyEpisode:
+    """As :func:`replay`, with the ground-truth evaluation."""
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text("utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError("--replay", str(p), f"a readable replay file ({exc})") from None
+    except ValueError as exc:
+        raise ConfigError("--replay", str(p), f"a JSON replay file ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != REPLAY_FORMAT:
+        raise ConfigError("--replay", str(p), f"a replay file of format {REPLAY_FORMAT!r}")
+    return run_spec(doc)
