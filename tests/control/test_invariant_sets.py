@@ -133,3 +133,31 @@ def test_design_deceleration_beyond_brakes_is_a_config_error():
     bad = dataclasses.replace(sc.acc, terminal_decel_mps2=7.5)
     with pytest.raises(ConfigError, match="terminal_decel_mps2"):
         build_sets(sc.vehicle, bad, V_MAX)
+
+
+def test_a_steep_downhill_derates_the_design_deceleration_and_stays_invariant():
+    """30 m/s and -10 % grade: gravity eats part of the brake reserve, so the configured 5 m/s^2
+    cannot be certified; the sets use a lower design deceleration (not below half of it), and
+    braking at the downhill brake limit keeps sampled states inside C_TL for both drag vertices."""
+    import math
+
+    sc = load_scenario("arcadia")
+    grades = (math.atan(-0.10), math.atan(0.10))
+    stop, _ = build_sets(sc.vehicle, sc.acc, 30.0, grades)
+    assert 0.5 * sc.acc.terminal_decel_mps2 <= stop.decel_mps2 < sc.acc.terminal_decel_mps2
+    model = stop.model
+    assert model.u_min_mps2 > -(-sc.vehicle.wheel_torque_min_nm / (sc.vehicle.mass_kg * sc.vehicle.wheel_radius_m))
+    rng = np.random.default_rng(1)
+    v = rng.uniform(0.0, 30.0, 400)
+    d = stop.stopping_distance_m(v)
+    for di, vi in zip(d, v, strict=True):
+        for th in model.theta_vertices:
+            inside = False
+            for u in np.linspace(model.u_min_mps2, model.u_max_mps2, 200):
+                dn, vn = model.successor(di, vi, u, th)
+                if stop.polytope.contains(np.array([[dn, vn]]), tol=MEMBER_TOL)[0]:
+                    inside = True
+                    break
+            assert inside, (di, vi, th)
+    flat, _ = build_sets(sc.vehicle, sc.acc, 30.0)
+    assert flat.decel_mps2 == sc.acc.terminal_decel_mps2  # flat: nothing derated

@@ -70,6 +70,8 @@ from ecoacc.errors import ConfigError
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.units import GRAVITY_MPS2
 
+DERATE_STEP = 0.9  # [-] a downhill design deceleration that fails is multiplied by this ...
+DERATE_FLOOR = 0.5  # [-] ... down to this fraction of acc.terminal_decel_mps2
 CERTIFICATE_TOL = 1e-9  # [m or m/s] slack of the vertex certificate's interval intersection
 
 
@@ -257,7 +259,23 @@ class FrontVehicleSet:
 def build_sets(vehicle: VehicleConfig, acc: AccConfig, v_max_mps: float,
                grade_range_rad: tuple[float, float] = (0.0, 0.0)) -> tuple[StoppingSet, FrontVehicleSet]:
     """``(C_TL, C_f)`` for a vehicle, the ACC settings, the speed bound ``v_max_mps`` and the
-    road's grade range (the sets are certified for every grade in it)."""
+    road's grade range (the sets are certified for every grade in it).
+
+    On a steep downhill the brake reserve below the design deceleration shrinks (gravity takes
+    part of ``u_min``); where ``acc.terminal_decel_mps2`` cannot be certified there, the design
+    deceleration is lowered in steps of ``DERATE_STEP`` (down to ``DERATE_FLOOR`` of it): the
+    sets then ask for earlier, gentler braking. Raises the first certificate error if none works.
+    """
     model = UncertainLongitudinalModel.from_config(vehicle, acc, v_max_mps, grade_range_rad)
-    stop = build_stop_set(model, acc.terminal_decel_mps2, acc.set_segments)
-    return stop, FrontVehicleSet(stop, acc.d_min_m, acc.lead_decel_max_mps2)
+    first_error = None
+    decel = acc.terminal_decel_mps2
+    while decel >= DERATE_FLOOR * acc.terminal_decel_mps2 - 1e-12:
+        try:
+            stop = build_stop_set(model, decel, acc.set_segments)
+            return stop, FrontVehicleSet(stop, acc.d_min_m, acc.lead_decel_max_mps2)
+        except ConfigError as exc:
+            first_error = first_error or exc
+            if grade_range_rad[0] >= 0.0:
+                break  # no downhill: the configured deceleration itself is the problem
+            decel *= DERATE_STEP
+    raise first_error
