@@ -295,6 +295,16 @@ class AccController:
             return (msg.signal_index if msg else None, self.signal_logic_decision(), obs.radar is not None)
         return (stop.signal_index, stop.decision, obs.radar is not None)
 
+    @staticmethod
+    def _binding_signal(obs: Observation, stop: StopLinePlan | None):
+        """The SPaT message of the stop line the plan binds (close signals: not always the
+        nearest), else the nearest."""
+        if stop is not None and stop.signal_index is not None:
+            for m in obs.spat or ():
+                if m.signal_index == stop.signal_index:
+                    return m
+        return obs.next_signal()
+
     def signal_logic_decision(self) -> str:
         return self.signal_logic.current_decision
 
@@ -317,7 +327,7 @@ class AccController:
         t_s = float(obs.t_s) if finite_value(obs.t_s) else math.nan
         v = float(obs.v_mps) if finite_value(obs.v_mps) and obs.v_mps >= 0 else self._v_last_mps
         decision = stop.decision if stop is not None else self.signal_logic_decision()
-        msg = obs.next_signal() if valid else None
+        msg = self._binding_signal(obs, stop) if valid else None
         d_tl = (msg.position_m - obs.s_m) if msg is not None else 0.0
         gap, vl = self._lead(obs) if valid else (None, 0.0)
         shifted = None

@@ -24,6 +24,12 @@ Decision (sticky per signal; re-checked every step):
 - a ``go`` that can no longer clear turns into ``stop`` while the brakes can still make it; a
   ``stop`` stays a stop (unless the brakes can no longer make it and the ego can clear).
 
+Close signals (a double intersection, stop lines 15-60 m apart): the nearest line that needs
+a ``stop`` binds, not only the nearest line. When the nearest is ``none`` or ``go`` and a later
+one within stopping reach is ``stop``, the QP stops before that later line, unless braking for
+it would leave the ego short of the nearer line when that one turns red: then it stops before
+the nearer line (if the brakes can make it).
+
 Modes given to the QP: ``stop`` -> ``TL_SOFT`` (eq. 19) before the red interval, ``TL_HARD``
 (eq. 18) inside it, nothing after the next green onset, and ``x_N in C_TL`` if step ``N`` is
 red; ``go`` -> ``TL_GO`` (past the line by ``clear_margin_m``) from the last step before red on.
@@ -73,15 +79,17 @@ class SignalLogic:
         self.road = scenario.road
         self.vehicle = scenario.vehicle
         self.brake_mps2 = -VehicleModel(scenario.vehicle).max_decel_mps2 * BRAKE_RESERVE  # flat road
-        self._sticky: tuple[int, str] | None = None
+        self._sticky: dict[int, str] = {}  # signal index -> its sticky decision
+        self._current: tuple[int, str] | None = None  # the binding signal and its decision
 
     def reset(self) -> None:
-        self._sticky = None
+        self._sticky = {}
+        self._current = None
 
     @property
     def current_decision(self) -> str:
-        """The sticky decision for the signal ahead (``"none"`` if there is none)."""
-        return self._sticky[1] if self._sticky else DECISION_NONE
+        """The sticky decision for the binding signal ahead (``"none"`` if there is none)."""
+        return self._current[1] if self._current else DECISION_NONE
 
     def red_interval_s(self, msg: SpatMessage, t_s: float) -> tuple[float, float]:
         """``(t_red, t_green)`` from now [s] for the message."""
@@ -98,22 +106,63 @@ class SignalLogic:
         return 0.0, ttc
 
     def plan(self, obs: Observation) -> StopLinePlan:
+        """The binding stop line's plan (module docstring: close signals)."""
+        msgs = [m for m in obs.spat if m.position_m > obs.s_m - 1e-9] if obs.spat else []
+        if not msgs:
+            self._sticky, self._current = {}, None
+            return StopLinePlan(None, 0.0, DECISION_NONE, np.full(self.N + 1, TL_NONE, dtype=int),
+                                False, math.inf, math.inf)
+        ahead = {m.signal_index for m in msgs}
+        self._sticky = {i: d for i, d in self._sticky.items() if i in ahead}
+        first = self._plan_for(msgs[0], obs)
+        chosen = first
+        if first.decision != DECISION_STOP:
+            v = max(obs.v_mps, 0.0)
+            reach = v * self.N * self.acc.dt_s + v * v / (2.0 * self.brake_mps2)
+            for m in msgs[1:]:
+                if m.position_m - obs.s_m > reach:
+                    break
+                later = self._plan_for(m, obs)
+                if later.decision != DECISION_STOP:
+                    continue
+                if first.decision == DECISION_GO and not self._clears_first(first, later, v):
+                    chosen = self._plan_for(msgs[0], obs, force_stop=True) or first
+                else:
+                    chosen = later
+                break
+        self._current = (chosen.signal_index, chosen.decision) if chosen.decision != DECISION_NONE else None
+        return chosen
+
+    def _clears_first(self, first: StopLinePlan, later: StopLinePlan, v: float) -> bool:
+        """Braking evenly to stop before ``later``'s line, is the ego past ``first``'s line (by
+        the clear margin) when it turns red?"""
+        room = later.distance_m - self.acc.stop_margin_m
+        target = first.distance_m + self.acc.clear_margin_m
+        if room <= target or v <= 0.0:
+            return False
+        a = v * v / (2.0 * room)
+        t = min(first.red_start_s, v / a)
+        return v * t - 0.5 * a * t * t >= target
+
+    def _plan_for(self, msg: SpatMessage, obs: Observation, force_stop: bool = False) -> StopLinePlan | None:
+        """The plan for one signal (updates its sticky decision); ``force_stop``: a stop if the
+        brakes can still make it, else ``None``."""
         N, ts, acc = self.N, self.acc.dt_s, self.acc
         mode = np.full(N + 1, TL_NONE, dtype=int)
-        msg = obs.next_signal()
-        if msg is None:
-            self._sticky = None
-            return StopLinePlan(None, 0.0, DECISION_NONE, mode, False, math.inf, math.inf)
         d = msg.position_m - obs.s_m
         v = obs.v_mps
         t_red, t_green = self.red_interval_s(msg, obs.t_s)
-        if t_red > N * ts:
-            if self._sticky and self._sticky[0] == msg.signal_index:
-                self._sticky = None
+        if t_red > N * ts and not force_stop:
+            self._sticky.pop(msg.signal_index, None)
             return StopLinePlan(msg.signal_index, d, DECISION_NONE, mode, False, t_red, t_green)
-        prev = self._sticky[1] if self._sticky and self._sticky[0] == msg.signal_index else DECISION_NONE
-        decision = self._decide(prev, msg.phase, d, v, t_red, self._brake_mps2(obs.s_m, msg.position_m))
-        self._sticky = (msg.signal_index, decision)
+        brake = self._brake_mps2(obs.s_m, msg.position_m)
+        if force_stop:
+            if required_decel_mps2(v, d - 0.5 * acc.dt_s * v) > brake:
+                return None
+            decision = DECISION_STOP
+        else:
+            decision = self._decide(self._sticky.get(msg.signal_index, DECISION_NONE), msg.phase, d, v, t_red, brake)
+        self._sticky[msg.signal_index] = decision
         k = np.arange(N + 1)
         red = (k * ts >= t_red - 1e-9) & ((k - 1) * ts < t_green)
         if decision == DECISION_STOP:
