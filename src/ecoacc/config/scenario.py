@@ -31,6 +31,7 @@ from ecoacc.config.schema import field, from_mapping, to_mapping
 from ecoacc.errors import ConfigError
 
 PROB_SUM_TOL = 1e-6  # [-] tolerance on a PMF's total probability
+MAX_SIGNAL_CYCLES = 1e6  # [-] all signals together run at most this many cycles within t_f
 BUILTIN_SCENARIOS = ("arcadia", "arcadia_sumo")
 
 
@@ -158,7 +159,7 @@ class SignalConfig:
     cycle_s: float = field(doc="cycle length [s]", gt=0.0, le=600.0)
     red_s: float = field(doc="red duration [s]", gt=0.0)
     yellow_s: float = field(doc="yellow duration [s]", gt=0.0)
-    offset_s: float = field(0.0, doc="time of the green onset of cycle 0 [s]")
+    offset_s: float = field(0.0, doc="time of the green onset of cycle 0 [s] (within +-1e6 s)", ge=-1e6, le=1e6)
     queue_delay_s: Pmf = field(Pmf(), doc="PMF of the delay after green onset before crossing (alpha, eq. 10)")
     name: str = field("", doc="label, e.g. the cross street")
     adaptive: bool = field(False, doc="if true the red is extended by a random red_extension_s per cycle")
@@ -263,7 +264,8 @@ class EcoConfig:
         gt=0.0, le=100.0)
     dv_mps: float = field(0.2, doc="speed grid step [m/s]", gt=0.0, le=5.0)
     dt_s: float = field(0.25, doc="time grid step of the value function [s]", gt=0.0, le=10.0)
-    max_travel_time_s: float = field(400.0, doc="t_f: arrival at the road end no later than this [s]", gt=0.0)
+    max_travel_time_s: float = field(
+        400.0, doc="t_f: arrival at the road end no later than this [s] (at most a day)", gt=0.0, le=86_400.0)
     min_speed_mps: float = field(0.6, doc="v_min of the planner after the start [m/s]", gt=0.0)
     final_speed_mps: float | None = field(None, doc="speed at the road end (default: the limit there) [m/s]", ge=0.0)
     replan_period_s: float = field(2.0, doc="online re-solve period of the closed loop [s]", gt=0.0)
@@ -272,6 +274,11 @@ class EcoConfig:
         doc="solve latency modelled in simulated time by the deterministic loop (the realtime mode "
             "measures it) [s]",
         ge=0.0, le=30.0)
+    memory_limit_gib: float = field(
+        2.0,
+        doc="largest planner (grid and value function, estimated before it is built) [GiB]; a "
+            "scenario whose planner would need more is refused with the estimate",
+        gt=0.0, le=1024.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -449,6 +456,14 @@ class Scenario:
             raise ConfigError(
                 "eco.max_travel_time_s", self.eco.max_travel_time_s,
                 f"a time > length / max speed limit = {t_min:.1f} s",
+            )
+        cycles = [self.eco.max_travel_time_s / sig.cycle_s for sig in self.signals]
+        if cycles and sum(cycles) > MAX_SIGNAL_CYCLES:
+            i = max(range(len(cycles)), key=cycles.__getitem__)
+            raise ConfigError(
+                f"signals[{i}].cycle_s", self.signals[i].cycle_s,
+                f"cycles long enough that all signals run at most {MAX_SIGNAL_CYCLES:g} cycles within "
+                f"eco.max_travel_time_s ({self.eco.max_travel_time_s:g} s); these run {sum(cycles):.3g}",
             )
         if self.eco.min_speed_mps >= min(limits):
             raise ConfigError("eco.min_speed_mps", self.eco.min_speed_mps, "a speed below every speed limit")

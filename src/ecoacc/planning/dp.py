@@ -44,6 +44,7 @@ from ecoacc.errors import ConfigError, InfeasibleError
 from ecoacc.models.signals import SignalForecast
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.planning import kernel
+from ecoacc.planning.budget import check_planner_size
 from ecoacc.planning.grid import StageGrid, build_grid
 from ecoacc.units import GRAVITY_MPS2, J_PER_KWH, NM_PER_KNM
 
@@ -204,6 +205,7 @@ class EcoPlanner:
             raise ConfigError("reliability", reliability, "a number in [0, 1]")
         if dt_s is not None and not (0.0 < dt_s <= 10.0):
             raise ConfigError("dt_s", dt_s, "a number in (0, 10]")
+        check_planner_size(scenario, dt_s)  # a one-line error before anything large is allocated
         self.scenario = scenario
         self.lam = eco.lam if lam is None else float(lam)
         self.reliability = eco.reliability if reliability is None else float(reliability)
