@@ -55,12 +55,14 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 def atomic_write_files(folder: str | Path, writers: Iterable[tuple[str, FileWriter]], *,
-                       fsync: bool = False) -> list[Path]:
+                       fsync: bool = False, stale: Iterable[str] = ()) -> list[Path]:
     """Write every ``(name, writer)`` to a staged file in ``folder``, then move them all into place.
 
     If a writer raises, nothing is moved: the staged files are removed and the files already in
     ``folder`` are left as they were. ``fsync`` flushes each file to disk before the moves.
-    Returns the final paths, in the order given.
+    ``stale``: names removed from ``folder`` once everything is staged, before the moves (an
+    earlier result's completion marker, files this result does not have). Returns the final
+    paths, in the order given (the last is moved last: make it the completion marker).
     """
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
@@ -74,6 +76,8 @@ def atomic_write_files(folder: str | Path, writers: Iterable[tuple[str, FileWrit
                 if fsync:
                     fh.flush()
                     os.fsync(fh.fileno())
+        for name in stale:
+            (out / name).unlink(missing_ok=True)
         written = []
         for name, tmp in staged:
             os.replace(tmp, out / name)
@@ -82,6 +86,38 @@ def atomic_write_files(folder: str | Path, writers: Iterable[tuple[str, FileWrit
     finally:
         for _, tmp in staged:
             tmp.unlink(missing_ok=True)  # only those not moved into place
+
+
+_HELD_LOCKS: dict[Path, int] = {}  # folder -> open descriptor holding its lock, released at exit
+
+
+class FolderLockedError(OSError):
+    """Another process holds the output folder's lock."""
+
+
+def lock_folder(folder: str | Path) -> Path:
+    """Take the exclusive lock of an output folder for the rest of this process (created if
+    missing); a second process asking for it gets :class:`FolderLockedError` at once, so two
+    runs never write into one folder. POSIX ``flock`` on the folder itself (no lock file;
+    advisory: ecoacc's writers honour it; on other systems no lock is taken).
+    """
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    key = out.resolve()
+    if key in _HELD_LOCKS:
+        return out
+    try:
+        import fcntl
+    except ImportError:  # not POSIX
+        return out
+    fd = os.open(out, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise FolderLockedError(f"{out} is locked by another ecoacc process") from None
+    _HELD_LOCKS[key] = fd
+    return out
 
 
 def _json_default(obj: Any) -> Any:

@@ -208,13 +208,22 @@ def load_scenario_arg(args: argparse.Namespace):
 
 
 def out_dir_arg(option: str, raw: str | None) -> Path | None:
-    """The output folder of ``option`` (``None`` when not given); a file there is an error."""
+    """The output folder of ``option`` (``None`` when not given), created and locked for this
+    process (:func:`ecoacc.io.lock_folder`); a file there, an unwritable folder or a folder
+    another ecoacc process writes into is a one-line error."""
     if raw is None:
         return None
     out = Path(raw)
     if out.exists() and not out.is_dir():
         raise ConfigError(option, raw, "a directory (created if missing), not a file")
-    return out
+    from ecoacc.io import FolderLockedError, lock_folder  # (numpy: not at CLI import)
+
+    try:
+        return lock_folder(out)
+    except FolderLockedError as exc:
+        raise ConfigError(option, raw, f"a folder no other ecoacc process is writing into ({exc})") from None
+    except OSError as exc:
+        raise ConfigError(option, raw, f"a writable directory ({exc.strerror or exc})") from None
 
 
 def progress_printer(label: str):

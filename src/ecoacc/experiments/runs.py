@@ -23,7 +23,7 @@ from ecoacc.choices import CONTROLLERS, EXTERNAL_CONTROLLER_TRAFFIC, EXTERNAL_CO
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.envs.factory import make_env
 from ecoacc.errors import ConfigError
-from ecoacc.io import atomic_write_text, to_json
+from ecoacc.io import atomic_write_files, atomic_write_text, to_json
 from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
 from ecoacc.sim.summary import TRACE_COLUMNS, FuelSummary
 
@@ -83,33 +83,38 @@ def trace_csv(result: EpisodeResult) -> str:
     return buf.getvalue()
 
 
+RUN_OUTPUTS = ("trace.csv", "scenario.toml", "soc.csv", "speed_time.png", "torque.png", "summary.json")
+
+
 def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figures: bool = True) -> list[Path]:
-    """``summary.json``, ``trace.csv``, ``scenario.toml`` and the figures in ``out_dir``."""
-    out_dir = Path(out_dir)
-    summary = result.summary.to_dict()
-    written = []
-    paths = {
-        "trace.csv": trace_csv(result),
-        "scenario.toml": scenario_to_toml(scenario),
-    }
+    """``summary.json``, ``trace.csv``, ``scenario.toml`` and the figures in ``out_dir``.
+
+    Everything is staged first and moved into place together (:func:`ecoacc.io.atomic_write_files`),
+    ``summary.json`` last: a failure while producing any file leaves the folder as it was, and a
+    folder never holds one run's summary beside another run's trace (an earlier run's files
+    this one does not produce are removed).
+    """
     from ecoacc.fuel import fuel_for_trace_of_run
 
+    texts = {"trace.csv": trace_csv(result), "scenario.toml": scenario_to_toml(scenario)}
     fuel = fuel_for_trace_of_run(result.trace, scenario)
     if fuel.soc_trace is not None:  # SOC at FASTSim's 1 s steps (paper Fig. 7, bottom)
-        paths["soc.csv"] = "t_s,soc\n" + "".join(f"{t:.6g},{x:.6g}\n" for t, x in zip(*fuel.soc_trace, strict=True))
-    for name, text in paths.items():
-        atomic_write_text(out_dir / name, text)
-        written.append(out_dir / name)
+        texts["soc.csv"] = "t_s,soc\n" + "".join(f"{t:.6g},{x:.6g}\n" for t, x in zip(*fuel.soc_trace, strict=True))
+    texts["summary.json"] = to_json(result.summary.to_dict())
+    writers = [(name, _text_writer(text)) for name, text in texts.items() if name != "summary.json"]
     if figures:
         from ecoacc.plotting.runs import plot_run_speed_time, plot_run_torque
 
         for name, fn in (("speed_time.png", plot_run_speed_time), ("torque.png", plot_run_torque)):
-            path = out_dir / name
-            fn(result, scenario, path)
-            written.append(path)
-    atomic_write_text(out_dir / "summary.json", to_json(summary))  # last: its presence marks completion
-    written.append(out_dir / "summary.json")
-    return written
+            writers.append((name, lambda fh, fn=fn: fn(result, scenario, fh)))
+    writers.append(("summary.json", _text_writer(texts["summary.json"])))
+    produced = {name for name, _ in writers}
+    stale = ["summary.json", *(n for n in RUN_OUTPUTS if n not in produced)]
+    return atomic_write_files(Path(out_dir), writers, stale=stale)
+
+
+def _text_writer(text: str):
+    return lambda fh: fh.write(text.encode("utf-8"))
 
 
 def format_summary(summary: dict) -> str:

@@ -36,8 +36,26 @@ def new_figure(figsize: tuple[float, float], *, dpi: int = FIGURE_DPI, layout: s
     return fig
 
 
+def plain_texts(fig: Any) -> Any:
+    """Turn mathtext off in every title, label, legend and annotation of ``fig`` (they carry
+    user strings: a scenario named ``"$\\frac{$"`` must be drawn as written, not crash the
+    figure); tick labels and axis offsets keep it (their formatters use it). Returns ``fig``."""
+    from matplotlib.text import Text
+
+    keep = set()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            keep.add(id(axis.get_offset_text()))
+            keep.update(id(t) for t in axis.get_ticklabels(which="both"))
+    for t in fig.findobj(Text):
+        if id(t) not in keep:
+            t.set_parse_math(False)
+    return fig
+
+
 def png_bytes(fig: Any, *, dpi: int | None = None) -> bytes:
-    """The figure as PNG bytes (tight bounding box)."""
+    """The figure as PNG bytes (tight bounding box), user texts without mathtext (:func:`plain_texts`)."""
+    plain_texts(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi or fig.dpi, bbox_inches="tight")
     return buf.getvalue()
