@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ecoacc.config.scenario import RoadConfig, SignalConfig, load_scenario
-from ecoacc.control.guard import ObservationGuard
+from ecoacc.control.guard import LEAD_ACCEL_SMOOTHING, ObservationGuard
 from ecoacc.models.observation import Observation, RadarTrack, SpatMessage
 from ecoacc.models.signals import Phase
 
@@ -77,10 +77,33 @@ def test_invalid_position_is_dead_reckoned(guard):
 
 
 def test_lost_radar_track_is_coasted_for_1_s(guard):
-    guard.filter(obs(0.0, 100.0, 10.0, radar=RadarTrack(gap_m=20.0, rel_speed_mps=-2.0)))
+    """A track lost 40 m ahead at 10 m/s (beyond the 3 s phantom gap) is coasted, then dropped."""
+    guard.filter(obs(0.0, 100.0, 10.0, radar=RadarTrack(gap_m=40.0, rel_speed_mps=-2.0)))
     r = guard.filter(obs(0.4, 104.0, 10.0)).radar
-    assert r is not None and r.gap_m == pytest.approx(20.0 + 8.0 * 0.4 - 4.0)
+    assert r is not None and r.gap_m == pytest.approx(40.0 + 8.0 * 0.4 - 4.0)
     assert guard.filter(obs(1.6, 116.0, 10.0)).radar is None
+
+
+def test_a_braking_lead_lost_close_is_coasted_braking_then_kept_as_a_phantom(guard):
+    """Lead 12 m ahead braking at 2 m/s^2 (fixes every 0.2 s), then lost: coasted braking on
+    (oracle: x0 + v t - a t^2 / 2), then for 2 s braking at acc.lead_decel_max_mps2 (6) to a
+    stop, then dropped."""
+    v_l, x_l = 10.0, 112.0
+    for k in range(11):  # 2 s of fixes: the smoothed estimate converges to -2 m/s^2
+        t = 0.2 * k
+        guard.filter(obs(t, 100.0 + 10.0 * t, 10.0, radar=RadarTrack(
+            gap_m=x_l + v_l * t - t * t - (100.0 + 10.0 * t), rel_speed_mps=(v_l - 2.0 * t) - 10.0)))
+    t0, x0, v0 = 2.0, x_l + v_l * 2.0 - 4.0, v_l - 4.0  # the last fix: 6 m/s
+    est = -2.0 * (1.0 - (1.0 - LEAD_ACCEL_SMOOTHING) ** 10)  # 10 exact differences of -2 m/s^2, smoothed
+    r = guard.filter(obs(t0 + 1.0, 130.0, 8.0)).radar  # the end of the 1 s coast
+    assert r.gap_m == pytest.approx(x0 + v0 * 1.0 + 0.5 * est - 130.0, abs=1e-9)
+    v1 = v0 + est
+    r = guard.filter(obs(t0 + 1.6, 134.0, 7.0)).radar  # phantom: 0.6 s at -6 m/s^2
+    tau = min(0.6, v1 / 6.0)
+    assert r.gap_m == pytest.approx(x0 + v0 + 0.5 * est + v1 * tau - 3.0 * tau * tau - 134.0, abs=1e-9)
+    assert r.rel_speed_mps == pytest.approx(max(v1 - 6.0 * 0.6, 0.0) - 7.0)
+    assert guard.counts["phantom_radar"] == 1
+    assert guard.filter(obs(t0 + 3.2, 140.0, 3.0)).radar is None  # after 1 s + 2 s: dropped
 
 
 def test_invalid_radar_values_are_coasted(guard):

@@ -8,7 +8,15 @@ map of stop lines comes from the scenario):
 - a sensor value that is not finite (or negative where it cannot be) is replaced by the last
   valid one, dead-reckoned, for at most ``sensor_hold_s``; after that it is passed on and the
   ACC's invalid-input fallback (a firm deterministic stop) takes over;
-- a radar track that disappears is coasted (lead at its last speed) for ``radar_hold_s``;
+- a radar track that disappears is coasted for ``radar_hold_s``: at its last speed, or, if the
+  lead was braking, braking on at its estimated deceleration (a smoothed finite difference of
+  its speed, ``LEAD_ACCEL_SMOOTHING``) until it stops: a lead lost while it brakes is not
+  assumed to drive on. A track lost within ``PHANTOM_TIME_GAP_S`` (or ``PHANTOM_MIN_GAP_M``)
+  of the ego is then kept
+  for ``radar_phantom_s`` more as a *phantom*: the lead brakes at ``acc.lead_decel_max_mps2``
+  (the invariant sets' assumption) to a stop, so that an ego whose radar went blind behind a
+  close car slows down instead of accelerating into it (a campaign run accelerated at 2 m/s^2
+  into a braking car 10 m ahead); after that the track is dropped;
 - each signal's last valid SPaT message is kept and aged (the signal logic corrects the time to
   change by the message age). **SPaT older than ``spat_max_age_s`` (1 s) means the signal ahead
   is treated as red**, with an unknown end (longer than the MPC horizon), **once it is within
@@ -38,6 +46,12 @@ from ecoacc.models.signals import Phase
 SPAT_MAX_AGE_S = 1.0  # [s] SPaT older than this is stale (the signal is treated as red)
 SENSOR_HOLD_S = 1.0  # [s] an invalid value is replaced by the last valid one this long
 RADAR_HOLD_S = 1.0  # [s] a lost radar track is coasted this long
+LEAD_ACCEL_SMOOTHING = 0.3  # [-] weight of a new finite difference in the lead's acceleration estimate
+LEAD_SAME_TRACK_M = 3.0  # [m] a fix this far from the prediction is a new vehicle (estimate restarts)
+RADAR_PHANTOM_S = 2.0  # [s] a close lost track is kept as a braking phantom this long after the coast
+PHANTOM_TIME_GAP_S = 3.0  # [s] ... if it was lost within this time gap (+ d_min) of the ego,
+PHANTOM_MIN_GAP_M = 15.0  # [m] ... or this close (a standing ego behind a standing queue)
+LEAD_DECEL_BOUND_MPS2 = 8.0  # [m/s^2] the estimate is clipped to [-this, 0] for coasting
 UNKNOWN_RED_EXTRA_S = 1.0  # [s] a red of unknown end lasts the MPC horizon plus this
 TIME_EPS_S = 1e-9  # [s] float slack on step times
 
@@ -49,9 +63,18 @@ class GuardOptions:
     spat_max_age_s: float = field(SPAT_MAX_AGE_S, doc="SPaT older than this is stale [s]", gt=0.0, le=60.0)
     sensor_hold_s: float = field(SENSOR_HOLD_S, doc="hold the last valid sensor value this long [s]", ge=0.0, le=60.0)
     radar_hold_s: float = field(RADAR_HOLD_S, doc="coast a lost radar track this long [s]", ge=0.0, le=60.0)
+    radar_phantom_s: float = field(
+        RADAR_PHANTOM_S, doc="then keep a close lost track as a braking phantom this long [s]", ge=0.0, le=60.0)
 
     def __post_init__(self) -> None:
         check_field_bounds(self, "guard.")
+
+
+def _braking(x_m: float, v_mps: float, a_mps2: float, tau_s: float) -> tuple[float, float]:
+    """Position and speed after ``tau_s`` at acceleration ``a_mps2 <= 0``, standing once stopped."""
+    if a_mps2 < 0.0:
+        tau_s = min(tau_s, v_mps / -a_mps2)
+    return x_m + v_mps * tau_s + 0.5 * a_mps2 * tau_s * tau_s, max(v_mps + a_mps2 * tau_s, 0.0)
 
 
 def _ok(x: float, *, nonneg: bool = False) -> bool:
@@ -68,6 +91,8 @@ class ObservationGuard:
         self.positions_m = [sig.position_m for sig in scenario.signals]
         self.unknown_red_s = scenario.acc.horizon_steps * scenario.acc.dt_s + UNKNOWN_RED_EXTRA_S
         self.reach_decel_mps2 = scenario.acc.yellow_decel_mps2
+        self.lead_decel_max_mps2 = scenario.acc.lead_decel_max_mps2
+        self.d_min_m = scenario.acc.d_min_m
         self.reset()
 
     def reset(self) -> None:
@@ -75,6 +100,8 @@ class ObservationGuard:
         self._v: tuple[float, float] | None = None  # (t of last valid, value)
         self._s: tuple[float, float] | None = None
         self._lead: tuple[float, float, float] | None = None  # (t, lead position, lead speed)
+        self._lead_close = False  # the last fix was within PHANTOM_TIME_GAP_S of the ego
+        self._lead_accel = 0.0  # [m/s^2] smoothed estimate of the lead's acceleration
         self._spat: dict[int, SpatMessage] = {}
         self.counts: dict[str, int] = {}
 
@@ -106,15 +133,32 @@ class ObservationGuard:
         valid_ego = _ok(s) and _ok(v, nonneg=True)
         if r is not None and _ok(r.gap_m, nonneg=True) and _ok(r.rel_speed_mps):
             if valid_ego:
-                self._lead = (t, float(s) + r.gap_m, max(float(v) + r.rel_speed_mps, 0.0))
+                x, vl = float(s) + r.gap_m, max(float(v) + r.rel_speed_mps, 0.0)
+                prev = self._lead
+                if prev is not None and 0.0 < t - prev[0] <= 2.0 * self.options.radar_hold_s + TIME_EPS_S and abs(
+                        prev[1] + prev[2] * (t - prev[0]) - x) <= LEAD_SAME_TRACK_M:
+                    a_new = (vl - prev[2]) / (t - prev[0])
+                    self._lead_accel += LEAD_ACCEL_SMOOTHING * (a_new - self._lead_accel)
+                else:
+                    self._lead_accel = 0.0
+                self._lead = (t, x, vl)
+                self._lead_close = r.gap_m <= self.d_min_m + max(PHANTOM_TIME_GAP_S * float(v), PHANTOM_MIN_GAP_M)
             return r
         if r is not None:
             self._count("invalid_radar")
-        if self._lead is None or not valid_ego or t - self._lead[0] > self.options.radar_hold_s + TIME_EPS_S:
+        hold = self.options.radar_hold_s
+        limit = hold + (self.options.radar_phantom_s if self._lead_close else 0.0)
+        if self._lead is None or not valid_ego or t - self._lead[0] > limit + TIME_EPS_S:
             return None if r is None else r  # nothing to coast: pass on (invalid -> ACC fallback)
         t0, x0, vl = self._lead
-        self._count("coasted_radar")
-        return RadarTrack(gap_m=max(x0 + vl * (t - t0) - float(s), 0.0), rel_speed_mps=vl - float(v))
+        tau = t - t0
+        x, v_l = _braking(x0, vl, min(max(self._lead_accel, -LEAD_DECEL_BOUND_MPS2), 0.0), min(tau, hold))
+        if tau > hold + TIME_EPS_S:  # the phantom: braking at the assumed maximum to a stop
+            self._count("phantom_radar")
+            x, v_l = _braking(x, v_l, -self.lead_decel_max_mps2, tau - hold)
+        else:
+            self._count("coasted_radar")
+        return RadarTrack(gap_m=max(x - float(s), 0.0), rel_speed_mps=v_l - float(v))
 
     def _spat_out(self, msgs: tuple[SpatMessage, ...], t: float, s: float, v: float) -> tuple[SpatMessage, ...]:
         n = len(self.positions_m)
