@@ -37,3 +37,17 @@ def test_no_contact_is_invented(s, gaps, vls):
 def test_a_standing_car_that_vanished_from_the_samples_was_hit_if_the_ego_passed_it():
     gap, vl = swept_gaps(DT_S, np.array([0.0, 3.0]), [2.0, math.nan], [0.0, math.nan])
     assert gap[1] == pytest.approx(2.0 + 0.5 * LEAD_ACCEL_BOUND_MPS2 * DT_S**2 - 3.0) and vl[1] == 0.0
+
+
+@pytest.mark.parametrize("n", [1, 3, 20, 21, 40])
+def test_metrics_of_a_very_short_episode(n):
+    """A 40 m road ends within the 2 s emergency window: the metrics still have n steps
+    (np.convolve's 'same' returned the window's length and the comparison failed)."""
+    from ecoacc.config.scenario import load_scenario
+    from ecoacc.reliability.metrics import episode_metrics
+
+    sc = load_scenario("arcadia")
+    t = np.arange(n) * DT_S
+    a = np.full(n, -5.0)  # hard braking from the start: an emergency
+    m = episode_metrics(sc, t, 10.0 + a * t, a, np.full(n, np.nan), np.full(n, np.nan), ["braking"] * n)
+    assert m["emergency_steps"] == n and not m["comfort_exceedance"]

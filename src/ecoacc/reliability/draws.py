@@ -257,11 +257,16 @@ def _builtin_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenari
 def _builtin_env_options(sc: Scenario, rng: np.random.Generator) -> dict:
     """Initial speed and traffic density. The initial speed is at most the limit at the start
     and one from which the first stop line can still be stopped for at the ACC's design braking
-    (``acc.brake_decel_mps2``): a run never starts in a red-light violation it cannot avoid."""
+    (``acc.brake_decel_mps2``), and every lower speed zone ahead slowed down for: a run never
+    starts in a red-light violation or a speeding it cannot avoid."""
+    b = sc.acc.brake_decel_mps2
     v_max = sc.road.speed_limit_at(0.0)
     if sc.signals:
         room = max(sc.signals[0].position_m - sc.acc.stop_margin_m, 0.0)
-        v_max = min(v_max, math.sqrt(2.0 * sc.acc.brake_decel_mps2 * room))
+        v_max = min(v_max, math.sqrt(2.0 * b * room))
+    for z in sc.road.speed_zones:  # ... and a lower zone ahead can be slowed down for
+        if z.start_m > 0.0:
+            v_max = min(v_max, math.sqrt(z.limit_mps**2 + 2.0 * b * z.start_m))
     return {
         "initial_v_mps": round(float(rng.uniform(0.0, v_max)), 2),
         "density_veh_per_km": round(_u(rng, DENSITY_VEH_PER_KM), 2),

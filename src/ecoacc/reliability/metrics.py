@@ -129,7 +129,9 @@ def episode_metrics(
     emergency |= initial & (a < -ISO_DECEL_MPS2)
     hold = int(round(EMERGENCY_WINDOW_PAD_S / dt))
     if emergency.any() and hold > 0:
-        emergency = np.convolve(emergency.astype(float), np.ones(2 * hold + 1), mode="same") > 0.0
+        # dilation by hold steps each side ("full" then the centre: "same" is max(len) long, and
+        # an episode shorter than the window, a 40 m road, got the window's length)
+        emergency = np.convolve(emergency.astype(float), np.ones(2 * hold + 1), mode="full")[hold : hold + n] > 0.0
     dec2 = _moving_average(a, int(round(ISO_DECEL_WINDOW_S / dt)))
     acc2 = _moving_average(a, int(round(ISO_ACCEL_WINDOW_S / dt)))
     jerk = np.diff(a, prepend=a[0]) / dt
