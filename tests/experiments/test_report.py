@@ -57,3 +57,32 @@ def test_report_of_a_compare_folder(tmp_path):
 def test_report_needs_a_folder(tmp_path):
     with pytest.raises(ConfigError, match="directory"):
         build_report(tmp_path / "missing")
+
+
+def test_report_embeds_only_regular_files_inside_the_folder(tmp_path):
+    """A *.png symlink to a file outside the folder (or through a symlinked folder) is not
+    embedded; a damaged JSON file is skipped with a warning, not a traceback."""
+    import base64
+    import warnings
+
+    from ecoacc.plotting.base import new_figure, png_bytes
+
+    fig = new_figure((2, 2))
+    fig.subplots().plot([0, 1], [0, 1])
+    secret = tmp_path / "outside" / "secret.png"
+    secret.parent.mkdir()
+    secret.write_bytes(png_bytes(fig))
+    root = tmp_path / "report"
+    (root / "sub").mkdir(parents=True)
+    (root / "own.png").write_bytes(png_bytes(fig))
+    (root / "link.png").symlink_to(secret)
+    (root / "linked_dir").symlink_to(secret.parent)
+    (root / "sub" / "broken.json").write_text('{"truncated": ')
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        text = build_report(root).read_text()
+    assert text.count("data:image/png;base64,") == 1
+    assert base64.b64encode(secret.read_bytes()).decode()[:200] not in text.replace(
+        base64.b64encode((root / "own.png").read_bytes()).decode(), "")
+    assert "link.png" not in text and "secret.png" not in text
+    assert any("broken.json" in str(w.message) for w in caught)

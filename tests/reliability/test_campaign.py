@@ -107,3 +107,23 @@ def test_bad_replay_files(tmp_path, doc, match):
     p.write_text(doc, "utf-8")
     with pytest.raises(ConfigError, match=match):
         replay(p)
+
+
+@pytest.mark.parametrize("damage", ["[]", "", '{"key": "run000000", "status": "ok"', "{}",
+                                     '{"key": "run000000", "status": "ok", "evaluation": {}}'])
+def test_resume_redoes_a_damaged_record_with_a_warning(base, tmp_path, damage):
+    """A record that is not a list, truncated, empty or without its evaluation is not trusted:
+    a warning names the file and the run is done again (never a traceback)."""
+    import warnings
+
+    out = tmp_path / "camp"
+    run_campaign(base, runs=1, seed=3, out_dir=out, workers=1)
+    rec_path = out / "runs" / "run000000.json"
+    good = json.loads(rec_path.read_text())
+    rec_path.write_text(damage)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = run_campaign(base, runs=1, seed=3, out_dir=out, workers=1)
+    assert res["ran"] == 1 and res["errors"] == 0
+    assert any("run000000.json" in str(w.message) for w in caught)
+    assert strip_timing(json.loads(rec_path.read_text())["evaluation"]) == strip_timing(good["evaluation"])

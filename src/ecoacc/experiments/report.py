@@ -16,6 +16,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -81,11 +82,33 @@ def _img(png: bytes, alt: str) -> str:
     )
 
 
-def _pngs(root: Path) -> list[Path]:
+def _own_files(root: Path, pattern: str, max_depth: int = MAX_DEPTH) -> list[Path]:
+    """Regular files matching ``pattern`` up to ``max_depth`` folders below ``root`` that really
+    lie inside it: no symlink (to a file or through a folder) is followed out of the folder."""
+    base = root.resolve()
     out = []
-    for depth in range(MAX_DEPTH + 1):
-        out += sorted(root.glob("/".join(["*"] * depth + ["*.png"])))
+    for depth in range(max_depth + 1):
+        for p in sorted(root.glob("/".join(["*"] * depth + [pattern]))):
+            rel = p.relative_to(root)
+            parts = [root.joinpath(*rel.parts[: i + 1]) for i in range(len(rel.parts))]
+            if any(q.is_symlink() for q in parts) or not p.is_file():
+                continue
+            if p.resolve().is_relative_to(base):
+                out.append(p)
     return out
+
+
+def _read_json(path: Path) -> object | None:
+    """A JSON file's content, ``None`` (with a warning naming it) if it cannot be read."""
+    try:
+        return json.loads(path.read_text("utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        warnings.warn(f"report: skipped {path} ({type(exc).__name__}: {exc})", stacklevel=2)
+        return None
+
+
+def _pngs(root: Path) -> list[Path]:
+    return _own_files(root, "*.png")
 
 
 def _scatter(records: Sequence[dict]) -> bytes | None:
@@ -113,6 +136,7 @@ def _scatter(records: Sequence[dict]) -> bytes | None:
 
 def _sweep_body(root: Path, data: dict) -> list[str]:
     recs = data.get("runs", [])
+    recs = [r for r in recs if isinstance(r, dict)] if isinstance(recs, list) else []
     flat = [
         {
             **{k: r.get(k) for k in ("key", "status", "controller", "traffic", "seed")},
@@ -162,8 +186,12 @@ def _compare_body(root: Path, data: dict) -> list[str]:
     if txt.exists():
         parts.append(f"<pre>{html.escape(txt.read_text('utf-8'))}</pre>")
     runs = []
-    for summ in sorted(root.glob("*/summary.json")):
-        s = json.loads(summ.read_text("utf-8"))
+    for summ in _own_files(root, "summary.json", 1):
+        if summ.parent == root:
+            continue
+        s = _read_json(summ)
+        if not isinstance(s, dict):
+            continue
         runs.append({"run": summ.parent.name, **{k: s.get(k) for k in RUN_COLUMNS[2:]}})
     parts += ["<h3>Runs</h3>", _table(runs, ["run", *RUN_COLUMNS[2:]])]
     return parts
@@ -171,21 +199,17 @@ def _compare_body(root: Path, data: dict) -> list[str]:
 
 def _generic_body(root: Path) -> list[str]:
     parts = [f"<h2>{html.escape(root.name)}</h2>"]
-    for depth in range(MAX_DEPTH + 1):
-        for p in sorted(root.glob("/".join(["*"] * depth + ["*.json"]))):
-            try:
-                d = json.loads(p.read_text("utf-8"))
-            except (OSError, ValueError):
-                continue
-            if not isinstance(d, dict):
-                continue
-            scalars = {
-                k: v for k, v in d.items() if isinstance(v, str | int | float | bool) or v is None
-            }
-            parts += [
-                f"<h3>{html.escape(str(p.relative_to(root)))}</h3>",
-                _table([{"field": k, "value": v} for k, v in scalars.items()], ["field", "value"]),
-            ]
+    for p in _own_files(root, "*.json"):
+        d = _read_json(p)
+        if not isinstance(d, dict):
+            continue
+        scalars = {
+            k: v for k, v in d.items() if isinstance(v, str | int | float | bool) or v is None
+        }
+        parts += [
+            f"<h3>{html.escape(str(p.relative_to(root)))}</h3>",
+            _table([{"field": k, "value": v} for k, v in scalars.items()], ["field", "value"]),
+        ]
     return parts
 
 
@@ -204,10 +228,12 @@ def build_report(directory: Path) -> Path:
             str(directory),
             "an existing folder (a sweep, compare or experiment output)",
         )
-    if (root / "sweep.json").exists():
-        parts = _sweep_body(root, json.loads((root / "sweep.json").read_text("utf-8")))
-    elif (root / "compare.json").exists():
-        parts = _compare_body(root, json.loads((root / "compare.json").read_text("utf-8")))
+    sweep = _read_json(root / "sweep.json") if (root / "sweep.json").is_file() else None
+    compare = _read_json(root / "compare.json") if (root / "compare.json").is_file() else None
+    if isinstance(sweep, dict):
+        parts = _sweep_body(root, sweep)
+    elif isinstance(compare, dict):
+        parts = _compare_body(root, compare)
     else:
         parts = _generic_body(root)
     figs = _pngs(root)

@@ -54,6 +54,7 @@ import os
 import sys
 import time
 import traceback
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -210,6 +211,34 @@ def _execute(specs: list[dict], workers: int, scheduler, on_done) -> None:
     run_jobs([CampaignJob(sp) for sp in specs], None, on_done=on_done, scheduler=scheduler, workers=workers)
 
 
+RECORD_EVALUATION_KEYS = (
+    "collisions_avoidable", "collisions_unavoidable", "red_light_violations", "stranded", "fallback_steps",
+    "control_sources", "comfort_exceedance", "comfort_detail",
+)
+
+
+def _load_record(path: Path) -> tuple[dict | None, str]:
+    """A finished run's record, or ``(None, why it is not usable)`` (``""``: an error record,
+    re-run without a warning). A damaged file (truncated, not an object, without its
+    evaluation) is never trusted."""
+    try:
+        rec = json.loads(path.read_text("utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        return None, f"is unreadable ({type(exc).__name__})"
+    if not isinstance(rec, dict):
+        return None, "is not a JSON object"
+    if rec.get("key") != path.stem:
+        return None, f"holds key {rec.get('key')!r}, not {path.stem!r}"
+    if rec.get("status") != "ok":
+        return None, ""
+    ev = rec.get("evaluation")
+    if not isinstance(ev, dict) or any(k not in ev for k in RECORD_EVALUATION_KEYS):
+        return None, "has no complete evaluation"
+    if not isinstance(ev.get("control_sources"), dict):
+        return None, "has no complete evaluation"
+    return rec, ""
+
+
 def aggregate(records: list[dict], *, runs: int, seed: int, traffic: str) -> dict:
     ok = [r for r in records if r.get("status") == "ok"]
     ev = [r["evaluation"] for r in ok]
@@ -278,13 +307,12 @@ def run_campaign(
     runs_dir, rep_dir = out / "runs", out / "replays"
     runs_dir.mkdir(parents=True, exist_ok=True)
     done: dict[str, dict] = {}
-    for p in runs_dir.glob("*.json"):
-        try:
-            rec = json.loads(p.read_text("utf-8"))
-        except (OSError, ValueError):
-            continue
-        if rec.get("key") == p.stem and rec.get("status") == "ok":
+    for p in sorted(runs_dir.glob("*.json")):
+        rec, problem = _load_record(p)
+        if rec is not None:
             done[p.stem] = rec
+        elif problem:
+            warnings.warn(f"campaign: {p} {problem}; the run is done again", stacklevel=2)
     by_key = {sp["key"]: sp for sp in specs}
     todo = [sp for sp in specs if sp["key"] not in done]
     t0 = time.perf_counter()
