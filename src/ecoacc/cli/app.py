@@ -42,12 +42,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _exit_on_sigterm() -> None:
+    """SIGTERM ends the command like Ctrl-C does: ``SystemExit(128 + 15)`` unwinds, so worker
+    pools stop their processes and locks are released (the default action killed the parent
+    alone and left spawned workers running)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def _raise(signum, frame):  # noqa: ARG001 - the signal handler signature
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, _raise)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default ``sys.argv[1:]``) and return the exit code.
 
     0 on success; 2 for a usage error or any ``EcoAccError`` (printed as one line on stderr).
     """
     parser = build_parser()
+    if argv is None:  # the console command (a caller passing argv keeps its own signal handling)
+        _exit_on_sigterm()
     try:
         try:
             args = parser.parse_args(argv)

@@ -59,6 +59,9 @@ class Job(Protocol):
         ...
 
 
+WORKER_STOP_TIMEOUT_S = 5.0  # [s] an interrupted pool's workers get this long to end before SIGKILL
+
+
 def _execute(job: Job, context: Any) -> Record:
     """Worker entry point (top level, so that it pickles)."""
     return job.run(context)
@@ -73,6 +76,7 @@ def run_local(jobs: Sequence[Job], context: Any, *, workers: int, on_done: OnDon
     queue = [(job, 0) for job in jobs]
     queue.reverse()  # pop() from the end keeps the given order
     while queue:
+        before = set(multiprocessing.active_children())
         pool = cf.ProcessPoolExecutor(
             max_workers=workers, mp_context=ctx, max_tasks_per_child=1 if recycle else None
         )
@@ -98,8 +102,23 @@ def run_local(jobs: Sequence[Job], context: Any, *, workers: int, on_done: OnDon
                             queue.append((job, n + 1))
                 if broken and not inflight:
                     break  # a fresh pool for what is left
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:  # interrupted (Ctrl-C, SIGTERM via the CLI): the workers end with us
+            _stop_workers(pool, before)
+            raise
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop_workers(pool: cf.ProcessPoolExecutor, before: set) -> None:
+    """Cancel what is queued and terminate this pool's worker processes (those started after
+    ``before``), so that no worker outlives an interrupted parent."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    mine = [p for p in multiprocessing.active_children() if p not in before]
+    for p in mine:
+        p.terminate()
+    for p in mine:
+        p.join(timeout=WORKER_STOP_TIMEOUT_S)
+        if p.is_alive():
+            p.kill()
 
 
 def dask_client(scheduler: Any) -> tuple[Any, bool]:
