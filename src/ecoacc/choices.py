@@ -18,3 +18,4 @@ SUMO_SIGNAL_MODES = ("fixed", "actuated")  # SUMO signal programs (ecoacc.envs.s
 HISTORY_LANES = ("ego", "all")  # lanes whose queue is measured by ``ecoacc history``
 HISTORY_MAX_HOURS = 24.0 * 31.0  # [h] longest signal history: a month, as in the paper
 EXPERIMENTS = ("fig6", "fig7-pareto", "fig7-torque-soc", "fig8", "fig9")  # the paper's experiments
+CAMPAIGN_MAX_RUNS = 1_000_000  # runs of one campaign (keys run000000..run999999); specs are streamed

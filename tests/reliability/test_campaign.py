@@ -127,3 +127,19 @@ def test_resume_redoes_a_damaged_record_with_a_warning(base, tmp_path, damage):
     assert res["ran"] == 1 and res["errors"] == 0
     assert any("run000000.json" in str(w.message) for w in caught)
     assert strip_timing(json.loads(rec_path.read_text())["evaluation"]) == strip_timing(good["evaluation"])
+
+
+def test_a_million_runs_are_streamed_not_drawn_up_front(base):
+    """--runs 1,000,000: the specs come one at a time (the first within seconds), and more is
+    refused in one line (was: 120 s and 800 MB before anything was written)."""
+    import itertools
+    import time
+
+    from ecoacc.reliability.campaign import MAX_RUNS, iter_campaign_specs
+
+    t0 = time.perf_counter()
+    first = list(itertools.islice(iter_campaign_specs(base, runs=MAX_RUNS, seed=7), 3))
+    assert time.perf_counter() - t0 < 5.0
+    assert first == campaign_specs(base, runs=3, seed=7)  # the same draws as a short campaign
+    with pytest.raises(ConfigError, match="runs"):
+        iter_campaign_specs(base, runs=MAX_RUNS + 1, seed=7)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES
+from ecoacc.choices import CAMPAIGN_MAX_RUNS, CAMPAIGN_TRAFFIC_MODES
 from ecoacc.cli.options import (
     EXIT_OK,
     SEED_MAX,
@@ -14,8 +14,6 @@ from ecoacc.cli.options import (
     out_dir_arg,
     parse_number,
 )
-
-MAX_RUNS = 1_000_000  # [-] largest --runs
 
 
 def add_parsers(subparsers: argparse._SubParsersAction) -> None:
@@ -49,7 +47,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     from ecoacc.reliability.campaign import run_campaign
 
     scenario = load_scenario_arg(args)
-    runs = int(parse_number("--runs", args.runs, ge=1, le=MAX_RUNS, integer=True))
+    runs = int(parse_number("--runs", args.runs, ge=1, le=CAMPAIGN_MAX_RUNS, integer=True))
     out = out_dir_arg("--out", args.out)
     result = run_campaign(scenario, runs=runs, seed=int(args.seed), traffic=args.traffic, out_dir=out,
                           scheduler=args.scheduler, workers=None if args.workers is None else int(args.workers),

@@ -55,13 +55,14 @@ import sys
 import time
 import traceback
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ecoacc import __version__
-from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES, PROCESS_EXCLUSIVE_TRAFFIC
+from ecoacc.choices import CAMPAIGN_MAX_RUNS, CAMPAIGN_TRAFFIC_MODES, PROCESS_EXCLUSIVE_TRAFFIC
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.experiments.executor import run_jobs
@@ -69,8 +70,9 @@ from ecoacc.io import atomic_write_text, to_json
 from ecoacc.reliability.draws import DRAWS, ECO_ACC_PROB, random_faults, traffic_error
 from ecoacc.reliability.replay import REPLAY_FORMAT, replay, replay_episode, run_spec, spec_parts
 
-__all__ = ["COUNTED", "REPLAY_FORMAT", "CampaignJob", "aggregate", "campaign_run", "campaign_specs",
-           "failure_reasons", "replay", "replay_episode", "run_campaign", "run_spec", "spec_parts"]
+__all__ = ["COUNTED", "MAX_RUNS", "REPLAY_FORMAT", "CampaignJob", "aggregate", "campaign_run", "campaign_specs",
+           "failure_reasons", "iter_campaign_specs", "load_record", "replay", "replay_episode", "run_campaign",
+           "run_spec", "spec_parts"]
 
 COUNTED = (
     "collisions_avoidable",
@@ -84,17 +86,29 @@ COUNTED = (
 )
 
 
+MAX_RUNS = CAMPAIGN_MAX_RUNS
+SPEC_CHUNK = 500  # [-] specs drawn and handed to the executor at a time (streamed, not all in memory)
+
+
 def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "builtin") -> list[dict]:
-    """The run specifications (replay documents) of a campaign (module docstring)."""
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-        raise ConfigError("runs", runs, "an integer >= 1")
+    """The run specifications (replay documents) of a campaign (module docstring), as a list."""
+    return list(iter_campaign_specs(scenario, runs=runs, seed=seed, traffic=traffic))
+
+
+def iter_campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "builtin") -> Iterator[dict]:
+    """The run specifications, drawn one at a time (arguments checked at the call)."""
+    if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= MAX_RUNS:
+        raise ConfigError("runs", runs, f"an integer in [1, {MAX_RUNS}]")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
         raise ConfigError("seed", seed, "an integer in [0, 2^31)")
     if not isinstance(traffic, str) or traffic not in CAMPAIGN_TRAFFIC_MODES:
         raise traffic_error("traffic", traffic)
     draws = DRAWS[traffic]
     draws.check(scenario)
-    specs = []
+    return _draw_specs(scenario, draws, runs, seed, traffic)
+
+
+def _draw_specs(scenario: Scenario, draws, runs: int, seed: int, traffic: str) -> Iterator[dict]:
     for i in range(runs):
         rng = np.random.default_rng(np.random.SeedSequence([seed, i]))
         sc, t_limit, env_options = draws.corridor(scenario, rng)
@@ -103,10 +117,10 @@ def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "
         controller = "eco-acc" if rng.random() < ECO_ACC_PROB else "acc-only"
         if draws.env_options is not None:
             env_options = draws.env_options(sc, rng)
-        specs.append(
+        yield (
             {
                 "format": REPLAY_FORMAT,
-                "key": f"run{i:06d}",
+                "key": _key(i),
                 "index": i,
                 "campaign_seed": int(seed),
                 "seed": run_seed,
@@ -120,7 +134,33 @@ def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "
                 "scenario_toml": scenario_to_toml(sc),
             }
         )
-    return specs
+
+
+def _key(i: int) -> str:
+    return f"run{i:06d}"
+
+
+def _chunks(items: Iterator[dict], n: int) -> Iterator[list[dict]]:
+    chunk: list[dict] = []
+    for item in items:
+        chunk.append(item)
+        if len(chunk) >= n:
+            yield chunk
+            chunk = []
+    if chunk:
+        yield chunk
+
+
+SLIM_DROPPED = ("summary", "traceback", "faults")  # record fields the aggregate does not read
+
+
+def _slim(rec: dict) -> dict:
+    """The part of a record the aggregate reads (a million records stay in memory)."""
+    out = {k: v for k, v in rec.items() if k not in SLIM_DROPPED}
+    ev = out.get("evaluation")
+    if isinstance(ev, dict):
+        out["evaluation"] = {k: v for k, v in ev.items() if not isinstance(v, list)}
+    return out
 
 
 def failure_reasons(ev: dict) -> list[str]:
@@ -217,7 +257,7 @@ RECORD_EVALUATION_KEYS = (
 )
 
 
-def _load_record(path: Path) -> tuple[dict | None, str]:
+def load_record(path: Path) -> tuple[dict | None, str]:
     """A finished run's record, or ``(None, why it is not usable)`` (``""``: an error record,
     re-run without a warning). A damaged file (truncated, not an object, without its
     evaluation) is never trusted."""
@@ -300,23 +340,25 @@ def run_campaign(
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ConfigError("out_dir", str(out), "a directory (created if missing), not a file")
-    specs = campaign_specs(scenario, runs=runs, seed=seed, traffic=traffic)
+    specs = iter_campaign_specs(scenario, runs=runs, seed=seed, traffic=traffic)
     workers = int(workers) if workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         raise ConfigError("workers", workers, "an integer >= 1")
     runs_dir, rep_dir = out / "runs", out / "replays"
     runs_dir.mkdir(parents=True, exist_ok=True)
-    done: dict[str, dict] = {}
+    keys = {_key(i) for i in range(runs)}
+    done: dict[str, dict] = {}  # key -> the record's slim copy (what the aggregate needs)
     for p in sorted(runs_dir.glob("*.json")):
-        rec, problem = _load_record(p)
+        if p.stem not in keys:
+            continue
+        rec, problem = load_record(p)
         if rec is not None:
-            done[p.stem] = rec
+            done[p.stem] = _slim(rec)
         elif problem:
             warnings.warn(f"campaign: {p} {problem}; the run is done again", stacklevel=2)
-    by_key = {sp["key"]: sp for sp in specs}
-    todo = [sp for sp in specs if sp["key"] not in done]
     t0 = time.perf_counter()
     n_done = [len(done)]
+    by_key: dict[str, dict] = {}
 
     def on_done(rec: dict) -> None:
         rec["ecoacc_version"] = __version__
@@ -326,20 +368,25 @@ def run_campaign(
             atomic_write_text(path, to_json(doc))
             rec["replay"] = str(path)
         atomic_write_text(runs_dir / f"{rec['key']}.json", to_json(rec))
-        done[rec["key"]] = rec
+        done[rec["key"]] = _slim(rec)
         n_done[0] += 1
         if progress:
             print(
-                f"[{n_done[0]}/{len(specs)}] {rec['key']}: "
+                f"[{n_done[0]}/{runs}] {rec['key']}: "
                 + ("FAIL " + "; ".join(rec.get("reasons", []))[:120] if rec.get("failed") else "ok"),
                 file=sys.stderr,
             )
 
-    if todo:
-        _execute(todo, workers, scheduler, on_done)
-    records = [done[sp["key"]] for sp in specs if sp["key"] in done]
+    ran = 0
+    for chunk in _chunks(specs, SPEC_CHUNK):
+        by_key = {sp["key"]: sp for sp in chunk}
+        todo = [sp for sp in chunk if sp["key"] not in done]
+        if todo:
+            _execute(todo, workers, scheduler, on_done)
+        ran += len(todo)
+    records = [done[k] for k in map(_key, range(runs)) if k in done]
     result = aggregate(records, runs=runs, seed=seed, traffic=traffic)
     result["wall_time_s"] = time.perf_counter() - t0
-    result["ran"] = len(todo)
+    result["ran"] = ran
     atomic_write_text(out / "campaign.json", to_json(result))
     return result
