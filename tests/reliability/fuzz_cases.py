@@ -1,7 +1,11 @@
 """Shared by the fuzz test and benchmarks/fuzz_inputs.py: one fuzzed input, judged.
 
 ``check_document(doc)`` / ``check_text(text)``: a mutated scenario document must load or raise
-ConfigError. ``check_cli(argv)``: ``ecoacc.cli.main(argv)`` must return 0, or 2 with exactly one
+ConfigError, and a loaded one must size its planner (``check_planner_size``) and lay out its
+signals' crossing windows up to the deadline without a crash, a hang or an allocation beyond the
+limits. ``check_replay(spec)``: a mutated replay document must validate (``spec_parts``) or
+raise ConfigError. ``check_record(path)``: a damaged campaign record is judged unusable, never a
+traceback. ``check_cli(argv)``: ``ecoacc.cli.main(argv)`` must return 0, or 2 with exactly one
 ``ecoacc: error:`` line on stderr; the heavy work behind a valid command (the closed-loop
 episode, the DP solve) is replaced by a stub that still builds the environment, so the parsing
 and validation paths are what is fuzzed. Any other outcome is returned as a problem string.
@@ -23,13 +27,41 @@ from ecoacc.errors import ConfigError
 
 
 def check_document(doc: dict) -> str | None:
+    from ecoacc.models.signals import SignalForecast
+    from ecoacc.planning.budget import check_planner_size
+
     try:
-        scenario_from_mapping(doc)
+        sc = scenario_from_mapping(doc)
+        check_planner_size(sc)
+        for sig in sc.signals:
+            SignalForecast(sig).crossing_windows(0.0, sc.eco.max_travel_time_s, sc.eco.reliability)
     except ConfigError:
         return None
     except Exception:  # noqa: BLE001
         return traceback.format_exc(limit=4)
     return None
+
+
+def check_replay(spec: dict) -> str | None:
+    from ecoacc.reliability.replay import spec_parts
+
+    try:
+        spec_parts(spec)
+    except ConfigError:
+        return None
+    except Exception:  # noqa: BLE001
+        return traceback.format_exc(limit=4)
+    return None
+
+
+def check_record(path) -> str | None:
+    from ecoacc.reliability.campaign import load_record
+
+    try:
+        rec, why = load_record(path)
+    except Exception:  # noqa: BLE001
+        return traceback.format_exc(limit=4)
+    return None if rec is None or isinstance(rec, dict) else f"{path}: {rec!r}"
 
 
 def check_text(text: str) -> str | None:

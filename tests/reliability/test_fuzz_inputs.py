@@ -9,7 +9,7 @@ import random
 import tomllib
 from importlib import resources
 
-from fuzz_cases import check_cli, check_document, check_text, dump
+from fuzz_cases import check_cli, check_document, check_record, check_replay, check_text, dump
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -47,3 +47,32 @@ def test_fuzzed_cli_options(tmp_path_factory, rng: random.Random):
     scen.write_text(mutate_text(ARCADIA_TEXT, rng) if rng.random() < 0.5 else ARCADIA_TEXT, "utf-8")
     problem = check_cli(cli_argv(rng, str(scen), str(d / "out")))
     assert problem is None, problem
+
+
+def _base_spec() -> dict:
+    from ecoacc.config.scenario import load_scenario
+    from ecoacc.reliability.campaign import campaign_specs
+
+    return campaign_specs(load_scenario("arcadia"), runs=1, seed=5)[0]
+
+
+BASE_SPEC = _base_spec()
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(st.randoms(use_true_random=False))
+def test_mutated_replay_documents(rng: random.Random):
+    spec = mutate_document(BASE_SPEC, rng)
+    assert check_replay(spec) is None, check_replay(spec)
+
+
+@settings(max_examples=100, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.randoms(use_true_random=False))
+def test_damaged_campaign_records(tmp_path_factory, rng: random.Random):
+    import json
+
+    good = json.dumps({"key": "run000000", "status": "ok", "evaluation": {"red_light_violations": 0}})
+    path = tmp_path_factory.mktemp("runs") / "run000000.json"
+    path.write_text(mutate_text(good, rng), "utf-8")
+    assert check_record(path) is None
