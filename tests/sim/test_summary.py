@@ -108,3 +108,27 @@ def test_d_min_breaches_are_counted():
     below = np.isfinite(gap) & (gap > 0.0) & (gap < sc.acc.d_min_m * (1.0 - D_MIN_TOL))
     assert below.any() and res.summary.collisions == 0
     assert res.summary.d_min_violations == _runs(below) == 1
+
+
+def test_trace_rows_are_taken_at_the_start_of_their_step():
+    """gap_m / lead_v_mps of row k are the truth at t_k, like s_m and v_mps (they were the
+    truth after the step). Oracle: a lead at constant speed 10 m/s cut in at 20 m; the gap at
+    row k+1 is the gap at row k plus (v_L - v_k) dt - a_k dt^2 / 2."""
+    import numpy as np
+
+    from ecoacc.config.scenario import TrafficEvent
+    from ecoacc.envs.builtin import EnvOptions
+
+    sc = load_scenario("arcadia").replace(road=RoadConfig(length_m=400.0, speed_limit_mps=15.0), signals=())
+    ev = TrafficEvent(kind="slow_vehicle", t_s=1.0, gap_m=20.0, speed_mps=10.0)
+    env = BuiltinCorridorEnv(sc, options=EnvOptions(initial_v_mps=10.0, density_veh_per_km=0.0, events=(ev,)))
+    res = run_episode(sc, env, seed=0, options=LoopOptions(controller="acc-only", max_time_s=20.0))
+    t, s, gap, vl = (res.trace.array(k) for k in ("t_s", "s_m", "gap_m", "lead_v_mps"))
+    seen = np.flatnonzero(np.isfinite(gap))
+    # the event fires at the end of the step that ends at 1.0 s: the lead exists from t = 1.0 on,
+    # so row 1.0 is the first to show it (the row of 0.8 s did, when rows held the step's end)
+    assert t[seen[0]] == pytest.approx(1.0)
+    lead_x = s[seen] + gap[seen]  # the lead's rear at each row's time
+    dt = sc.acc.dt_s
+    moved = np.diff(lead_x)
+    assert np.allclose(moved, vl[seen][:-1] * dt, atol=0.05)  # the lead moved at its speed *in* the step

@@ -194,6 +194,7 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
     recorder = EpisodeRecorder(scenario, controller=CONTROLLER, traffic=traffic, seed=seed,
                                lam=scenario.eco.lam, reliability=scenario.eco.reliability)
     obs = env.reset(seed)
+    recorder.begin(obs)
     t0 = obs.t_s
     clock = EpisodeClock(t0, max_t, length, progress)
     wall0 = time.perf_counter()

@@ -143,7 +143,9 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
         scenario, controller=options.controller, traffic=traffic, seed=seed,
         lam=options.lam if options.lam is not None else scenario.eco.lam,
         reliability=options.reliability if options.reliability is not None else scenario.eco.reliability)
-    obs = see(env.reset(seed))
+    raw0 = env.reset(seed)
+    recorder.begin(raw0)
+    obs = see(raw0)
     t0 = obs.t_s
     if not ego_state_problem(obs):
         controller.start(obs)  # the initial plan, before the clock of the 200 ms task starts

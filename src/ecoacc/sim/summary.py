@@ -50,7 +50,12 @@ TRACE_COLUMNS = (
 
 @dataclass
 class Trace:
-    """Per-step record of an episode (the columns of ``trace.csv``, :data:`TRACE_COLUMNS`)."""
+    """Per-step record of an episode (the columns of ``trace.csv``, :data:`TRACE_COLUMNS`).
+
+    Row ``k`` is step ``k``: ``t_s``, ``s_m``, ``v_mps``, ``gap_m``, ``lead_v_mps`` (ground truth),
+    ``v_ref_mps`` and the signal columns at its start; ``a_mps2`` and ``wheel_torque_nm`` are
+    what the step applied.
+    """
 
     columns: dict[str, list] = field(default_factory=lambda: {k: [] for k in TRACE_COLUMNS})
 
@@ -292,6 +297,15 @@ class EpisodeRecorder:
         self.mpc_ms: list[float] = []
         self.fallback_steps = 0
         self.sources: dict[str, int] = {}
+        self._gap_start_m = math.nan  # ground truth at the start of the next step
+        self._lead_v_start_mps = math.nan
+
+    def begin(self, obs0: Observation) -> None:
+        """The episode starts at ``obs0`` (the environment's reset observation): the vehicle ahead
+        of the first row is the one its radar shows (later rows: the previous step's truth)."""
+        r = obs0.radar
+        self._gap_start_m = float(r.gap_m) if r is not None else math.nan
+        self._lead_v_start_mps = float(r.lead_speed_mps(obs0.v_mps)) if r is not None else math.nan
 
     def step(self, s_prev: float, v_prev: float, obs_new: Observation, info, *, t_s: float,
              v_ref_mps: float, next_signal, source: str, mpc_status: str | None,
@@ -303,10 +317,12 @@ class EpisodeRecorder:
             self.fallback_steps += 1
         self.sources[source] = self.sources.get(source, 0) + 1
         self.metrics.update(s_prev, v_prev, obs_new, info)
+        gap_start, lead_start = self._gap_start_m, self._lead_v_start_mps
+        self._gap_start_m = info.true_gap_m if info.true_gap_m is not None else math.nan
+        self._lead_v_start_mps = info.lead_v_mps if info.lead_v_mps is not None else math.nan
         self.trace.add(
             t_s=t_s, s_m=s_prev, v_mps=v_prev, a_mps2=obs_new.a_mps2, wheel_torque_nm=info.applied_torque_nm,
-            v_ref_mps=v_ref_mps, gap_m=info.true_gap_m if info.true_gap_m is not None else math.nan,
-            lead_v_mps=info.lead_v_mps if info.lead_v_mps is not None else math.nan,
+            v_ref_mps=v_ref_mps, gap_m=gap_start, lead_v_mps=lead_start,
             next_signal_m=next_signal.position_m if next_signal else math.nan,
             next_signal_state=int(next_signal.phase) if next_signal else -1,
             source=source, mpc_status=mpc_status, planner_version=planner_version,
