@@ -143,3 +143,21 @@ def test_a_million_runs_are_streamed_not_drawn_up_front(base):
     assert first == campaign_specs(base, runs=3, seed=7)  # the same draws as a short campaign
     with pytest.raises(ConfigError, match="runs"):
         iter_campaign_specs(base, runs=MAX_RUNS + 1, seed=7)
+
+
+@pytest.mark.parametrize(
+    "key,value,name",
+    [("initial_v_mps", 500, "initial_v_mps"), ("mass_factor", 0, "mass_factor"),
+     ("initial_v_mps", "fast", "initial_v_mps"), ("initial_v_mps", float("nan"), "initial_v_mps"),
+     ("radar_range_m", True, "radar_range_m"),
+     ("density_veh_per_km", [1], "density_veh_per_km"), ("events", [], "events")],
+)
+def test_replay_env_options_are_checked_field_by_field(base, key, value, name):
+    """Out-of-range, NaN, string, boolean and list values in a replay's env_options: one
+    ConfigError naming the field (they were tracebacks, or accepted: radar_range_m = true)."""
+    from ecoacc.reliability.campaign import run_spec
+
+    spec = campaign_specs(base, runs=1, seed=1)[0]
+    spec["env_options"][key] = value
+    with pytest.raises(ConfigError, match=name):
+        run_spec(spec)
