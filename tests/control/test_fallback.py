@@ -132,3 +132,21 @@ def test_fallback_logging_is_rate_limited(caplog):
         run(Maneuver("log", 20.0, 15.0, signal=sig), controller=ctrl)  # 100 failed steps
     lines = [r for r in caplog.records if "fallback" in r.getMessage()]
     assert 1 <= len(lines) <= 20.0 / sc.acc.log_period_s + 1
+
+
+def test_a_shifted_plan_is_not_used_closer_than_d_min():
+    """A lead 3.6 m ahead (d_min 3 m) closing at 2 m/s; the solver fails once the gap is below
+    d_min: the braking profile takes over at once (a shifted comfort plan let the gap fall to
+    2.62 m in a campaign run), and it brakes at least at acc.brake_decel_mps2."""
+    from ecoacc.control.fallback import StoredPlan, shifted_plan_torque
+
+    sc = scenario_with_signal(None)
+    acc = sc.acc
+    n = acc.horizon_steps
+    v = np.full(n + 1, 14.0)
+    plan = StoredPlan(0.0, np.full(n, -500.0), v, np.zeros(n + 1), np.full(n + 1, acc.d_min_m - 0.1),
+                      (None, "none", True))
+    kw = dict(t_s=0.2, dt_s=acc.dt_s, v_mps=14.0, d_tl_m=0.0, context=(None, "none", True), acc=acc)
+    assert shifted_plan_torque(plan, gap_m=acc.d_min_m - 0.1, **kw) is None
+    ok = StoredPlan(0.0, np.full(n, -500.0), v, np.zeros(n + 1), np.full(n + 1, 10.0), (None, "none", True))
+    assert shifted_plan_torque(ok, gap_m=10.0, **kw) is not None  # a plan with room is still used

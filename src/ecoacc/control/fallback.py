@@ -62,7 +62,9 @@ def shifted_plan_torque(
 
     With ``red_now`` (the light ahead is red at this moment) a plan that crosses the stop line
     during the coming step is unusable: it was made for a green that has not come (actuated
-    timing running late), and the braking profile takes over.
+    timing running late), and the braking profile takes over. So is a plan with the lead closer
+    than ``d_min`` now or after the coming step (a campaign run kept comfort braking on a shifted
+    plan for 3 steps after a cut-in 3.6 m ahead and fell to 2.62 m).
     """
     if plan is None:
         return None
@@ -77,6 +79,8 @@ def shifted_plan_torque(
         return None
     if red_now and context[0] is not None and k + 1 < len(plan.d_tl_m) and plan.d_tl_m[k + 1] < 0.0:
         return None
+    if gap_m is not None and (gap_m < acc.d_min_m or (k + 1 < len(plan.d_f_m) and plan.d_f_m[k + 1] < acc.d_min_m)):
+        return None  # closer than d_min (a cut-in): the braking profile restores the gap, not a comfort plan
     return float(plan.torque_nm[k]), plan.v_mps[k:].copy(), plan.torque_nm[k:].copy()
 
 
