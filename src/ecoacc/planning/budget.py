@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from ecoacc.config.scenario import EcoConfig, Scenario
 from ecoacc.errors import ConfigError
+from ecoacc.planning.grid import speed_grid_count
 
 BYTES_PER_GIB = 2**30
 BUILD_BYTES_PER_CELL = 25 + 24  # [B] bool + 3 float64 per move while building, 3 float64 packed
@@ -40,8 +41,7 @@ def planner_size(scenario: Scenario, dt_s: float | None = None) -> PlannerSize:
     """The planner's size for ``scenario`` (``dt_s`` overrides ``eco.dt_s``), without building it."""
     eco, road = scenario.eco, scenario.road
     n = int(math.ceil(road.length_m / eco.ds_m)) + len(scenario.signals)
-    v_top = max([road.speed_limit_mps, *(z.limit_mps for z in road.speed_zones)])
-    n_v = int(math.floor(v_top / eco.dv_mps + 1e-9)) + 1
+    n_v = speed_grid_count(scenario)
     dt = eco.dt_s if dt_s is None else dt_s
     # the deadline plus the slowest stage (2 ds / v_min) of slack
     n_t = int(math.ceil((eco.max_travel_time_s + 2.0 * eco.ds_m / eco.min_speed_mps) / dt)) + 8

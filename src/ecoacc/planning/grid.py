@@ -89,6 +89,13 @@ def stage_boundaries(length_m: float, stop_lines_m: list[float], ds_max_m: float
     return np.asarray(out)
 
 
+def speed_grid_count(scenario: Scenario) -> int:
+    """Number of speeds of the DP grid: 0 to the highest limit of the road, ``eco.dv_mps`` apart."""
+    road = scenario.road
+    v_top = max([road.speed_limit_mps, *(z.limit_mps for z in road.speed_zones)])
+    return int(math.floor(v_top / scenario.eco.dv_mps + 1e-9)) + 1
+
+
 def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     """Transition tables of the DP for ``scenario`` (``lam`` overrides ``eco.lambda``)."""
     eco, veh, road = scenario.eco, scenario.vehicle, scenario.road
@@ -96,8 +103,7 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     model = VehicleModel(veh)
     s = stage_boundaries(road.length_m, [sg.position_m for sg in scenario.signals], eco.ds_m)
     n = len(s) - 1
-    v_top = max([road.speed_limit_mps, *(z.limit_mps for z in road.speed_zones)])
-    n_v = int(math.floor(v_top / eco.dv_mps + 1e-9)) + 1
+    n_v = speed_grid_count(scenario)
     v = np.arange(n_v) * eco.dv_mps
 
     signal_at = np.full(n + 1, -1, dtype=np.int64)

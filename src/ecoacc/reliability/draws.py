@@ -156,7 +156,7 @@ def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario,
                 name=f"random signal {k + 1}",
             )
         )
-        # a stretch signal shifts every later cycle too: allow its extension once per cycle met
+        # the car meets each signal once: its red, yellow and largest extension bound the wait
         reds += red + yellow + (RED_EXTENSION_S.max if adaptive else 0.0)
     limit = round(_u(rng, SPEED_LIMIT_MPS), 2)
     road = RoadConfig(length_m=length, speed_limit_mps=limit, grade=_grade(rng, length),
