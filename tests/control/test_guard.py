@@ -106,6 +106,28 @@ def test_a_braking_lead_lost_close_is_coasted_braking_then_kept_as_a_phantom(gua
     assert guard.filter(obs(t0 + 3.2, 140.0, 3.0)).radar is None  # after 1 s + 2 s: dropped
 
 
+@pytest.mark.parametrize(("lead_at_m", "lead_v_mps", "phantom"), [
+    (LINE_M + 1.6, 6.7, False),  # moving, just past the line: turned off (SUMO run 147)
+    (LINE_M - 4.0, 6.7, False),  # rear 4 m before the line, moving: entering the junction
+    (LINE_M + 29.0, 6.7, False),  # still in the junction
+    (LINE_M - 8.0, 6.7, True),  # before the junction: a blind radar
+    (LINE_M + 35.0, 6.7, True),  # past the junction
+    (LINE_M - 2.0, 0.0, True),  # standing at the line: it turned nowhere
+])
+def test_a_lead_lost_while_crossing_an_intersection_is_coasted_not_kept_as_a_phantom(
+        guard, lead_at_m, lead_v_mps, phantom):
+    """Oracle: the lead's rear in [line - 5 m, line + 30 m] moving at >= 1 m/s -> coasted 1 s at
+    its last speed, then dropped; elsewhere (or standing) -> 2 s more of phantom."""
+    ego_m = lead_at_m - 12.0
+    guard.filter(obs(0.0, ego_m, 8.0, radar=RadarTrack(gap_m=12.0, rel_speed_mps=lead_v_mps - 8.0)))
+    r = guard.filter(obs(1.0, ego_m + 8.0, 8.0)).radar  # the end of the coast: the same for both
+    assert r.gap_m == pytest.approx(lead_at_m + lead_v_mps - ego_m - 8.0, abs=1e-9)
+    late = guard.filter(obs(1.6, ego_m + 12.0, 6.0)).radar
+    assert (late is not None) == phantom
+    if phantom:
+        assert guard.counts["phantom_radar"] == 1
+
+
 def test_invalid_radar_values_are_coasted(guard):
     guard.filter(obs(0.0, 100.0, 10.0, radar=RadarTrack(gap_m=20.0, rel_speed_mps=0.0)))
     r = guard.filter(obs(0.2, 102.0, 10.0, radar=RadarTrack(gap_m=-1.0, rel_speed_mps=math.nan))).radar

@@ -6,6 +6,10 @@
   one at 0.7 m/s for 70 s on a green with a free road, and ran out of time 141 m short.
 * run 28: a car changing into the ego's cleared start slot from the next lane blocked the
   insertion ("SUMO could not insert the ego at the route start").
+* run 147 (acc-only, actuated signals): on yellow, with a go decision for signal 4 (1190 m),
+  the lead 32 m ahead turned off at 6.7 m/s just past the stop line. The guard kept the lost
+  track as a phantom braking at 6 m/s^2 to a stop inside the junction, the ACC braked behind
+  it at up to 7 m/s^2 and crossed the line at 7.6 m/s just after the red onset.
 """
 
 from __future__ import annotations
@@ -76,3 +80,26 @@ def test_ego_insertion_blocked_by_a_lane_changer_is_redone_with_every_lane_clear
         assert again == obs
     finally:
         env.close()
+
+
+def test_a_lead_turning_off_in_the_junction_does_not_stop_the_ego_behind_the_line():
+    spec = _spec(147)
+    assert spec["controller"] == "acc-only" and spec["env_options"]["signals"] == "actuated"
+    sc, _ = spec_parts(spec)
+    ep = run_spec(spec)
+    s, tr = ep.result.summary.to_dict(), ep.result.trace
+    assert s["red_light_violations"] == 0 and s["collisions"] == 0
+    line_m = sc.signals[3].position_m
+    t, pos, a = tr.array("t_s"), tr.array("s_m"), tr.array("a_mps2")
+    k_cross = int(np.argmax(pos >= line_m))
+    assert pos[k_cross] >= line_m
+    # the lead leaves the lane within the junction (the case is what it claims to be): its
+    # last fix before the cross's approach lies between 5 m before and 30 m past the line
+    gap = np.nan_to_num(tr.array("gap_m"), nan=np.inf)
+    window = (t > t[k_cross] - 4.0) & (t <= t[k_cross])
+    lost = np.flatnonzero(window[1:] & (gap[1:] > gap[:-1] + 100.0))
+    assert lost.size == 1
+    last_lead_m = pos[lost[0]] + gap[lost[0]]
+    assert line_m - 5.0 <= last_lead_m <= line_m + 30.0
+    # no braking behind a phantom in the junction: within the yellow decision's 3.5 m/s^2
+    assert a[window].min() >= -sc.acc.yellow_decel_mps2, a[window].min()

@@ -16,7 +16,13 @@ map of stop lines comes from the scenario):
   for ``radar_phantom_s`` more as a *phantom*: the lead brakes at ``acc.lead_decel_max_mps2``
   (the invariant sets' assumption) to a stop, so that an ego whose radar went blind behind a
   close car slows down instead of accelerating into it (a campaign run accelerated at 2 m/s^2
-  into a braking car 10 m ahead); after that the track is dropped;
+  into a braking car 10 m ahead); after that the track is dropped. Not so for a lead lost while
+  it was moving across an intersection (its rear from ``JUNCTION_BEFORE_M`` before a stop line
+  to ``JUNCTION_AFTER_M`` past it, at ``JUNCTION_MIN_SPEED_MPS`` or more): cars leave the lane
+  there when they turn, so it is only coasted. A phantom standing in the junction would make
+  the ego brake behind the line it had decided to cross (a SUMO campaign run, actuated
+  signals: a lead turning off at 6.7 m/s, the ego braking at up to 7 m/s^2 and crossing at
+  7.6 m/s just after the red onset);
 - each signal's last valid SPaT message is kept and aged (the signal logic corrects the time to
   change by the message age). **SPaT older than ``spat_max_age_s`` (1 s) means the signal ahead
   is treated as red**, with an unknown end (longer than the MPC horizon), **once it is within
@@ -51,6 +57,9 @@ LEAD_SAME_TRACK_M = 3.0  # [m] a fix this far from the prediction is a new vehic
 RADAR_PHANTOM_S = 2.0  # [s] a close lost track is kept as a braking phantom this long after the coast
 PHANTOM_TIME_GAP_S = 3.0  # [s] ... if it was lost within this time gap (+ d_min) of the ego,
 PHANTOM_MIN_GAP_M = 15.0  # [m] ... or this close (a standing ego behind a standing queue)
+JUNCTION_BEFORE_M = 5.0  # [m] a lead whose rear is this close before a stop line is entering the junction
+JUNCTION_AFTER_M = 30.0  # [m] ... or this far past it is still in it (where it may turn off)
+JUNCTION_MIN_SPEED_MPS = 1.0  # [m/s] ... if it moves at least this fast (a standing car turns nowhere)
 LEAD_DECEL_BOUND_MPS2 = 8.0  # [m/s^2] the estimate is clipped to [-this, 0] for coasting
 UNKNOWN_RED_EXTRA_S = 1.0  # [s] a red of unknown end lasts the MPC horizon plus this
 TIME_EPS_S = 1e-9  # [s] float slack on step times
@@ -101,6 +110,7 @@ class ObservationGuard:
         self._s: tuple[float, float] | None = None
         self._lead: tuple[float, float, float] | None = None  # (t, lead position, lead speed)
         self._lead_close = False  # the last fix was within PHANTOM_TIME_GAP_S of the ego
+        self._lead_turning = False  # the last fix was moving across an intersection
         self._lead_accel = 0.0  # [m/s^2] smoothed estimate of the lead's acceleration
         self._spat: dict[int, SpatMessage] = {}
         self.counts: dict[str, int] = {}
@@ -143,11 +153,13 @@ class ObservationGuard:
                     self._lead_accel = 0.0
                 self._lead = (t, x, vl)
                 self._lead_close = r.gap_m <= self.d_min_m + max(PHANTOM_TIME_GAP_S * float(v), PHANTOM_MIN_GAP_M)
+                self._lead_turning = vl >= JUNCTION_MIN_SPEED_MPS and self._in_junction(x)
             return r
         if r is not None:
             self._count("invalid_radar")
         hold = self.options.radar_hold_s
-        limit = hold + (self.options.radar_phantom_s if self._lead_close else 0.0)
+        phantom = self._lead_close and not self._lead_turning
+        limit = hold + (self.options.radar_phantom_s if phantom else 0.0)
         if self._lead is None or not valid_ego or t - self._lead[0] > limit + TIME_EPS_S:
             return None if r is None else r  # nothing to coast: pass on (invalid -> ACC fallback)
         t0, x0, vl = self._lead
@@ -159,6 +171,10 @@ class ObservationGuard:
         else:
             self._count("coasted_radar")
         return RadarTrack(gap_m=max(x - float(s), 0.0), rel_speed_mps=v_l - float(v))
+
+    def _in_junction(self, x_m: float) -> bool:
+        """Is a lead whose rear is at ``x_m`` crossing an intersection (where it may turn off)?"""
+        return any(p - JUNCTION_BEFORE_M <= x_m <= p + JUNCTION_AFTER_M for p in self.positions_m)
 
     def _spat_out(self, msgs: tuple[SpatMessage, ...], t: float, s: float, v: float) -> tuple[SpatMessage, ...]:
         n = len(self.positions_m)
