@@ -14,7 +14,6 @@ pytest.importorskip("libsumo")
 pytestmark = pytest.mark.sumo
 
 from ecoacc.envs.sumo import SumoCorridorEnv, SumoOptions  # noqa: E402
-from ecoacc.models.signals import Phase  # noqa: E402
 from ecoacc.sim.loop import LoopOptions, run_episode  # noqa: E402
 
 SMOKE_TIME_S = 60.0  # [s] closed-loop smoke run
@@ -72,8 +71,8 @@ def test_actuated_reds_vary_with_traffic():
             durations.extend((w[:, 1] - w[:, 0] - sig.red_s).tolist())
             for m in obs.spat:
                 assert m.time_to_change_s > 0.0
+        assert durations, "no complete red in 400 s"
         assert max(durations) > 1.0, "no actuated red was extended"
-        assert any(m.phase == Phase.RED for m in obs.spat) or durations
     finally:
         env.close()
 
@@ -92,10 +91,11 @@ def test_run_history_writes_readable_logs(tmp_path):
 
 
 def _has_sumo_binary() -> bool:
-    import importlib.util
-    import shutil
+    # the backend's own lookup: a find_spec("sumo") also finds this tests/envs/sumo folder when
+    # tests/envs is on sys.path (pytest tests/envs/test_builtin.py tests/envs/sumo/...)
+    from ecoacc.envs.sumo.backend import sumo_tool
 
-    return importlib.util.find_spec("sumo") is not None or shutil.which("sumo") is not None
+    return sumo_tool("sumo") is not None
 
 
 @pytest.mark.skipif(not _has_sumo_binary(), reason="traci needs the sumo binary (eclipse-sumo)")

@@ -53,7 +53,9 @@ def sumo_tool(name: str) -> str | None:
     try:
         import sumo  # the eclipse-sumo wheel
 
-        homes.append(Path(sumo.SUMO_HOME))
+        home = getattr(sumo, "SUMO_HOME", None)  # None: some other "sumo" (a folder on sys.path)
+        if home:
+            homes.append(Path(home))
     except ImportError:
         pass
     if os.environ.get("SUMO_HOME"):
