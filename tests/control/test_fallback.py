@@ -16,10 +16,11 @@ STOP_TOL_M = 0.0  # [m] the braking profile must stop at or before the line
 
 
 class FlakyMpc(AccMpc):
-    """An AccMpc whose solves fail from step ``fail_from`` on (``None``: never)."""
+    """An AccMpc whose solves fail from step ``fail_from`` on (``None``: never). No solve
+    deadline: a slow solve on a loaded machine would come back "late" before ``fail_from``."""
 
     def __init__(self, scenario, fail_from=None, status="solver_failed"):
-        super().__init__(scenario)
+        super().__init__(scenario, enforce_deadline=False)
         self.fail_from = fail_from
         self.status = status
         self.calls = 0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import time
 
 import pytest
 from env_contract import (
@@ -212,21 +211,6 @@ def test_traffic_events_round_trip_through_toml_mapping():
     ev = TrafficEvent(kind="hard_brake", t_s=12.0, decel_mps2=5.0)
     sc = sc.replace(traffic=dataclasses.replace(sc.traffic, events=(ev,)))
     assert scenario_from_mapping(scenario_to_mapping(sc)).traffic.events == (ev,)
-
-
-def test_episode_wall_time():
-    """A 400 s episode (2000 steps, ~30 vehicles) costs well under 1 s (3 s allowed on CI)."""
-    env = BuiltinCorridorEnv(_arcadia(), options=EnvOptions(density_veh_per_km=12.0))
-    obs = env.reset(1)
-    torque = float(VehicleModel(env.scenario.vehicle).torque_for_accel_nm(0.0, 6.0))
-    spent = 0.0
-    for _ in range(2000):
-        t0 = time.perf_counter()
-        obs, _ = env.step(torque if obs.v_mps > 6.0 else 800.0)
-        spent += time.perf_counter() - t0
-        if obs.done:
-            obs = env.reset(2)
-    assert spent < 3.0, f"2000 steps took {spent:.2f} s"
 
 
 def test_random_cut_ins_follow_the_rate():

@@ -52,6 +52,9 @@ def test_fig6_reports_the_reduction_against_acc_only(experiments):
     if eco is None:
         pytest.skip("FASTSim not installed")
     assert run["reduction_pct"] == pytest.approx((1 - eco / acc) * 100)
+    # the claim of the figure, not only its arithmetic: ECO-ACC burns less fuel than ACC-only
+    # on the same trip (here 28.8 against 31.2 g)
+    assert eco < acc and run["reduction_pct"] > 0.0
     assert d["paper_reduction_pct"] == 41.0
 
 

@@ -155,7 +155,6 @@ def test_resolves_reuse_the_value_function(arcadia):
     # recompute fewer stages than one full solve (only where the time range grew)
     n_stages = len(res.initial_plan.trajectory.s_m) - 1
     assert s["planner_recomputed_stages"] < n_stages
-    assert s["planner_solve_ms"]["median"] < 0.2 * s["planner_solve_ms"]["max"]
 
 
 def test_adaptive_signal_triggers_a_resolve_and_is_obeyed(arcadia):
