@@ -5,11 +5,13 @@ Oracle: the signal programs evaluated by hand (``red_at`` of test_road_limits).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from test_road_limits import crossings_on_red, episode
 
-from ecoacc.config.scenario import RoadConfig, SignalConfig
+from ecoacc.config.scenario import RoadConfig, SignalConfig, load_scenario
 from ecoacc.envs.builtin import EnvOptions
 
 
@@ -41,3 +43,30 @@ def test_a_red_behind_a_green_is_stopped_for(controller, spacing_m, first_red_fr
     # B is red until 19.5 s: the ego was held before it (the test is not vacuous)
     assert s[t < 19.0].max() < b.position_m
     assert np.all(np.isfinite(v))
+
+
+@pytest.mark.parametrize("margin_s", [0.0, 2.0, 5.0])
+def test_a_red_is_held_until_green_margin_s_after_the_broadcast_green(margin_s):
+    """Pinned campaign fix (actuated timing can run late): while red is observed, the stop line is
+    a hard constraint at every step whose preceding interval starts before the broadcast green
+    onset + acc.green_margin_s, and free after it. Oracle: step k (time k dt) is held iff
+    (k - 1) dt < ttc + margin, for k >= 1."""
+    from ecoacc.control.mpc import TL_HARD
+    from ecoacc.control.signal_logic import SignalLogic
+    from ecoacc.models.observation import Observation, SpatMessage
+    from ecoacc.models.signals import Phase
+
+    sig = SignalConfig(position_m=100.0, cycle_s=60.0, red_s=30.0, yellow_s=3.0)
+    base = load_scenario("arcadia")
+    sc = base.replace(road=RoadConfig(length_m=300.0, speed_limit_mps=15.0), signals=(sig,),
+                      acc=dataclasses.replace(base.acc, green_margin_s=margin_s))
+    logic = SignalLogic(sc)
+    ttc = 2.0
+    msg = SpatMessage(signal_index=0, position_m=100.0, phase=Phase.RED, time_to_change_s=ttc, timestamp_s=10.0)
+    obs = Observation(t_s=10.0, s_m=90.0, v_mps=0.0, a_mps2=0.0, radar=None, spat=(msg,), done=False)
+    plan = logic.plan(obs)
+    assert plan.decision == "stop"
+    dt, n = sc.acc.dt_s, sc.acc.horizon_steps
+    k = np.arange(1, n + 1)
+    held = (k - 1) * dt < ttc + margin_s - 1e-9
+    assert np.array_equal(plan.tl_mode[1:] == TL_HARD, held)

@@ -89,7 +89,9 @@ def test_yellow_onset_sweep_never_crosses_on_red(yellow_at_s):
     _assert_never_past_line_on_red(tr, pos)
     if tr.s_m[-1] < pos:  # it stopped: close to the line and gently enough
         assert pos - tr.s_m[-1] <= 3.0
-    assert tr.a_mps2.min() >= -6.0  # never an emergency stop with a 4 s yellow
+    # the yellow rule stops only where acc.yellow_decel_mps2 (3.5) suffices, and the stop keeps
+    # to it (measured: 2.42 at most); going on needs no braking at all
+    assert tr.a_mps2.min() >= -ACC.yellow_decel_mps2
 
 
 def test_follow_constant_speed_lead_at_design_gap():

@@ -76,8 +76,10 @@ def test_braking_profile_stops_before_red_line(distance_m):
     d_end = distance_m - tr.s_m[-1]
     assert tr.v_mps[-1] == 0.0
     assert d_end >= STOP_TOL_M, f"stopped {-d_end:.2f} m past the line"
-    assert d_end <= 15.0, f"stopped {d_end:.1f} m before the line (too early)"
-    assert tr.a_mps2.min() >= -7.0  # within the brake limit
+    # it aims at acc.stop_margin_m before the line (measured 0.54-0.67 m): 1 m more is early
+    assert d_end <= sc.acc.stop_margin_m + 1.0, f"stopped {d_end:.1f} m before the line (too early)"
+    # the profile brakes at acc.brake_decel_mps2 (4) plus its closed-loop correction (measured 4.38)
+    assert tr.a_mps2.min() >= -(sc.acc.brake_decel_mps2 + 0.5)
 
 
 def test_braking_profile_keeps_d_min_behind_braking_lead():
@@ -151,3 +153,22 @@ def test_a_shifted_plan_is_not_used_closer_than_d_min():
     assert shifted_plan_torque(plan, gap_m=acc.d_min_m - 0.1, **kw) is None
     ok = StoredPlan(0.0, np.full(n, -500.0), v, np.zeros(n + 1), np.full(n + 1, 10.0), (None, "none", True))
     assert shifted_plan_torque(ok, gap_m=10.0, **kw) is not None  # a plan with room is still used
+
+
+def test_a_shifted_plan_across_a_red_line_is_not_used():
+    """Pinned campaign fix: with the light red now, a stored plan that passes the stop line in
+    the coming step was made for a green that has not come (actuated timing running late); it
+    is refused, while the same plan on a green is used as stored."""
+    from ecoacc.control.fallback import StoredPlan, shifted_plan_torque
+
+    sc = scenario_with_signal(None)
+    acc = sc.acc
+    n, dt = acc.horizon_steps, acc.dt_s
+    v = np.full(n + 1, 5.0)
+    d_tl = 0.6 - 5.0 * dt * np.arange(n + 1)  # 0.6 m before the line now (step 0), past it after step 1
+    plan = StoredPlan(0.0, np.full(n, 300.0), v, d_tl, np.full(n + 1, 50.0), (0, "go", False))
+    kw = dict(t_s=dt, dt_s=dt, v_mps=5.0, d_tl_m=float(d_tl[1]), gap_m=None, context=(0, "go", False), acc=acc)
+    assert d_tl[1] > 0.0 > d_tl[2]  # the coming step (from k = 1) crosses the line
+    assert shifted_plan_torque(plan, red_now=True, **kw) is None
+    used = shifted_plan_torque(plan, red_now=False, **kw)
+    assert used is not None and used[0] == pytest.approx(300.0)

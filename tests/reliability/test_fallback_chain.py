@@ -19,6 +19,7 @@ from ecoacc.models.observation import Observation, RadarTrack
 from ecoacc.reliability.episode import run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec, FaultyMpc
 from ecoacc.sim.loop import LoopOptions
+from ecoacc.sim.summary import D_MIN_TOL
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +92,11 @@ def test_closed_loop_burst_behind_a_lead(scenario, burst_s, links):
     )
     src = ep.evaluation["control_sources"]
     assert links <= set(src) and ep.evaluation["collisions"] == []
-    assert ep.evaluation["min_gap_m"] > scenario.acc.d_min_m * 0.5
+    # neither link lets the gap fall below the following gap the ACC keeps behind a 10 m/s lead,
+    # d_min + time_gap * v_L (13 m), by more than the d_min tolerance (measured: 14.0 m)
+    acc = scenario.acc
+    assert ep.evaluation["min_gap_m"] >= (acc.d_min_m + acc.time_gap_s * 10.0) * (1.0 - D_MIN_TOL)
+    assert ep.evaluation["d_min_violations_avoidable"] == ep.evaluation["d_min_violations_unavoidable"] == 0
 
 
 @pytest.mark.parametrize("rate", [0.01, 0.1])
