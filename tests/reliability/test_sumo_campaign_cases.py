@@ -1,4 +1,5 @@
-"""SUMO cases found by the 200-run campaign (seed 2019), re-run without their faults.
+"""SUMO cases found by the 200-run campaign (seed 2019), re-run without their faults from the
+specs pinned in ``cases/`` (a change of the campaign's draws does not change these cases).
 
 * run 23: actuated programs drift off their offset grid (SUMO's actuated controller is not
   coordinated: a red extension stretches the cycle). Under the fixed-cycle forecast the
@@ -16,31 +17,37 @@ from __future__ import annotations
 
 import copy
 import functools
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
-
-from ecoacc.config.scenario import load_scenario
 
 pytest.importorskip("libsumo")
 pytestmark = pytest.mark.sumo
 
 from ecoacc.envs.sumo import SumoCorridorEnv  # noqa: E402
 from ecoacc.models.signals import Phase  # noqa: E402
-from ecoacc.reliability.campaign import campaign_specs, run_spec, spec_parts  # noqa: E402
+from ecoacc.reliability.campaign import run_spec, spec_parts  # noqa: E402
 
-CAMPAIGN_SEED = 2019
 CRAWL_SPEED_MPS = 2.0  # [m/s] slower than this ...
 FREE_ROAD_M = 50.0  # [m] ... with no vehicle this close ahead and the next signal green ...
 MAX_CRAWL_S = 5.0  # [s] ... for longer than this is a crawl (run 23 crawled 70 s before the fix)
 
 
+CASES = Path(__file__).with_name("cases")
+
+
 @functools.cache
+def _pinned(index: int) -> dict:
+    """The case's spec as pinned in cases/ (campaign run ``index``, faults removed)."""
+    doc = json.loads((CASES / f"sumo_run{index:06d}.json").read_text())
+    doc.pop("_about")
+    return doc
+
+
 def _spec(index: int) -> dict:
-    specs = campaign_specs(load_scenario("arcadia_sumo"), runs=index + 1, seed=CAMPAIGN_SEED, traffic="sumo")
-    spec = copy.deepcopy(specs[index])
-    spec["faults"] = {}
-    return spec
+    return copy.deepcopy(_pinned(index))
 
 
 def _longest_run_s(mask: np.ndarray, dt_s: float) -> float:
