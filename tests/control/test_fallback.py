@@ -165,7 +165,7 @@ def test_a_shifted_plan_across_a_red_line_is_not_used():
     acc = sc.acc
     n, dt = acc.horizon_steps, acc.dt_s
     v = np.full(n + 1, 5.0)
-    d_tl = 0.6 - 5.0 * dt * np.arange(n + 1)  # 0.6 m before the line now (step 0), past it after step 1
+    d_tl = 1.6 - 5.0 * dt * np.arange(n + 1)  # at k = 1 (now) 0.6 m before the line, past it at k = 2
     plan = StoredPlan(0.0, np.full(n, 300.0), v, d_tl, np.full(n + 1, 50.0), (0, "go", False))
     kw = dict(t_s=dt, dt_s=dt, v_mps=5.0, d_tl_m=float(d_tl[1]), gap_m=None, context=(0, "go", False), acc=acc)
     assert d_tl[1] > 0.0 > d_tl[2]  # the coming step (from k = 1) crosses the line
