@@ -31,6 +31,8 @@ def test_grids_expand():
     fam = load_family("r157_cut_in")
     assert len(fam.cases) == 6 * 3 * 2
     assert {c.events[0].gap_m for c in fam.cases} == {8.0, 15.0, 30.0}
+    # the grid's known issue covers only the cases it names
+    assert [c.id for c in fam.cases if c.known_issue] == ["cut-in-14", "cut-in-20"]
 
 
 @pytest.mark.parametrize("family,case", CASES, ids=[f"{f}:{c.id}" for f, c in CASES])
@@ -50,6 +52,8 @@ def test_case_verdict(family, case, controller):
     v = run_case(case, controller)
     if v.verdict == "known_issue":
         pytest.xfail("; ".join(v.reasons))
+    # strict: a documented known issue that no longer occurs must be removed from its file
+    assert not case.known_issue, f"known issue no longer occurs ({v.verdict}): {case.known_issue}"
     assert v.verdict in ("pass", "unavoidable"), "; ".join(v.reasons)
 
 
@@ -76,6 +80,7 @@ def _doc(name="openpilot"):
         (lambda d: d["grids"][0]["axes"][0].update(paths=["events.9.gap_m"]), "index"),
         (lambda d: d["grids"][0].update(axes=[]), "axes"),
         (lambda d: d["cases"][5].update(known_issue_criteria=["nice"]), "known_issue_criteria"),
+        (lambda d: d["grids"][0].update(known_issue_cases=["no-such-case"]), "known_issue_cases"),
     ],
 )
 def test_bad_library_files_are_config_errors(mutate, match):

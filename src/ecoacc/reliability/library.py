@@ -20,6 +20,8 @@ A file (``ecoacc/data/maneuvers/*.toml``) is a *family*::
     [[grids.axes]]                   # cartesian product over axes; one axis may set several paths
     paths = ["initial_speed_mps", "events.0.speed_mps"]
     values = [[10.0, 10.0], [10.0, 7.0]]
+    # a known_issue in base covers every case of the grid, or only those named in the grid's
+    # known_issue_cases = ["cut-in-01"] (the test suite fails a known issue that no longer occurs)
 
 Physical avoidability is computed, not only declared (:func:`kinematic_avoidability`): for the
 first lead (the first ``cut_in`` / ``slow_vehicle`` event) and its first ``hard_brake``, the ego at
@@ -228,10 +230,11 @@ def _set_path(doc: dict, path: str, value) -> None:
 def _expand_grid(grid, where: str) -> list[dict]:
     if not isinstance(grid, dict):
         raise ConfigError(where, grid, "a table with id, base and axes")
-    unknown = set(grid) - {"id", "base", "axes", "title"}
+    unknown = set(grid) - {"id", "base", "axes", "title", "known_issue_cases"}
     if unknown:
         raise ConfigError(
-            f"{where}.{sorted(unknown)[0]}", grid[sorted(unknown)[0]], "no such key; known keys: id, title, base, axes"
+            f"{where}.{sorted(unknown)[0]}", grid[sorted(unknown)[0]],
+            "no such key; known keys: id, title, base, axes, known_issue_cases",
         )
     gid, base, axes = grid.get("id"), grid.get("base"), grid.get("axes", [])
     if not isinstance(gid, str) or not gid:
@@ -268,6 +271,16 @@ def _expand_grid(grid, where: str) -> list[dict]:
         doc["id"] = f"{gid}-{n:02d}"
         doc.setdefault("title", grid.get("title", gid) + " (" + ", ".join(label) + ")")
         out.append(doc)
+    if "known_issue_cases" in grid:  # the base's known issue covers these cases only
+        listed = grid["known_issue_cases"]
+        ids = [d["id"] for d in out]
+        if not (isinstance(listed, list) and all(isinstance(i, str) and i in ids for i in listed)):
+            raise ConfigError(f"{where}.known_issue_cases", listed,
+                              f"an array of this grid's case ids ({ids[0]} ... {ids[-1]})")
+        for d in out:
+            if d["id"] not in listed:
+                d.pop("known_issue", None)
+                d.pop("known_issue_criteria", None)
     return out
 
 
