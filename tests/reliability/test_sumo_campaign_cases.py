@@ -26,6 +26,7 @@ import pytest
 pytest.importorskip("libsumo")
 pytestmark = pytest.mark.sumo
 
+from ecoacc.control.guard import JUNCTION_AFTER_M, JUNCTION_BEFORE_M  # noqa: E402
 from ecoacc.envs.sumo import SumoCorridorEnv  # noqa: E402
 from ecoacc.models.signals import Phase  # noqa: E402
 from ecoacc.reliability.campaign import run_spec, spec_parts  # noqa: E402
@@ -101,12 +102,12 @@ def test_a_lead_turning_off_in_the_junction_does_not_stop_the_ego_behind_the_lin
     k_cross = int(np.argmax(pos >= line_m))
     assert pos[k_cross] >= line_m
     # the lead leaves the lane within the junction (the case is what it claims to be): its
-    # last fix before the cross's approach lies between 5 m before and 30 m past the line
+    # last fix before the crossing lies in the guard's junction zone (5 m before to 30 m past)
     gap = np.nan_to_num(tr.array("gap_m"), nan=np.inf)
     window = (t > t[k_cross] - 4.0) & (t <= t[k_cross])
     lost = np.flatnonzero(window[1:] & (gap[1:] > gap[:-1] + 100.0))
     assert lost.size == 1
     last_lead_m = pos[lost[0]] + gap[lost[0]]
-    assert line_m - 5.0 <= last_lead_m <= line_m + 30.0
+    assert line_m - JUNCTION_BEFORE_M <= last_lead_m <= line_m + JUNCTION_AFTER_M
     # no braking behind a phantom in the junction: within the yellow decision's 3.5 m/s^2
     assert a[window].min() >= -sc.acc.yellow_decel_mps2, a[window].min()

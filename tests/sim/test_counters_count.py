@@ -6,11 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_energy_oracles import HoldSpeed  # the blind driver: holds its speed, sees nothing
 
 from ecoacc.config.scenario import RoadConfig, SignalConfig, TrafficConfig, TrafficEvent, load_scenario
-from ecoacc.control.controller import AccController, ControlResult
 from ecoacc.envs.builtin import BuiltinCorridorEnv, EnvOptions
-from ecoacc.models.vehicle import VehicleModel
 from ecoacc.sim.loop import LoopOptions, run_episode
 
 V_MPS = 12.0  # [m/s] the blind driver's speed (the road allows 15)
@@ -19,15 +18,6 @@ SIGNALS = (  # t at the line = x / 12 (+ 0 s): 25, 41.67, 58.33 s
     SignalConfig(position_m=500.0, cycle_s=60.0, red_s=30.0, yellow_s=3.0, offset_s=-20.0),  # green at 41.7 s
     SignalConfig(position_m=700.0, cycle_s=80.0, red_s=40.0, yellow_s=4.0, offset_s=10.0),  # red at 58.3 s
 )
-
-
-class BlindDriver(AccController):
-    """Holds its speed with the plant's resistance torque; sees no signal and no lead."""
-
-    def step(self, obs, v_ref):
-        torque = VehicleModel(self.scenario.vehicle).torque_for_accel_nm(0.0, max(obs.v_mps, 0.0))
-        return ControlResult(torque_nm=float(torque), success=True, status="solved", source="mpc",
-                             solve_time_s=0.0)
 
 
 def red_at(sig: SignalConfig, t_s: float) -> bool:
@@ -39,7 +29,7 @@ def red_at(sig: SignalConfig, t_s: float) -> bool:
 def _drive(sc, *, traffic: TrafficConfig | None = None, max_time_s: float = 80.0):
     env = BuiltinCorridorEnv(sc, traffic="builtin" if traffic is not None else "none",
                              options=EnvOptions(initial_v_mps=V_MPS))
-    return run_episode(sc, env, seed=0, acc=BlindDriver(sc),
+    return run_episode(sc, env, seed=0, acc=HoldSpeed(sc),
                        options=LoopOptions(controller="acc-only", max_time_s=max_time_s))
 
 

@@ -110,7 +110,6 @@ class ObservationGuard:
         self._s: tuple[float, float] | None = None
         self._lead: tuple[float, float, float] | None = None  # (t, lead position, lead speed)
         self._lead_close = False  # the last fix was within PHANTOM_TIME_GAP_S of the ego
-        self._lead_turning = False  # the last fix was moving across an intersection
         self._lead_accel = 0.0  # [m/s^2] smoothed estimate of the lead's acceleration
         self._spat: dict[int, SpatMessage] = {}
         self.counts: dict[str, int] = {}
@@ -153,12 +152,11 @@ class ObservationGuard:
                     self._lead_accel = 0.0
                 self._lead = (t, x, vl)
                 self._lead_close = r.gap_m <= self.d_min_m + max(PHANTOM_TIME_GAP_S * float(v), PHANTOM_MIN_GAP_M)
-                self._lead_turning = vl >= JUNCTION_MIN_SPEED_MPS and self._in_junction(x)
             return r
         if r is not None:
             self._count("invalid_radar")
         hold = self.options.radar_hold_s
-        phantom = self._lead_close and not self._lead_turning
+        phantom = self._lead_close and self._lead is not None and not self._turning(*self._lead[1:])
         limit = hold + (self.options.radar_phantom_s if phantom else 0.0)
         if self._lead is None or not valid_ego or t - self._lead[0] > limit + TIME_EPS_S:
             return None if r is None else r  # nothing to coast: pass on (invalid -> ACC fallback)
@@ -172,9 +170,11 @@ class ObservationGuard:
             self._count("coasted_radar")
         return RadarTrack(gap_m=max(x - float(s), 0.0), rel_speed_mps=v_l - float(v))
 
-    def _in_junction(self, x_m: float) -> bool:
-        """Is a lead whose rear is at ``x_m`` crossing an intersection (where it may turn off)?"""
-        return any(p - JUNCTION_BEFORE_M <= x_m <= p + JUNCTION_AFTER_M for p in self.positions_m)
+    def _turning(self, x_m: float, v_mps: float) -> bool:
+        """Was a lead last seen with its rear at ``x_m`` and speed ``v_mps`` crossing an
+        intersection (where it may turn off)?"""
+        return v_mps >= JUNCTION_MIN_SPEED_MPS and any(
+            p - JUNCTION_BEFORE_M <= x_m <= p + JUNCTION_AFTER_M for p in self.positions_m)
 
     def _spat_out(self, msgs: tuple[SpatMessage, ...], t: float, s: float, v: float) -> tuple[SpatMessage, ...]:
         n = len(self.positions_m)
