@@ -13,6 +13,7 @@ TRAFFIC_MODES = ("none", "builtin", "sumo")  # environments (ecoacc.envs.make_en
 BUILTIN_TRAFFIC_MODES = ("builtin", "none")  # of the built-in environment (ecoacc.envs.builtin)
 CAMPAIGN_TRAFFIC_MODES = ("builtin", "none", "sumo")  # the reliability campaign: built-in environment or SUMO
 PROCESS_EXCLUSIVE_TRAFFIC = ("sumo",)  # a run needs a process of its own (libsumo: one simulation per process)
+TRADE_OFFS = ("time-budget", "lambda")  # how the planner trades travel time for energy (ecoacc.planning.dp)
 RED_EXTENSION_MODELS = ("fixed-cycle", "stretch")  # how an adaptive signal's red extension moves its schedule
 SUMO_SIGNAL_MODES = ("fixed", "actuated")  # SUMO signal programs (ecoacc.envs.sumo.network)
 HISTORY_LANES = ("ego", "all")  # lanes whose queue is measured by ``ecoacc history``

@@ -116,7 +116,9 @@ def test_windows_are_not_eroded_by_interpolation(arcadia):
     sig = SignalConfig(position_m=300.0, cycle_s=60.0, red_s=53.0, yellow_s=4.0, offset_s=31.3,
                        queue_delay_s=Pmf(values=(0.0,), probs=(1.0,)))
     for ds, dt in ((10.0, 0.5), (5.0, 0.5), (10.0, 0.25)):
-        eco = dataclasses.replace(arcadia.eco, ds_m=ds, dt_s=dt, reliability=0.0, max_travel_time_s=120.0)
+        # yellow_margin_s = yellow_s: no part of the yellow is usable, the window is the green alone
+        eco = dataclasses.replace(arcadia.eco, ds_m=ds, dt_s=dt, reliability=0.0, max_travel_time_s=120.0,
+                                  yellow_margin_s=4.0)
         sc = arcadia.replace(road=RoadConfig(length_m=600.0, speed_limit_mps=15.0), signals=(sig,), eco=eco)
         res = EcoPlanner(sc).solve()
         assert res.feasible, f"ds={ds} dt={dt}: {res.message}"

@@ -93,6 +93,11 @@ def test_ego_insertion_blocked_by_a_lane_changer_is_redone_with_every_lane_clear
 def test_a_lead_turning_off_in_the_junction_does_not_stop_the_ego_behind_the_line():
     spec = _spec(147)
     assert spec["controller"] == "acc-only" and spec["env_options"]["signals"] == "actuated"
+    # found with the ACC's earlier yellow rule (go whenever it clears the line before red, i.e.
+    # eco.yellow_margin_s = 0): with the default margin the ego's trip differs and the lead's
+    # turn within 4 s of its crossing does not happen, so the case pins the margin it was found with
+    assert "[eco]\n" in spec["scenario_toml"]
+    spec["scenario_toml"] = spec["scenario_toml"].replace("[eco]\n", "[eco]\nyellow_margin_s = 0.0\n", 1)
     sc, _ = spec_parts(spec)
     ep = run_spec(spec)
     s, tr = ep.result.summary.to_dict(), ep.result.trace

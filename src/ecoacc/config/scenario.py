@@ -26,7 +26,7 @@ from typing import Any
 
 import tomli_w
 
-from ecoacc.choices import RED_EXTENSION_MODELS
+from ecoacc.choices import RED_EXTENSION_MODELS, TRADE_OFFS
 from ecoacc.config.schema import field, from_mapping, to_mapping
 from ecoacc.errors import ConfigError
 
@@ -253,10 +253,25 @@ class VehicleConfig:
 class EcoConfig:
     """Eco-driving planner settings (paper eq. 3-12)."""
 
+    trade_off: str = field(
+        "time-budget",
+        doc="time-budget: minimise eq. 4 subject to arriving within max_delay_pct of the fastest "
+            "plan; lambda: eq. 4 alone (the paper's, for the Pareto study)",
+        choices=TRADE_OFFS)
+    max_delay_pct: float = field(
+        3.0,
+        doc="time budget: arrive at most this much later than the fastest plan that meets every "
+            "chance constraint [%]",
+        ge=0.0, le=100.0)
     lam: float = field(
         50.0, key="lambda",
         doc="travel-time weight lambda [kN^2 m^2 s^-2 ... see docs/units]",
         ge=0.0, le=1000.0)
+    yellow_margin_s: float = field(
+        1.0,
+        doc="a plan may cross a stop line on yellow up to this long before red; the ACC goes on "
+            "yellow when it clears the line half this margin before red [s]",
+        ge=0.0, le=10.0)
     reliability: float = field(0.9, doc="chance-constraint reliability eta: P(can cross) >= eta", ge=0.0, le=1.0)
     ds_m: float = field(
         10.0,

@@ -16,13 +16,19 @@ Decision (sticky per signal; re-checked every step):
 
 - no red inside the horizon: no constraint (``none``);
 - red now: ``stop``;
-- yellow: ``stop`` if the stop needs at most ``yellow_decel_mps2``; otherwise ``go`` if the ego
-  clears the line at its current speed before red (``d + clear_margin <= v t_red``); otherwise
-  ``stop`` if the brakes can still make it; otherwise ``go`` (the dilemma zone, which the
-  paper's assumption ``yellow_s >= t_stop^max`` rules out);
-- green with the red inside the horizon: ``go`` if the ego clears at its current speed, else ``stop``.
+- yellow: ``go`` if the ego clears the line at its current speed half ``eco.yellow_margin_s``
+  before red (``d + clear_margin <= v (t_red - yellow_margin_s / 2)``: the planner may plan a
+  crossing up to ``yellow_margin_s`` before red, so a plan on schedule at a steady speed passes
+  this test with half the margin to spare, and the ACC never brakes for a yellow the plan meant
+  to take); otherwise ``stop`` if the stop needs at most ``yellow_decel_mps2``; otherwise ``go``
+  if it clears before red at all; otherwise ``stop`` if the brakes can still make it; otherwise
+  ``go`` (the dilemma zone, which the paper's assumption ``yellow_s >= t_stop^max`` rules out);
+- green with the red inside the horizon: ``go`` if the ego clears with that margin at its
+  current speed, else ``stop`` if the brakes can make it, else ``go``.
 - a ``go`` that can no longer clear turns into ``stop`` while the brakes can still make it; a
-  ``stop`` stays a stop (unless the brakes can no longer make it and the ego can clear).
+  ``stop`` stays a stop unless the brakes can no longer make it and the ego can clear, or the
+  light is still green and the ego now clears with the margin (it sped up towards a crossing
+  its plan had scheduled on the yellow).
 
 Close signals (a double intersection, stop lines 15-60 m apart): the nearest line that needs
 a ``stop`` binds, not only the nearest line. When the nearest is ``none`` or ``go`` and a later
@@ -79,6 +85,7 @@ class SignalLogic:
         self.road = scenario.road
         self.vehicle = scenario.vehicle
         self.brake_mps2 = -VehicleModel(scenario.vehicle).max_decel_mps2 * BRAKE_RESERVE  # flat road
+        self.go_margin_s = 0.5 * scenario.eco.yellow_margin_s  # go only when clear this long before red
         self._sticky: dict[int, str] = {}  # signal index -> its sticky decision
         self._current: tuple[int, str] | None = None  # the binding signal and its decision
 
@@ -203,17 +210,18 @@ class SignalLogic:
         need = required_decel_mps2(v, d - acc.stop_margin_m)
         can_brake = required_decel_mps2(v, d - 0.5 * acc.dt_s * v) <= brake_mps2
         can_clear = d + acc.clear_margin_m <= v * t_red
+        can_go = d + acc.clear_margin_m <= v * (t_red - self.go_margin_s)  # clears with the margin
         if prev == DECISION_STOP:
+            if phase == Phase.GREEN and can_go:
+                return DECISION_GO
             return DECISION_GO if (not can_brake and can_clear) else DECISION_STOP
         if prev == DECISION_GO:
             return DECISION_GO if (can_clear or not can_brake) else DECISION_STOP
+        if can_go:
+            return DECISION_GO
         if phase == Phase.YELLOW:
             if need <= acc.yellow_decel_mps2:
                 return DECISION_STOP
             if can_clear:
                 return DECISION_GO
-            return DECISION_STOP if can_brake else DECISION_GO
-        # green now, red inside the horizon
-        if can_clear:
-            return DECISION_GO
         return DECISION_STOP if can_brake else DECISION_GO

@@ -92,7 +92,8 @@ def fig7_pareto(
     """
     from ecoacc.experiments.sweep import run_sweep
 
-    sc = scenario_or_default(scenario)
+    # the paper's weighting: eq. 4 alone, no time budget (the budget would pin every lambda to it)
+    sc = scenario_or_default(scenario).with_eco(trade_off="lambda")
     sw = run_sweep(
         sc,
         lambdas=lambdas,

@@ -208,29 +208,35 @@ class SignalForecast:
     config: SignalConfig
     known_onsets_s: tuple[tuple[int, float], ...] = ()
 
-    def crossing_windows(self, t0_s: float, t1_s: float, eta: float) -> np.ndarray:
-        """Intervals ``[onset + q_eta, green end]`` overlapping ``[t0_s, t1_s]`` (n, 2)."""
+    def crossing_windows(self, t0_s: float, t1_s: float, eta: float,
+                         yellow_margin_s: float | None = None) -> np.ndarray:
+        """Intervals ``[onset + q_eta, end]`` overlapping ``[t0_s, t1_s]`` (n, 2).
+
+        ``end`` is the green end, or with ``yellow_margin_s`` the red onset less that margin
+        (crossing on yellow is legal; never earlier than the green end).
+        """
         c = self.config
         known = dict(self.known_onsets_s)
         q_unknown = pmf_quantile(c.alpha_pmf(), eta)  # extension (if adaptive) still random
         q_known = pmf_quantile(c.queue_delay_s, eta)
+        yellow = 0.0 if yellow_margin_s is None else max(c.yellow_s - yellow_margin_s, 0.0)
         if c.stretches_cycle and known:
-            return self._stretch_windows(known, t0_s, t1_s, q_known, q_unknown)
+            return self._stretch_windows(known, t0_s, t1_s, q_known, q_unknown, yellow)
         nominal = SignalTimeline(c)
         n0 = nominal.cycle_index(t0_s) - 1
         n1 = nominal.cycle_index(t1_s) + 1
         out = []
         for n in range(n0, n1 + 1):
-            end = nominal.green_end_s(n)
+            end = nominal.green_end_s(n) + yellow
             start = known[n] + q_known if n in known else nominal.green_onset_s(n) + q_unknown
             if end > start and end > t0_s and start < t1_s:
                 out.append((start, end))
         return np.asarray(out, dtype=float).reshape(-1, 2)
 
     def _stretch_windows(self, known: dict[int, float], t0_s: float, t1_s: float,
-                         q_known: float, q_unknown: float) -> np.ndarray:
+                         q_known: float, q_unknown: float, yellow_s: float = 0.0) -> np.ndarray:
         c = self.config
-        green = c.green_s
+        green = c.green_s + yellow_s  # the usable part of the yellow counts like green
         mean_x = float(np.dot(c.red_extension_s.values, c.red_extension_s.probs))
         out = []
         for n in sorted(known):
@@ -249,6 +255,6 @@ class SignalForecast:
             k += 1
         return np.asarray(out, dtype=float).reshape(-1, 2)
 
-    def signature(self, t0_s: float, t1_s: float, eta: float) -> bytes:
+    def signature(self, t0_s: float, t1_s: float, eta: float, yellow_margin_s: float | None = None) -> bytes:
         """Bytes identifying the windows (to detect which signals changed between solves)."""
-        return np.round(self.crossing_windows(t0_s, t1_s, eta), 6).tobytes()
+        return np.round(self.crossing_windows(t0_s, t1_s, eta, yellow_margin_s), 6).tobytes()

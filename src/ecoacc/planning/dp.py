@@ -26,6 +26,15 @@ Re-solving
     remembers the windows and the time ranges of its last solve; a re-solve recomputes only
     the stages up to the last stop line whose windows changed (or whose time range is not
     covered any more) and reuses the rest (``PlanResult.reused_stages``).
+
+Time budget
+    With ``eco.trade_off = "time-budget"`` each solve runs a fastest pass first (a planner of
+    its own at ``LAMBDA_FASTEST``, re-solved incrementally like this one) and then this DP with
+    the deadline ``t0 + (1 + max_delay_pct / 100) * fastest`` instead of ``t_f``
+    (:meth:`EcoPlanner._apply_time_budget`).
+
+Size: the planner, its policy and result objects, the exact re-simulation of its plan and the
+time budget share the value function and its bookkeeping; split, they would pass it around.
 """
 
 from __future__ import annotations
@@ -39,6 +48,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ecoacc.choices import TRADE_OFFS
 from ecoacc.config.scenario import Scenario
 from ecoacc.errors import ConfigError, InfeasibleError
 from ecoacc.models.signals import SignalForecast
@@ -59,6 +69,8 @@ BOUND_SLACK = 1.25  # [-] factor on the cost bound of the time-range pruning (ke
 COARSE_DV_FACTOR = 3  # [-] speed step of the bounding pre-solve, in fine speed steps
 COARSE_DT_FACTOR = 4  # [-] time step of the bounding pre-solve, in fine time steps
 WINDOW_HORIZON_PAD_S = 300.0  # [s] windows are listed up to t_f + this
+LAMBDA_FASTEST = 1000.0  # [-] lambda of the time budget's fastest pass (the largest a user may set)
+BUDGET_TOL_S = 1.0  # [s] a time budget closer than this to the fastest arrival is widened
 
 
 @dataclass(frozen=True)
@@ -175,6 +187,9 @@ class PlanResult:
     lam: float
     reliability: float
     grid_info: dict = field(default_factory=dict)
+    trade_off: str = "lambda"  # "time-budget" | "lambda" (eco.trade_off)
+    deadline_s: float = math.nan  # the arrival deadline of this solve [s] (absolute time)
+    fastest_travel_time_s: float = math.nan  # time-budget: the fastest pass's travel time [s]
 
     def raise_for_status(self) -> None:
         """Raise :class:`InfeasibleError` if the plan is infeasible."""
@@ -194,11 +209,19 @@ class EcoPlanner:
         Chance-constraint reliability eta (overrides ``eco.reliability``).
     dt_s : float, optional
         Time-grid step of the value function (overrides ``eco.dt_s``).
+    trade_off : {"time-budget", "lambda"}, optional
+        Overrides ``eco.trade_off``. ``"time-budget"``: every solve first finds the fastest plan
+        that meets every chance constraint (a pass at ``LAMBDA_FASTEST`` on a planner of its own)
+        and then minimises eq. 4 subject to arriving at most ``eco.max_delay_pct`` later
+        (module docstring: Time budget). ``"lambda"``: eq. 4 alone.
     """
 
     def __init__(self, scenario: Scenario, *, lam: float | None = None, reliability: float | None = None,
-                 dt_s: float | None = None, penalty_per_s: float | None = None, prune: bool = True) -> None:
+                 dt_s: float | None = None, penalty_per_s: float | None = None, prune: bool = True,
+                 trade_off: str | None = None) -> None:
         eco = scenario.eco
+        if trade_off is not None and trade_off not in TRADE_OFFS:
+            raise ConfigError("trade_off", trade_off, "one of " + ", ".join(map(repr, TRADE_OFFS)))
         if lam is not None and not (0.0 <= lam <= 1000.0) or (lam is not None and not math.isfinite(lam)):
             raise ConfigError("lambda", lam, "a number in [0, 1000]")
         if reliability is not None and not (0.0 <= reliability <= 1.0):
@@ -211,6 +234,11 @@ class EcoPlanner:
         self.reliability = eco.reliability if reliability is None else float(reliability)
         self.dt_grid = eco.dt_s if dt_s is None else float(dt_s)
         self.t_f = eco.max_travel_time_s
+        self.trade_off = eco.trade_off if trade_off is None else trade_off
+        self.max_delay_pct = eco.max_delay_pct
+        self.yellow_margin_s = eco.yellow_margin_s
+        self._fastest: EcoPlanner | None = None  # the time budget's fastest pass (built on first use)
+        self._budget_deadline_s: float | None = None  # the time budget's deadline (absolute) [s]
         self.grid: StageGrid = build_grid(scenario, self.lam)
         g = self.grid
         n, n_v = g.n_stages, len(g.v_mps)
@@ -255,7 +283,7 @@ class EcoPlanner:
         t1 = self.t_f + WINDOW_HORIZON_PAD_S
         starts, ends, ptr, sigs = [], [], [0], []
         for fc in forecasts:
-            w = fc.crossing_windows(-WINDOW_HORIZON_PAD_S, t1, self.reliability)
+            w = fc.crossing_windows(-WINDOW_HORIZON_PAD_S, t1, self.reliability, self.yellow_margin_s)
             starts.extend(w[:, 0])
             ends.extend(w[:, 1])
             ptr.append(len(starts))
@@ -327,6 +355,7 @@ class EcoPlanner:
         optimum is the constrained one. The raised slope is kept for later re-solves.
         """
         t_start = time.perf_counter()
+        fastest = self._apply_time_budget(state or PlannerState(), forecasts)
         bound = self._cost_bound(state, forecasts)
         result = self._solve_once(state, forecasts, bound)
         if bound is not None and (not result.feasible or self._realised(result) > bound * (1.0 + 1e-9)):
@@ -344,7 +373,54 @@ class EcoPlanner:
         info = {**result.grid_info, "penalty_escalations": escalations}
         if not result.feasible and any(v.constraint == "window" for v in result.violations):
             result = self._diagnose_deadline(result, state or PlannerState())
-        return dataclasses.replace(result, solve_time_s=time.perf_counter() - t_start, grid_info=info)
+        if fastest is not None:
+            info["fastest_pass_s"] = fastest.solve_time_s
+        return dataclasses.replace(
+            result, solve_time_s=time.perf_counter() - t_start, grid_info=info, trade_off=self.trade_off,
+            deadline_s=self.t_f, fastest_travel_time_s=fastest.travel_time_s if fastest is not None else math.nan)
+
+    def _apply_time_budget(self, state: PlannerState, forecasts) -> PlanResult | None:
+        """Time budget: solve the fastest pass from ``state`` and set this solve's deadline.
+
+        The first solve sets ``deadline = t0 + (1 + max_delay_pct / 100) * fastest``; a re-solve
+        keeps it while the fastest arrival from the new state is at least ``BUDGET_TOL_S``
+        earlier, and otherwise (a delay in traffic, a later green) moves it to the same budget
+        from the new state. The fastest plan is itself a plan of this grid, so the energy pass
+        always has a feasible schedule. Returns the fastest pass (None in ``lambda`` mode or
+        when the fastest pass is infeasible: then the scenario's deadline applies).
+        """
+        if self.trade_off != "time-budget":
+            return None
+        if self._fastest is None:
+            self._fastest = EcoPlanner(self.scenario, lam=LAMBDA_FASTEST, reliability=self.reliability,
+                                       dt_s=self.dt_grid, trade_off="lambda")
+        fast = self._fastest.solve(state, forecasts)
+        max_tf = self.scenario.eco.max_travel_time_s
+        if not fast.feasible:
+            deadline = max_tf
+        else:
+            earliest = state.t_s + fast.travel_time_s
+            deadline = self._budget_deadline_s
+            if deadline is None or deadline < earliest + BUDGET_TOL_S:
+                deadline = state.t_s + max(fast.travel_time_s * (1.0 + self.max_delay_pct / 100.0),
+                                           fast.travel_time_s + BUDGET_TOL_S)
+                self._budget_deadline_s = deadline
+            deadline = min(deadline, max_tf)
+        self._set_deadline(deadline)
+        return fast if fast.feasible else None
+
+    def _deadline_name(self) -> str:
+        return "the time budget's deadline" if self.t_f < self.scenario.eco.max_travel_time_s else "max_travel_time_s"
+
+    def _set_deadline(self, t_f: float) -> None:
+        """Use ``t_f`` as the arrival deadline of the coming solves (every stored value is stale
+        when it moves)."""
+        if t_f == self.t_f:
+            return
+        self.t_f = float(t_f)
+        self._valid_from = self.grid.n_stages + 2
+        if isinstance(self._coarse, EcoPlanner):
+            self._coarse._set_deadline(t_f)
 
     def _diagnose_deadline(self, result: PlanResult, state: PlannerState) -> PlanResult:
         """When windows are violated, tell whether the deadline is what makes them impossible:
@@ -352,7 +428,8 @@ class EcoPlanner:
         relaxed_tf = max(3.0 * self.t_f, self.t_f + 600.0)
         try:
             probe = EcoPlanner(self.scenario.with_eco(max_travel_time_s=relaxed_tf), lam=1000.0,
-                               reliability=self.reliability, dt_s=self.dt_grid)._solve_once(state, self._forecasts)
+                               reliability=self.reliability, dt_s=self.dt_grid, trade_off="lambda")
+            probe = probe._solve_once(state, self._forecasts)
         except ConfigError:  # pragma: no cover - the relaxed scenario is valid by construction
             return result
         if not probe.feasible:
@@ -405,7 +482,8 @@ class EcoPlanner:
                 return None
             self._coarse = EcoPlanner(sc, lam=self.lam, reliability=self.reliability,
                                       dt_s=self.dt_grid * COARSE_DT_FACTOR, penalty_per_s=self.penalty,
-                                      prune=False)
+                                      prune=False, trade_off="lambda")
+            self._coarse._set_deadline(self.t_f)
         return self._coarse
 
     def _solve_once(self, state: PlannerState | None,
@@ -534,7 +612,8 @@ class EcoPlanner:
         T_l.append(T_l[-1] if T_l else 0.0)
         if t > self.t_f + WINDOW_TOL_S and not any(x.constraint == "no_admissible_control" for x in violations):
             violations.append(Violation(
-                "deadline", float(length), f"arrival at {t:.1f} s > max_travel_time_s = {self.t_f:.1f} s",
+                "deadline", float(length),
+                f"arrival at {t:.1f} s > {self._deadline_name()} = {self.t_f:.1f} s",
                 float(t - self.t_f)))
         feasible = not violations
         if feasible:

@@ -139,6 +139,8 @@ class EpisodeSummary:
     seed: int
     lam: float  # the planner's lambda in effect ("lambda" in summary.json)
     reliability: float  # eta in effect
+    trade_off: str  # eco.trade_off in effect: "time-budget" (with max_delay_pct) or "lambda"
+    max_delay_pct: float  # the time budget [%] (recorded in lambda mode too, where it does not apply)
     # what happened (ground truth)
     completed: bool  # the road end was reached within the time limit
     travel_time_s: float
@@ -291,7 +293,8 @@ class EpisodeRecorder:
                  lam: float, reliability: float) -> None:
         self.scenario = scenario
         self.identity = {"scenario": scenario.name, "controller": controller, "traffic": traffic,
-                         "seed": int(seed), "lam": lam, "reliability": reliability}
+                         "seed": int(seed), "lam": lam, "reliability": reliability,
+                         "trade_off": scenario.eco.trade_off, "max_delay_pct": scenario.eco.max_delay_pct}
         self.trace = Trace()
         self.metrics = EpisodeMetrics(scenario)
         self.mpc_ms: list[float] = []
