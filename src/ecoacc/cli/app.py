@@ -4,6 +4,7 @@ Commands, one module per group (each declares its subparsers with ``add_parsers`
 
 - ``scenario show|list`` (:mod:`ecoacc.cli.scenario`);
 - ``plan`` (:mod:`ecoacc.cli.plan`);
+- ``bound`` (:mod:`ecoacc.cli.bound`);
 - ``run``, ``compare`` (:mod:`ecoacc.cli.trips`);
 - ``campaign`` (:mod:`ecoacc.cli.campaign`);
 - ``history`` (:mod:`ecoacc.cli.history`);
@@ -22,11 +23,11 @@ import os
 import sys
 
 from ecoacc import __version__
-from ecoacc.cli import campaign, experiments, history, plan, scenario, trips
+from ecoacc.cli import bound, campaign, experiments, history, plan, scenario, trips
 from ecoacc.cli.options import EXIT_BROKEN_PIPE, EXIT_USAGE, PROG, Parser, print_error
 from ecoacc.errors import EcoAccError
 
-COMMAND_GROUPS = (scenario, plan, trips, campaign, history, experiments)
+COMMAND_GROUPS = (scenario, plan, bound, trips, campaign, history, experiments)
 
 
 def build_parser() -> argparse.ArgumentParser:
