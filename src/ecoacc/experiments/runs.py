@@ -191,6 +191,38 @@ def aggregate(runs: Sequence[dict], controllers: Sequence[str]) -> list[dict]:
     return rows
 
 
+def add_bound_gaps(scenario: Scenario, runs: Sequence[dict], rows: list[dict]) -> dict:
+    """Without traffic: each controller's gap to the clairvoyant bound at its own arrival time
+    (:mod:`ecoacc.planning.bound`; free flow, the exact programs, yellow up to red; a run faster
+    than the bound's grid allows is compared with the bound's fastest trip). Adds
+    ``bound_energy_kwh`` and ``gap_to_bound_pct`` to every row (the mean over its runs) and
+    returns what the bound was computed with. Adaptive signals' realised timing differs from
+    their program, so their corridors get no bound (``note`` says so)."""
+    from ecoacc.planning.bound import BoundGrid, clairvoyant_curve
+
+    if any(sg.adaptive for sg in scenario.signals):
+        for row in rows:
+            row["bound_energy_kwh"] = row["gap_to_bound_pct"] = None
+        return {"note": "no clairvoyant bound: the corridor has adaptive signals (timing not known in advance)"}
+    grid = BoundGrid()
+    longest = max([float(r["travel_time_s"]) for r in runs if r["completed"]], default=0.0)
+    curve = clairvoyant_curve(scenario, grid=grid, horizon_s=max(longest, scenario.eco.max_travel_time_s) + 10.0)
+    for row in rows:
+        mine = [r for r in runs if r["controller"] == row["controller"] and r["completed"]]
+        # E* is non-increasing in T, so a run faster than the grid's fastest trip (within its
+        # grid error) is compared with E* there: still a lower bound on the run's energy
+        bounds = [float(curve.energy_kwh_at_equal_final_speed_by(max(r["travel_time_s"], curve.fastest_arrival_s)))
+                  for r in mine]
+        gaps = [100.0 * (r["wheel_energy_kwh_at_equal_final_speed"] / b - 1.0)
+                for r, b in zip(mine, bounds, strict=True) if 0.0 < b < math.inf]
+        row["bound_energy_kwh"] = float(np.mean(bounds)) if bounds else None
+        row["gap_to_bound_pct"] = float(np.mean(gaps)) if gaps else None
+    parts = [f"{r['controller']} {r['gap_to_bound_pct']:+.1f}% (bound {r['bound_energy_kwh']:.4f} kWh)"
+             for r in rows if r.get("gap_to_bound_pct") is not None]
+    return {"grid": dataclasses.asdict(grid), "fastest_arrival_s": float(curve.fastest_arrival_s),
+            "note": "gap to the clairvoyant bound at the controller's own arrival time: " + ", ".join(parts)}
+
+
 def format_table(rows: Sequence[dict], *, traffic: str, n_seeds: int) -> str:
     def pct(x):
         return "" if x is None else f"{x:+.1f}%"
@@ -210,7 +242,7 @@ def format_table(rows: Sequence[dict], *, traffic: str, n_seeds: int) -> str:
 def table_csv(rows: Sequence[dict]) -> str:
     keys = ["controller", "runs", "completed", "energy_kwh", "energy_kwh_vs_acc_only_pct", "time_s",
             "time_s_vs_acc_only_pct", "stops", "stops_vs_acc_only_pct", "red_light_violations", "collisions",
-            "min_gap_m", "fallback_steps"]
+            "min_gap_m", "fallback_steps", "bound_energy_kwh", "gap_to_bound_pct"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(keys)
@@ -244,7 +276,10 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
                 progress(f"[{done}/{total}] {c} seed {seed}: {s['travel_time_s']:.1f} s, "
                          f"{s['wheel_energy_kwh_at_equal_final_speed']:.4f} kWh, stops {s['stops']}")
     rows = aggregate(runs, controllers)
+    bound = add_bound_gaps(scenario, runs, rows) if traffic == "none" else None
     text = format_table(rows, traffic=traffic, n_seeds=len(seeds))
+    if bound is not None:
+        text += "\n" + bound["note"]
     if out_dir is not None:
         out = Path(out_dir)
         atomic_write_text(out / "compare.csv", table_csv(rows))
@@ -255,5 +290,6 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
             "lambda": lam if lam is not None else scenario.eco.lam,
             "reliability": reliability if reliability is not None else scenario.eco.reliability,
             "controllers": list(controllers), "table": rows, "runs": runs, "ecoacc_version": __version__,
+            "bound": bound,
         }))
     return CompareResult(runs=runs, table=rows, text=text)
