@@ -251,3 +251,18 @@ def test_infeasible_summary_lists_the_violations() -> None:
     assert "INFEASIBLE" in text
     assert f"violations ({len(res.violations)}):" in text
     assert all(v.detail in text for v in res.violations)
+
+
+def test_trade_off_options_reach_the_planner(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--trade-off lambda at a small lambda crosses a window later than the 3 % time budget
+    allows; the budget's plan records its deadline = fastest x 1.03."""
+    assert main(["plan", "--out", str(tmp_path / "budget")]) == 0
+    assert main(["plan", "--trade-off", "lambda", "--lambda", "0.1", "--out", str(tmp_path / "lam")]) == 0
+    budget = json.loads((tmp_path / "budget" / "plan.json").read_text())
+    lam = json.loads((tmp_path / "lam" / "plan.json").read_text())
+    assert budget["trade_off"] == "time-budget" and lam["trade_off"] == "lambda"
+    assert budget["deadline_s"] == pytest.approx(budget["fastest_travel_time_s"] * 1.03, rel=1e-9)
+    assert budget["travel_time_s"] <= budget["deadline_s"] + 1e-6 < lam["travel_time_s"]
+    assert lam["fastest_travel_time_s"] is None
+    assert main(["plan", "--max-delay-pct", "101"]) == 2
+    assert "--max-delay-pct: got 101" in capsys.readouterr().err

@@ -200,11 +200,27 @@ def add_scenario_argument(parser: argparse.ArgumentParser) -> argparse.Action:
 def load_scenario_arg(args: argparse.Namespace):
     """The :class:`~ecoacc.config.scenario.Scenario` named by ``args.scenario``.
 
-    Raises ``ConfigError`` for a missing file, invalid TOML or a failed validation.
+    Raises ``ConfigError`` for a missing file, invalid TOML or a failed validation. The
+    trade-off options of :func:`add_trade_off_options` (when the command has them and they are
+    given) replace the scenario's ``[eco]`` values.
     """
     from ecoacc.config.scenario import load_scenario
 
-    return load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario)
+    changes = {k: getattr(args, k) for k in ("trade_off", "max_delay_pct") if getattr(args, k, None) is not None}
+    return scenario.with_eco(**changes) if changes else scenario
+
+
+def add_trade_off_options(p: argparse.ArgumentParser) -> None:
+    """``--trade-off`` and ``--max-delay-pct`` (default: the scenario's ``eco`` values)."""
+    from ecoacc.choices import TRADE_OFFS
+
+    p.add_argument("--trade-off", dest="trade_off", default=None, choices=TRADE_OFFS,
+                   help="time-budget: least eq. 4 cost within --max-delay-pct of the fastest plan; lambda: "
+                   "eq. 4 alone, the paper's (default: the scenario's eco.trade_off)")
+    add_number_option(p, "--max-delay-pct", dest="max_delay_pct", metavar="P", ge=0.0, le=100.0,
+                      help="time budget: arrive at most P %% later than the fastest plan (default: the "
+                      "scenario's eco.max_delay_pct)")
 
 
 def out_dir_arg(option: str, raw: str | None) -> Path | None:

@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ecoacc.cli.options import EXIT_OK, add_number_option, add_scenario_argument, load_scenario_arg, out_dir_arg
+from ecoacc.cli.options import (
+    EXIT_OK,
+    add_number_option,
+    add_scenario_argument,
+    add_trade_off_options,
+    load_scenario_arg,
+    out_dir_arg,
+)
 from ecoacc.errors import ConfigError
 
 
@@ -28,6 +35,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         p, "--reliability", metavar="ETA", ge=0.0, le=1.0,
         help="chance-constraint reliability eta (default: the scenario's eco.reliability)",
     )
+    add_trade_off_options(p)
     p.add_argument(
         "--out", metavar="DIR", default=None,
         help="write plan.json, plan.csv and plan.png into DIR (created if missing)",

@@ -16,6 +16,7 @@ from ecoacc.cli.options import (
     SEED_MAX,
     add_number_option,
     add_scenario_argument,
+    add_trade_off_options,
     load_scenario_arg,
     out_dir_arg,
     parse_number,
@@ -39,6 +40,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                       help="travel-time weight lambda (default: the scenario's eco.lambda)")
     add_number_option(p, "--reliability", metavar="ETA", ge=0.0, le=1.0,
                       help="chance-constraint reliability eta (default: the scenario's eco.reliability)")
+    add_trade_off_options(p)
 
 
 def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:

@@ -74,6 +74,9 @@ def plan_to_dict(result: PlanResult, scenario: Scenario) -> dict[str, Any]:
         "solve_time_ms": json_number(result.solve_time_s * MS_PER_S),
         "lambda": float(result.lam),
         "reliability": float(result.reliability),
+        "trade_off": result.trade_off,
+        "deadline_s": json_number(result.deadline_s),
+        "fastest_travel_time_s": json_number(result.fastest_travel_time_s),
         "grid": {str(k): _json_value(v) for k, v in result.grid_info.items()},
         "reused_stages": int(result.reused_stages),
         "computed_stages": int(result.computed_stages),
@@ -163,6 +166,7 @@ def format_plan_summary(result: PlanResult, *, scenario: Scenario | None = None)
         f"  lambda {result.lam:g}, reliability {result.reliability:g}, "
         f"grid ds {grid.get('ds_m', nan):g} m / dv {grid.get('dv_mps', nan):g} m/s / "
         f"dt {grid.get('dt_s', nan):g} s",
+        _trade_off_line(result),
         "",
         f"crossings ({len(result.crossings)}):",
         f"  {'idx':>3}  {'position_m':>10}  {'time_s':>8}  {'speed_mps':>9}  {'window_s':>17}  "
@@ -186,3 +190,10 @@ def format_plan_summary(result: PlanResult, *, scenario: Scenario | None = None)
         for v in result.violations:
             lines.append(f"  - {v.constraint} at {v.position_m:.0f} m: {v.detail}")
     return "\n".join(lines) + "\n"
+
+
+def _trade_off_line(result) -> str:
+    if result.trade_off == "time-budget" and result.fastest_travel_time_s == result.fastest_travel_time_s:
+        return (f"  trade-off time-budget: arrive by {result.deadline_s:.1f} s "
+                f"(fastest plan {result.fastest_travel_time_s:.1f} s)")
+    return f"  trade-off {result.trade_off}: deadline {result.deadline_s:.1f} s (eco.max_travel_time_s)"
