@@ -18,6 +18,7 @@ from ecoacc.cli.options import (
     SEED_MAX,
     add_number_option,
     add_scenario_argument,
+    add_trade_off_options,
     choice_list,
     load_scenario_arg,
     out_dir_arg,
@@ -65,6 +66,7 @@ def _add_sweep_parser(subparsers: argparse._SubParsersAction) -> None:
         "with its error. Ends with DIR/sweep.json and DIR/sweep.csv.",
     )
     add_scenario_argument(p)
+    add_trade_off_options(p)  # a lambda sweep of the paper's Pareto study: --trade-off lambda
     p.add_argument("--lambda", dest="lam", required=True, metavar="START:STOP:STEP",
                    help="lambda values: START:STOP:STEP (inclusive) or a comma list")
     add_number_option(p, "--seeds", default=1, ge=1, le=100_000, integer=True, metavar="N",
