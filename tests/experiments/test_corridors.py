@@ -45,10 +45,10 @@ def test_summary_statistics_are_the_plain_ones():
     def row(name, e_eco, t_eco, e_acc, t_acc):
         trip = lambda e, t: {"energy_kwh": e, "travel_time_s": t, "red_light_violations": 0,  # noqa: E731
                              "collisions": 0, "completed": True, "seed": 0}
-        return {"status": "ok", "corridor": {"name": name},
+        return {"status": "ok", "corridor": {"name": name, "grade": False},
                 "none": {"eco-acc": trip(e_eco, t_eco), "acc-only": trip(e_acc, t_acc)},
                 "builtin": {"eco-acc": [trip(e_eco, t_eco)], "acc-only": [trip(e_acc, t_acc)]},
-                "bound": {"eco-acc": {"gap_pct": 1.0}, "acc-only": {"gap_pct": 50.0}}}
+                "bound": {"eco-acc": {"gap_pct": 1.0, "gap_kwh": 0.01}, "acc-only": {"gap_pct": 50.0, "gap_kwh": 0.5}}}
     recs = [row("a", 0.5, 110.0, 1.0, 100.0), row("b", 0.6, 100.0, 1.0, 100.0), row("c", 0.8, 95.0, 1.0, 100.0)]
     s = cor.summarise(recs)
     assert s["none"]["saving_pct"]["median"] == pytest.approx(40.0)

@@ -29,6 +29,7 @@ GRADE_PROB = 0.3  # [-] probability of a grade profile
 GRADE_PERCENT = (-5.0, 5.0)  # [%] range of grades at its breakpoints
 ZONE_PROB = 0.2  # [-] probability of one lower speed zone
 ZONE_FACTOR = (0.6, 0.9)  # [-] its limit / the road's limit
+ZONE_END_MARGIN_M = 150.0  # [m] least road left after the zone
 DEADLINE_MARGIN_S = 120.0  # [s] deadline = free-flow time + every red + this
 
 
@@ -67,7 +68,9 @@ def random_fixed_corridor(base: Scenario, rng: np.random.Generator, index: int =
     zones: tuple[SpeedZone, ...] = ()
     if rng.random() < ZONE_PROB:
         zl = _u(rng, (200.0, 0.4 * length))
-        start = round(_u(rng, (0.0, length - zl)), 1)
+        # the zone ends ZONE_END_MARGIN_M before the road end at least: the car can regain the
+        # road's limit (the terminal speed) within vehicle.accel_max_mps2 after it
+        start = round(_u(rng, (0.0, length - zl - ZONE_END_MARGIN_M)), 1)
         zone_limit = round(limit * _u(rng, ZONE_FACTOR), 1)
         zones = (SpeedZone(start_m=start, end_m=round(start + zl, 1), limit_mps=zone_limit),)
     signals = []
@@ -140,9 +143,14 @@ def evaluate_corridor(sc: Scenario, *, traffic_seeds: tuple[int, ...] = (0,), bo
         rec["bound"] = {"fastest_arrival_s": float(curve.fastest_arrival_s)}
         for c in BENCH_CONTROLLERS:
             t = rec["none"][c]["travel_time_s"]
+            if not math.isfinite(curve.fastest_arrival_s):  # the terminal speed is out of reach
+                rec["bound"][c] = {"arrival_s": t, "energy_kwh": None, "gap_kwh": None, "gap_pct": math.nan}
+                continue
+            # E* is non-increasing in T: a trip faster than the bound's grid compares with its fastest
             e_b = float(curve.energy_kwh_at_equal_final_speed_by(max(t, curve.fastest_arrival_s)))
-            rec["bound"][c] = {"arrival_s": t, "energy_kwh": e_b,
-                               "gap_pct": 100.0 * (rec["none"][c]["energy_kwh"] / e_b - 1.0) if e_b > 0 else math.nan}
+            e = rec["none"][c]["energy_kwh"]
+            rec["bound"][c] = {"arrival_s": t, "energy_kwh": e_b, "gap_kwh": e - e_b,
+                               "gap_pct": 100.0 * (e / e_b - 1.0) if e_b > 0 else math.nan}
     return rec
 
 
@@ -211,7 +219,12 @@ def summarise(records: list[dict]) -> dict:
                         "worst_time": [{"time_change_pct": w[0], "corridor": w[1], "seed": w[2], "saving_pct": w[3]}
                                        for w in worst[:3]]}
     gaps = {c: [r["bound"][c]["gap_pct"] for r in ok if "bound" in r] for c in BENCH_CONTROLLERS}
-    out["bound_gap_pct"] = {c: _dist(g) for c, g in gaps.items()}
+    out["bound_gap_pct"] = {c: _dist(g) for c, g in gaps.items()}  # (a bound of 0 kWh, a downhill road, has none)
+    out["bound_gap_kwh"] = {c: _dist([r["bound"][c]["gap_kwh"] for r in ok if "bound" in r
+                                      and r["bound"][c].get("gap_kwh") is not None]) for c in BENCH_CONTROLLERS}
+    worst_gap = sorted(((r["bound"]["eco-acc"]["gap_pct"], r["corridor"]["name"], r["corridor"]["grade"])
+                        for r in ok if "bound" in r and math.isfinite(r["bound"]["eco-acc"]["gap_pct"])), reverse=True)
+    out["worst_bound_gap"] = [{"gap_pct": g, "corridor": n, "grade": gr} for g, n, gr in worst_gap[:3]]
     trips = [t for r in ok for traffic in ("none", "builtin") for c in BENCH_CONTROLLERS
              for t in (r[traffic][c] if isinstance(r[traffic][c], list) else [r[traffic][c]])]
     out["trips"] = len(trips)

@@ -207,6 +207,12 @@ def add_bound_gaps(scenario: Scenario, runs: Sequence[dict], rows: list[dict]) -
     grid = BoundGrid()
     longest = max([float(r["travel_time_s"]) for r in runs if r["completed"]], default=0.0)
     curve = clairvoyant_curve(scenario, grid=grid, horizon_s=max(longest, scenario.eco.max_travel_time_s) + 10.0)
+    if not math.isfinite(curve.fastest_arrival_s):
+        for row in rows:
+            row["bound_energy_kwh"] = row["gap_to_bound_pct"] = None
+        return {"grid": dataclasses.asdict(grid), "fastest_arrival_s": None,
+                "note": "no clairvoyant bound: no trip within the vehicle's limits reaches the terminal speed "
+                        f"{curve.final_speed_mps:g} m/s at the road end (a lower limit too close to the end?)"}
     for row in rows:
         mine = [r for r in runs if r["controller"] == row["controller"] and r["completed"]]
         # E* is non-increasing in T, so a run faster than the grid's fastest trip (within its
