@@ -84,6 +84,8 @@ def _stats_ms(times_s: list[float]) -> dict[str, float]:
 def _full_solve(planner: EcoPlanner) -> tuple[PlanResult, float]:
     """A solve from the start with every stage recomputed; returns the result and its wall time."""
     planner._valid_from = 10**9  # invalidate every stored stage
+    if planner._fastest is not None:  # the time budget's fastest pass too
+        planner._fastest._valid_from = 10**9
     t0 = time.perf_counter()
     res = planner.solve()
     return res, time.perf_counter() - t0
@@ -246,11 +248,13 @@ def machine_info() -> dict:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help=f"{QUICK_REPS} repetitions of everything")
+    ap.add_argument("--trade-off", default="time-budget", choices=("time-budget", "lambda"),
+                    help="eco.trade_off (default time-budget: a fastest pass and the energy pass per solve)")
     args = ap.parse_args(argv)
     reps = QUICK_REPS if args.quick else None
-    sc = load_scenario(SCENARIO)
+    sc = load_scenario(SCENARIO).with_eco(trade_off=args.trade_off)
     t0 = time.perf_counter()
-    out: dict = {"scenario": SCENARIO, "quick": bool(args.quick), "targets": TARGETS}
+    out: dict = {"scenario": SCENARIO, "trade_off": args.trade_off, "quick": bool(args.quick), "targets": TARGETS}
     out["memory"] = measure_memory(sc)  # first: the RSS peak is process-wide
     out["full_solve"] = measure_full(sc, reps or FULL_SOLVES, reps or CONSTRUCTIONS)
     out["resolve"] = measure_resolve(sc, reps or RESOLVES)
@@ -262,8 +266,9 @@ def main(argv: list[str] | None = None) -> dict:
     }
     out["machine"] = machine_info()
     out["wall_s"] = time.perf_counter() - t0
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(out, indent=2) + "\n")
+    path = RESULTS if args.trade_off == "time-budget" else RESULTS.with_name("planner_lambda.json")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))
     return out
 
