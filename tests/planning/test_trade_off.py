@@ -83,9 +83,8 @@ def yellow_scenario(margin_s: float = 1.0):
     """From rest, the line at 300 m is reached at about 23.8 s at the earliest (2 m/s^2 to
     15 m/s): after the green, inside the yellow, before red less the margin."""
     base = load_scenario("arcadia")
-    return base.replace(road=RoadConfig(length_m=600.0, speed_limit_mps=15.0), signals=(YELLOW_SIGNAL,),
-                        eco=base.eco.__class__(**{**base.eco.__dict__, "yellow_margin_s": margin_s,
-                                                  "max_travel_time_s": 150.0}))
+    return base.replace(road=RoadConfig(length_m=600.0, speed_limit_mps=15.0), signals=(YELLOW_SIGNAL,)).with_eco(
+        yellow_margin_s=margin_s, max_travel_time_s=150.0)
 
 
 @pytest.mark.parametrize("margin", [0.0, 1.0, 2.5, 4.0, 6.0])

@@ -150,6 +150,11 @@ class RoadConfig:
         """Positions [m] where the speed limit may change (the zones' starts and ends), sorted."""
         return tuple(sorted({p for z in self.speed_zones for p in (z.start_m, z.end_m)}))
 
+    def free_flow_time_s(self) -> float:
+        """Time to drive the road at its local limits [s] (zones included, no accelerations)."""
+        edges = sorted({0.0, self.length_m, *self.speed_limit_changes()})
+        return sum((b - a) / self.speed_limit_at(0.5 * (a + b)) for a, b in zip(edges, edges[1:], strict=False))
+
 
 @dataclass(frozen=True, kw_only=True)
 class SignalConfig:

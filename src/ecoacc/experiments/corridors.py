@@ -88,9 +88,7 @@ def random_fixed_corridor(base: Scenario, rng: np.random.Generator, index: int =
                                     name=f"corridor {index} signal {k + 1}"))
         reds += red + yellow
     road = RoadConfig(length_m=length, speed_limit_mps=limit, grade=grade, speed_zones=zones)
-    edges = sorted({0.0, length, *road.speed_limit_changes()})
-    free_flow = sum((b - a) / road.speed_limit_at(0.5 * (a + b)) for a, b in zip(edges, edges[1:], strict=False))
-    deadline = round(free_flow + reds + DEADLINE_MARGIN_S, 1)
+    deadline = round(road.free_flow_time_s() + reds + DEADLINE_MARGIN_S, 1)
     return base.replace(
         name=f"corridor-{index}",
         description=f"random fixed-time corridor {index}: {length / 1000:.2f} km, {n} signals, {limit} m/s",

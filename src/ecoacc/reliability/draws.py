@@ -114,12 +114,6 @@ def _zones(rng: np.random.Generator, length_m: float, limit_mps: float) -> tuple
     return tuple(sorted(zones, key=lambda z: z.start_m))
 
 
-def _free_flow_s(road: RoadConfig) -> float:
-    """Time to drive the road at its local limits [s] (zones included)."""
-    edges = sorted({0.0, road.length_m, *road.speed_limit_changes()})
-    return sum((b - a) / road.speed_limit_at(0.5 * (a + b)) for a, b in zip(edges, edges[1:], strict=False))
-
-
 def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario, float]:
     """A random corridor on the base scenario's vehicle and settings; ``(scenario, time limit)``.
 
@@ -161,7 +155,7 @@ def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario,
     limit = round(_u(rng, SPEED_LIMIT_MPS), 2)
     road = RoadConfig(length_m=length, speed_limit_mps=limit, grade=_grade(rng, length),
                       speed_zones=_zones(rng, length, limit))
-    t_limit = round(_free_flow_s(road) + reds + TIME_LIMIT_MARGIN_S, 1)
+    t_limit = round(road.free_flow_time_s() + reds + TIME_LIMIT_MARGIN_S, 1)
     events: tuple[TrafficEvent, ...] = ()
     if rng.random() < SCRIPTED_CUT_IN_PROB:
         at = round(float(rng.uniform(0.1, 0.9)) * length, 1)
