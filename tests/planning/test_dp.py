@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 
 import numpy as np
@@ -38,21 +37,27 @@ def random_corridor(base: Scenario, seed: int) -> Scenario:
     return base.replace(signals=sigs)
 
 
-def tiny_scenario(arcadia: Scenario, *, window_s: tuple[float, float, float], dt_s: float) -> Scenario:
+def tiny_scenario(arcadia: Scenario, *, window_s: tuple[float, float, float], dt_s: float,
+                  move_stages_max: int = 1, energy_weight: float = 0.0) -> Scenario:
     """60 m road, 1 signal at 30 m, coarse speed grid: small enough to enumerate."""
     cycle, red, offset = window_s
     sig = SignalConfig(position_m=30.0, cycle_s=cycle, red_s=red, yellow_s=2.0, offset_s=offset,
                        queue_delay_s=Pmf(values=(0.0,), probs=(1.0,)))
-    eco = EcoConfig(lam=20.0, reliability=0.0, ds_m=10.0, dv_mps=1.0, dt_s=dt_s,
-                    max_travel_time_s=60.0, min_speed_mps=1.0, final_speed_mps=4.0)
+    eco = EcoConfig(lam=20.0, reliability=0.0, ds_m=10.0, dv_mps=1.0, dt_s=dt_s, trade_off="lambda",
+                    max_travel_time_s=60.0, min_speed_mps=1.0, final_speed_mps=4.0,
+                    move_stages_max=move_stages_max, energy_weight=energy_weight)
     road = RoadConfig(length_m=60.0, speed_limit_mps=6.0)
     return arcadia.replace(road=road, signals=(sig,), eco=eco)
 
 
-def brute_force(sc: Scenario) -> tuple[float, tuple[int, ...] | None]:
-    """Enumerate every sequence of next grid speeds; exact times, exact window check.
+def brute_force(sc: Scenario) -> tuple[float, tuple[float, ...] | None]:
+    """Enumerate every trip of constant-acceleration moves; exact times, exact window check.
 
-    Independent of the DP code: transitions are rebuilt from the vehicle model.
+    A move goes one stage to any grid speed, or 2 .. ``move_stages_max`` stages to the next
+    grid speed down or up without passing the stop line; each stage it passes is charged
+    ``T^2 ds^2 + lambda dt^2 + energy_weight * max(T, 0) ds [kJ]``. Independent of the DP code:
+    the moves are rebuilt from the vehicle model. Returns the least cost and the speeds of
+    that trip at every stage boundary after the start.
     """
     eco, veh = sc.eco, sc.vehicle
     model = VehicleModel(veh)
@@ -60,54 +65,100 @@ def brute_force(sc: Scenario) -> tuple[float, tuple[int, ...] | None]:
     s = np.arange(0.0, sc.road.length_m + 1e-9, eco.ds_m)
     n = len(s) - 1
     sig = sc.signals[0]
-    windows = SignalForecast(sig).crossing_windows(-200, 200, eco.reliability)
-    best, best_seq = math.inf, None
+    sig_k = int(np.argmin(np.abs(s - sig.position_m)))
+    windows = SignalForecast(sig).crossing_windows(-200, 200, eco.reliability, eco.yellow_margin_s)
+    j_end = int(round(sc.final_speed_mps / eco.dv_mps))
     choices = [j for j in range(len(v)) if v[j] >= eco.min_speed_mps]
-    for seq in itertools.product(choices, repeat=n - 1):
-        seq = (*seq, int(round(sc.final_speed_mps / eco.dv_mps)))
-        vi, t, cost, ok = 0.0, 0.0, 0.0, True
-        for k, j in enumerate(seq):
-            vj = v[j]
-            ds = s[k + 1] - s[k]
-            a = (vj**2 - vi**2) / (2 * ds)
-            if not (veh.accel_min_mps2 <= a <= veh.accel_max_mps2):
-                ok = False
-                break
-            f_res = model.resistance_force_n(0.5 * (vi + vj)) - model.drag_k * (0.5 * (vi + vj)) ** 2
-            f_res += model.drag_k * 0.5 * (vi**2 + vj**2)
+
+    def move(k: int, m: int, vi: float, vj: float):
+        """(dt, cost, boundary speeds) of the constant-acceleration move, or None."""
+        a = (vj**2 - vi**2) / (2 * (s[k + m] - s[k]))
+        if not (veh.accel_min_mps2 <= a <= veh.accel_max_mps2):
+            return None
+        dt, cost, speeds, v0 = 0.0, 0.0, [], vi
+        for b in range(k, k + m):
+            ds = s[b + 1] - s[b]
+            v1 = vj if b + 1 == k + m else math.sqrt(vi**2 + 2 * a * (s[b + 1] - s[k]))
+            vm = 0.5 * (v0 + v1)
+            f_res = model.resistance_force_n(vm) - model.drag_k * vm**2 + model.drag_k * 0.5 * (v0**2 + v1**2)
             torque = veh.wheel_radius_m * (veh.mass_kg * a + f_res)
-            if not (veh.wheel_torque_min_nm <= torque <= float(model.torque_max_nm(max(vi, vj)))):
-                ok = False
+            if not (veh.wheel_torque_min_nm <= torque <= float(model.torque_max_nm(max(v0, v1)))):
+                return None
+            dtb = 2 * ds / (v0 + v1)
+            dt += dtb
+            cost += (torque / NM_PER_KNM) ** 2 * ds**2 + eco.lam * dtb**2
+            cost += eco.energy_weight * max(torque, 0.0) / veh.wheel_radius_m * ds / 1000.0
+            speeds.append(v1)
+            v0 = v1
+        return dt, cost, speeds
+
+    best: list = [math.inf, None]
+
+    def dfs(k: int, j: int, vi: float, t: float, cost: float, speeds: tuple[float, ...]) -> None:
+        if k == n:
+            if j == j_end and t <= eco.max_travel_time_s and cost < best[0]:
+                best[0], best[1] = cost, speeds
+            return
+        moves = [(1, jj) for jj in (choices if k + 1 < n else [j_end])]
+        for m in range(2, eco.move_stages_max + 1):
+            if k + m > n or k < sig_k < k + m:
                 break
-            dt = 2 * ds / (vi + vj)
-            t += dt
-            cost += (torque / NM_PER_KNM) ** 2 * ds**2 + eco.lam * dt**2
-            if abs(s[k + 1] - sig.position_m) < 1e-9 and not any(a0 <= t <= b0 for a0, b0 in windows):
-                ok = False
-                break
-            vi = vj
-        if ok and t <= eco.max_travel_time_s and cost < best:
-            best, best_seq = cost, seq
-    return best, best_seq
+            for jj in (j - 1, j + 1):
+                if jj in choices and (k + m < n or jj == j_end) and min(vi, v[jj]) >= eco.min_speed_mps:
+                    moves.append((m, jj))
+        for m, jj in moves:
+            mv = move(k, m, vi, v[jj])
+            if mv is None:
+                continue
+            dt, c, sp = mv
+            if k < sig_k <= k + m:  # a one-stage move into the stop line: exact crossing time
+                if not any(a0 <= t + dt <= b0 for a0, b0 in windows):
+                    continue
+            dfs(k + m, jj, v[jj], t + dt, cost + c, (*speeds, *sp))
+
+    dfs(0, 0, 0.0, 0.0, 0.0, ())
+    return best[0], best[1]
 
 
-@pytest.mark.parametrize("window", [(30.0, 20.0, 2.0), (20.0, 12.0, 15.0), (40.0, 30.0, 31.0)])
-def test_dp_equals_brute_force_on_a_tiny_grid(arcadia, window):
-    sc = tiny_scenario(arcadia, window_s=window, dt_s=0.005)
-    best, seq = brute_force(sc)
-    assert seq is not None, "the tiny problem must be feasible"
+@pytest.mark.parametrize(("window", "move_stages_max", "energy_weight"), [
+    ((30.0, 20.0, 2.0), 1, 0.0), ((20.0, 12.0, 15.0), 1, 0.0), ((40.0, 30.0, 31.0), 1, 0.0),
+    ((30.0, 20.0, 2.0), 4, 30.0), ((20.0, 12.0, 15.0), 3, 0.0), ((40.0, 30.0, 31.0), 4, 100.0),
+])
+def test_dp_equals_brute_force_on_a_tiny_grid(arcadia, window, move_stages_max, energy_weight):
+    sc = tiny_scenario(arcadia, window_s=window, dt_s=0.005, move_stages_max=move_stages_max,
+                       energy_weight=energy_weight)
+    best, speeds = brute_force(sc)
+    assert speeds is not None, "the tiny problem must be feasible"
     res = EcoPlanner(sc).solve()
     assert res.feasible, res.message
-    realised = res.torque_cost + sc.eco.lam * res.time_cost_s2
-    # the DP re-simulated plan is a feasible sequence, so it cannot beat the enumeration;
+    realised = res.torque_cost + sc.eco.lam * res.time_cost_s2 + energy_weight * res.wheel_energy_kwh * 3600.0
+    # the DP re-simulated plan is a feasible trip, so it cannot beat the enumeration;
     # with a 5 ms time grid it must match it to 0.1 %
     assert realised >= best * (1 - 1e-9)
     assert realised == pytest.approx(best, rel=1e-3)
-    v_plan = np.round(res.trajectory.v_mps[1:] / sc.eco.dv_mps).astype(int)
-    assert tuple(v_plan) == seq
+    np.testing.assert_allclose(res.trajectory.v_mps[1:], speeds, atol=1e-9)
     # the value function at the start agrees with the optimum up to the interpolation of the
     # penalty kinks at the window edges (at most penalty * dt / 4 per kink)
     assert res.cost == pytest.approx(best, rel=5e-2)
+
+
+def test_moves_over_several_stages_are_used_and_cut_braking(arcadia):
+    """On a 2 % descent a plan that can only move stage by stage holds its speed by braking;
+    with moves over several stages it rolls (lower wheel energy, and still every window)."""
+    from ecoacc.config.scenario import GradeProfile
+
+    road = RoadConfig(length_m=1500.0, speed_limit_mps=14.0,
+                      grade=GradeProfile(positions_m=(200.0, 1300.0), grade_percent=(-2.0, 0.0)))
+    base = arcadia.replace(road=road, signals=arcadia.signals[:2])
+    energies = {}
+    for m in (1, 4):
+        res = EcoPlanner(base.with_eco(move_stages_max=m, trade_off="lambda", energy_weight=0.0)).solve()
+        assert res.feasible, res.message
+        energies[m] = res.wheel_energy_kwh
+        if m == 4:  # some boundary speed is off the grid: a move over several stages was taken
+            off = np.abs(res.trajectory.v_mps / 0.2 - np.round(res.trajectory.v_mps / 0.2))
+            assert off.max() > 1e-3
+    assert energies[4] < energies[1] * 0.97, energies
 
 
 def test_windows_are_not_eroded_by_interpolation(arcadia):
@@ -245,7 +296,12 @@ def test_resolve_reuses_stages_beyond_the_changed_signal(arcadia):
     assert again.reused_stages > 0
     boundary = int(np.flatnonzero(planner.grid.signal_at == nxt)[0])
     assert again.computed_stages <= boundary - planner.grid.stage_of(state.s_m) + 1
-    fresh = EcoPlanner(arcadia).solve(state, fcs)
+    # a fresh planner with the same time budget's deadline (a fresh one would set its own from
+    # this state) must find the same plan
+    fresh_planner = EcoPlanner(arcadia)
+    fresh_planner._budget_deadline_s = planner._budget_deadline_s
+    fresh = fresh_planner.solve(state, fcs)
+    assert fresh.deadline_s == again.deadline_s
     np.testing.assert_allclose(again.trajectory.v_mps, fresh.trajectory.v_mps, atol=1e-9)
     np.testing.assert_allclose(again.trajectory.t_s, fresh.trajectory.t_s, atol=1e-6)
 

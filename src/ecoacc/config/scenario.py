@@ -264,13 +264,19 @@ class EcoConfig:
             "plan; lambda: eq. 4 alone (the paper's, for the Pareto study)",
         choices=TRADE_OFFS)
     max_delay_pct: float = field(
-        3.0,
+        1.5,
         doc="time budget: arrive at most this much later than the fastest plan that meets every "
             "chance constraint [%]",
         ge=0.0, le=100.0)
     lam: float = field(
-        50.0, key="lambda",
+        5.0, key="lambda",
         doc="travel-time weight lambda [kN^2 m^2 s^-2 ... see docs/units]",
+        ge=0.0, le=1000.0)
+    energy_weight: float = field(
+        30.0,
+        doc="weight of the positive wheel work in the planner's stage cost, added to eq. 4 "
+            "[cost units per kJ]; eq. 4 alone charges braking almost nothing, so on grades a "
+            "plan may brake away energy it paid for",
         ge=0.0, le=1000.0)
     yellow_margin_s: float = field(
         1.0,
@@ -283,6 +289,12 @@ class EcoConfig:
         doc="max space step of the DP [m] (stages also break at every stop line)",
         gt=0.0, le=100.0)
     dv_mps: float = field(0.2, doc="speed grid step [m/s]", gt=0.0, le=5.0)
+    move_stages_max: int = field(
+        4,
+        doc="longest constant-acceleration move of the DP [stages]: besides one-stage moves to any "
+            "grid speed, moves over 2..this many stages to the next grid speed down or up (gentle "
+            "accelerations and coasting; 1 = one-stage moves only)",
+        ge=1, le=8)
     dt_s: float = field(0.25, doc="time grid step of the value function [s]", gt=0.0, le=10.0)
     max_travel_time_s: float = field(
         400.0, doc="t_f: arrival at the road end no later than this [s] (at most a day)", gt=0.0, le=86_400.0)

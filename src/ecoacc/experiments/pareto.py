@@ -92,8 +92,9 @@ def fig7_pareto(
     """
     from ecoacc.experiments.sweep import run_sweep
 
-    # the paper's weighting: eq. 4 alone, no time budget (the budget would pin every lambda to it)
-    sc = scenario_or_default(scenario).with_eco(trade_off="lambda")
+    # the paper's weighting: eq. 4 alone (no time budget, which would pin every lambda to it,
+    # and no energy term)
+    sc = scenario_or_default(scenario).with_eco(trade_off="lambda", energy_weight=0.0)
     sw = run_sweep(
         sc,
         lambdas=lambdas,

@@ -55,8 +55,8 @@ from ecoacc.models.signals import SignalForecast
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.planning import kernel
 from ecoacc.planning.budget import check_planner_size
-from ecoacc.planning.grid import StageGrid, build_grid
-from ecoacc.units import GRAVITY_MPS2, J_PER_KWH, NM_PER_KNM
+from ecoacc.planning.grid import J_PER_KJ, StageGrid, build_grid
+from ecoacc.units import GRAVITY_MPS2, J_PER_KWH
 
 PENALTY_PER_LAMBDA = 200.0  # [1/s] initial exact-penalty slope per unit of lambda
 LAMBDA_FLOOR = 10.0  # [-] lambda used for the initial slope when lambda is smaller
@@ -134,7 +134,7 @@ class Policy:
         with p._lock:
             self._check()
             k = p.grid.stage_of(s_m)
-            j, _val, a, _dt, T, tk = kernel.lookahead(*p._look_args(k, s_m, v_mps, t_s))
+            j, _val, a, _dt, T, tk, *_ = kernel.lookahead(*p._look_args(k, s_m, v_mps, t_s))
         if j < 0:
             veh = p.scenario.vehicle
             if tk == p.grid.n_stages:  # short of the end: head for the terminal speed
@@ -274,7 +274,7 @@ class EcoPlanner:
             veh.wheel_torque_max_nm, veh.power_max_w, veh.wheel_torque_min_nm, veh.accel_min_mps2,
             veh.accel_max_mps2,
         ])
-        self._grade = np.array([scenario.road.grade_rad_at(0.5 * (g.s_m[k] + g.s_m[k + 1])) for k in range(n)] + [0.0])
+        self._grade = g.grade_rad
         self._lock = threading.RLock()
         self._version = 0
 
@@ -299,7 +299,8 @@ class EcoPlanner:
         g = self.grid
         ws, we, wp, _ = self._windows
         return (g.signal_at, ws, we, wp, self._lo, self._hi, self.dt_grid, self.penalty, self.lam,
-                self._params, self._grade, self.scenario.eco.min_speed_mps, g.v_max_mps, g.terminal_j)
+                self._params, self._grade, self.scenario.eco.min_speed_mps, g.v_max_mps, g.terminal_j,
+                g.move_stages_max, self.scenario.eco.energy_weight / J_PER_KJ)
 
     def _ranges(self, k0: int, t0: float, bound: float | None = None):
         """Forward-reachable time ranges (cells) of every stage >= k0, capped by the deadline.
@@ -329,11 +330,16 @@ class EcoPlanner:
             lo[k] = max(int(math.floor(t_lo / dtg)) - RANGE_MARGIN_CELLS, 1)
             hi[k] = min(max(int(math.ceil(hi_t / dtg)) + RANGE_MARGIN_CELLS, lo[k] + 1), top)
             lo[k] = min(lo[k], hi[k] - 1)
+        # a row is read by every stage that moves into it: the one before, and up to
+        # move_stages_max before (moves over several stages take at most the slowest one-stage
+        # time, so the same shift bounds them)
         fill_lo = lo.copy()
         fill_hi = hi.copy()
+        reach = self.grid.move_stages_max
         for k in range(k0 + 1, n + 1):
-            fill_lo[k] = max(min(lo[k], lo[k - 1]) - 1, 0)
-            fill_hi[k] = min(max(hi[k], hi[k - 1] + self._max_shift + 2), self._n_t - 1)
+            src = slice(max(k - reach, k0), k)
+            fill_lo[k] = max(min(lo[k], int(lo[src].min())) - 1, 0)
+            fill_hi[k] = min(max(hi[k], int(hi[src].max()) + self._max_shift + 2), self._n_t - 1)
         return lo, hi, fill_lo, fill_hi
 
     def _set_range(self, k: int, lo, hi, fill_lo, fill_hi) -> None:
@@ -444,8 +450,9 @@ class EcoPlanner:
                                    message=f"infeasible: {v.detail}; " + result.message.removeprefix("infeasible: "))
 
     def _realised(self, result: PlanResult) -> float:
-        """Cost of the re-simulated plan (eq. 4 without penalties)."""
-        return result.torque_cost + self.lam * result.time_cost_s2
+        """Cost of the re-simulated plan (eq. 4 and the energy term, without penalties)."""
+        energy_kj = result.wheel_energy_kwh * J_PER_KWH / J_PER_KJ
+        return result.torque_cost + self.lam * result.time_cost_s2 + self.scenario.eco.energy_weight * energy_kj
 
     def _cost_bound(self, state: PlannerState | None, forecasts) -> float | None:
         """An upper bound on the optimal cost from ``state`` for the range pruning, or None.
@@ -538,9 +545,9 @@ class EcoPlanner:
             for k in range(k0, top):
                 self._set_range(k, lo, hi, fill_lo, fill_hi)
             if top > k0:
-                kernel.backward_pass(self._V, self._base, k0, top, g.j_lo, g.j_hi, g.cost, g.dt_s, g.signal_at,
-                                     windows[0], windows[1], windows[2], self._lo, self._hi,
-                                     self._fill_lo, self._fill_hi, self.dt_grid, self.penalty)
+                kernel.backward_pass(self._V, self._base, k0, top, g.j_lo, g.j_hi, g.cost, g.dt_s, g.m_ok,
+                                     g.m_cost, g.m_dt_s, g.signal_at, windows[0], windows[1], windows[2], self._lo,
+                                     self._hi, self._fill_lo, self._fill_hi, self.dt_grid, self.penalty)
             computed = top - k0 + int(terminal_computed)  # value rows (stages + terminal)
             reused = n + 1 - top - int(terminal_computed)
             self._valid_from = k0
@@ -550,12 +557,23 @@ class EcoPlanner:
         solve_time = time.perf_counter() - t_start
         return self._evaluate(state, policy, solve_time, reused, computed)
 
+    def _stage_torque_nm(self, b: int, v_b: float, a: float) -> float:
+        """Wheel torque of stage ``b`` entered at ``v_b`` under constant acceleration ``a`` (as
+        :func:`kernel.move_profile` charges it)."""
+        g = self.grid
+        ds = float(g.s_m[b + 1] - g.s_m[b])
+        v_e = math.sqrt(max(v_b * v_b + 2.0 * a * ds, 0.0))
+        mass, rw, grav, cr1, cr2, kd = self._params[:6]
+        th = float(g.grade_rad[b])
+        f_res = (mass * grav * (math.cos(th) * (cr1 + cr2 * 0.5 * (v_b + v_e)) + math.sin(th))
+                 + kd * 0.5 * (v_b * v_b + v_e * v_e))
+        return float(rw * (mass * a + f_res))
+
     # ------------------------------------------------------------------------------------
     def _evaluate(self, state: PlannerState, policy: Policy, solve_time: float, reused: int,
                   computed: int) -> PlanResult:
         """Re-simulate the optimal trajectory with exact times and check every constraint."""
         g = self.grid
-        veh = self.scenario.vehicle
         ws, we, wp, _ = self._windows
         s, v, t = state.s_m, state.v_mps, state.t_s
         k = g.stage_of(s)
@@ -569,7 +587,7 @@ class EcoPlanner:
         length = g.s_m[-1]
         with self._lock:
             while s < length - 1e-9:
-                j, val, a, dt, T, tk = kernel.lookahead(*self._look_args(k, s, v, t))
+                j, val, a, dt, T, tk, tc, dt2, e_j = kernel.lookahead(*self._look_args(k, s, v, t))
                 if j < 0:
                     violations.append(Violation("no_admissible_control", float(s),
                                                 f"no admissible wheel torque from v = {v:.2f} m/s at s = {s:.1f} m"))
@@ -599,11 +617,21 @@ class EcoPlanner:
                             f"signals[{sig}] ({label}) at {g.s_m[b]:.0f} m crossed at {t_c:.1f} s, "
                             f"{dist:.1f} s outside every crossing window (eta = {self.reliability})",
                             float(dist)))
-                dist = g.s_m[tk] - s
-                energy_j += max(T, 0.0) / veh.wheel_radius_m * dist
-                torque_cost += (T / NM_PER_KNM) ** 2 * dist * dist
-                time_sq += dt * dt
+                energy_j += e_j
+                torque_cost += tc
+                time_sq += dt2
                 T_l.append(T)
+                # the boundaries a move over several stages passes (constant acceleration)
+                for b in range(k + 1, tk):
+                    if g.s_m[b] <= s + 1e-9:
+                        continue
+                    d = g.s_m[b] - s
+                    v_b = math.sqrt(max(v * v + 2.0 * a * d, 0.0))
+                    t_b = t + (d / max(v, 1e-12) if abs(a) < 1e-12 else (v_b - v) / a)
+                    s_l.append(float(g.s_m[b]))
+                    t_l.append(float(t_b))
+                    v_l.append(float(v_b))
+                    T_l.append(float(self._stage_torque_nm(b, v_b, a)))
                 s, v, t = float(g.s_m[tk]), v_next, t + dt
                 k = min(tk, g.n_stages - 1)
                 s_l.append(s)

@@ -19,6 +19,16 @@ Control parametrisation (documented equivalent of the paper's wheel-torque input
     choosing a constant wheel torque over the stage, restricted to the torques that land on the
     speed grid; the bounds of eq. 6-8 become bounds on ``v_j``.
 
+Moves over several stages
+    One stage of 10 m cannot change the speed by less than one grid step, 0.2 m/s, i.e. by
+    less than ``v dv / ds`` ~ 0.2-0.4 m/s^2 at cruising speeds: coasting (a few hundredths of
+    m/s^2 on the flat, a gentle gain of speed down a grade) is not on the grid, and a plan
+    brakes to hold its speed down a grade or pushes where it could roll. So a move may also
+    span 2 .. ``eco.move_stages_max`` stages to the next grid speed down or up with constant
+    acceleration, charged stage by stage exactly as above with the off-grid speeds of the
+    constant-acceleration profile at the boundaries it passes (``kernel.multi_stage_tables``).
+    It passes no stop line, so every crossing is still checked at its exact time.
+
 Stage cost (eq. 4)
     ``(T_w[kN m]^2 + lambda / v^2) ds^2`` with ``ds / v`` read as the stage time ``dt``:
     ``c = T_w[kN m]^2 ds^2 + lambda dt^2``. Units: T_w in kN m, ds in m, dt in s; so lambda is
@@ -35,7 +45,10 @@ import numpy as np
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.models.vehicle import VehicleModel
+from ecoacc.planning import kernel
 from ecoacc.units import GRAVITY_MPS2, NM_PER_KNM
+
+J_PER_KJ = 1000.0  # [J/kJ] the unit of eco.energy_weight
 
 SPEED_EPS = 1e-9  # [m/s] tolerance on speed-limit comparisons
 
@@ -55,6 +68,13 @@ class StageGrid:
     cost : (N, J, W) stage cost of the transition ``i -> j_lo + w``
     dt_s : (N, J, W) stage time of that transition [s]
     torque_nm : (N, J, W) constant wheel torque of that transition [N m]
+    m_ok : (N, J, M - 1, 2) whether the move from speed i at boundary k over ``2 + m`` stages
+        to speed ``i - 1`` (last index 0) or ``i + 1`` (1) is admissible
+    m_cost : (N, J, M - 1, 2) cost of the move from speed i at boundary k over ``2 + m`` stages
+        to speed ``i - 1`` (last index 0) or ``i + 1`` (1); inf where inadmissible
+    m_dt_s : (N, J, M - 1, 2) time of that move [s]
+    grade_rad : (N + 1,) grade of every stage at its midpoint [rad] (0 after the last)
+    move_stages_max : M, the longest move [stages]
     """
 
     s_m: np.ndarray
@@ -66,6 +86,11 @@ class StageGrid:
     cost: np.ndarray
     dt_s: np.ndarray
     torque_nm: np.ndarray
+    m_ok: np.ndarray
+    m_cost: np.ndarray
+    m_dt_s: np.ndarray
+    grade_rad: np.ndarray
+    move_stages_max: int
     terminal_j: int
     lam: float
 
@@ -124,6 +149,7 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     allowed[-1, :] = False
     allowed[-1, terminal_j] = True
 
+    grade_rad = np.array([road.grade_rad_at(0.5 * (s[k] + s[k + 1])) for k in range(n)] + [0.0])
     vi = v[:, None]
     vj = v[None, :]
     lo = np.zeros((n, n_v), dtype=np.int64)
@@ -132,7 +158,7 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     width = 1
     for k in range(n):
         ds = s[k + 1] - s[k]
-        grade = road.grade_rad_at(0.5 * (s[k] + s[k + 1]))
+        grade = grade_rad[k]
         a = (vj * vj - vi * vi) / (2.0 * ds)
         with np.errstate(divide="ignore"):
             dt = np.where(vi + vj > 0, 2.0 * ds / np.maximum(vi + vj, 1e-12), np.inf)
@@ -155,6 +181,7 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
         )
         with np.errstate(invalid="ignore"):  # 0 * inf for impossible moves at lambda = 0
             cost = (torque / NM_PER_KNM) ** 2 * ds * ds + lam * dt * dt
+            cost = cost + eco.energy_weight * np.maximum(torque, 0.0) / veh.wheel_radius_m * ds / J_PER_KJ
         tables.append((ok, cost, dt, torque))
         rows = ok.any(axis=1)
         lo[k, rows] = ok[rows].argmax(axis=1)
@@ -175,7 +202,23 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
             cost_t[k, i, w[good]] = cost[i, js[good]]
             dt_t[k, i, w[good]] = dt[i, js[good]]
             trq_t[k, i, w[good]] = torque[i, js[good]]
+    n_multi = eco.move_stages_max - 1
+    m_ok = np.zeros((n, n_v, n_multi, 2), dtype=np.bool_)
+    m_cost = np.full((n, n_v, n_multi, 2), np.inf)
+    m_dt = np.full((n, n_v, n_multi, 2), np.inf)
+    finite = np.isfinite(dt_t) & np.isfinite(cost_t)
+    if n_multi > 0 and finite.any():
+        params = np.array([
+            veh.mass_kg, veh.wheel_radius_m, GRAVITY_MPS2, veh.rolling_coef, veh.rolling_coef_speed_spm,
+            model.drag_k, veh.wheel_torque_max_nm, veh.power_max_w, veh.wheel_torque_min_nm,
+            veh.accel_min_mps2, veh.accel_max_mps2,
+        ])
+        dt_cap = float(dt_t[finite].max())  # the slowest one-stage move bounds a row's time shift
+        kernel.multi_stage_tables(s, v, allowed, v_max, signal_at, params, grade_rad, float(lam),
+                                  eco.move_stages_max, dt_cap, eco.min_speed_mps, eco.energy_weight / J_PER_KJ,
+                                  m_ok, m_cost, m_dt)
     return StageGrid(
         s_m=s, v_mps=v, signal_at=signal_at, v_max_mps=v_max, j_lo=lo, j_hi=hi,
-        cost=cost_t, dt_s=dt_t, torque_nm=trq_t, terminal_j=terminal_j, lam=float(lam),
+        cost=cost_t, dt_s=dt_t, torque_nm=trq_t, m_ok=m_ok, m_cost=m_cost, m_dt_s=m_dt, grade_rad=grade_rad,
+        move_stages_max=int(eco.move_stages_max), terminal_j=terminal_j, lam=float(lam),
     )

@@ -37,6 +37,114 @@ def window_distance(t, w_start, w_end, p0, p1):
     return best
 
 
+@njit(cache=True, nogil=True, fastmath=True)
+def move_profile(s_grid, k, s, v, tk, vj, params, grade, out_torque):
+    """One constant-acceleration move from ``(s, v)`` in stage ``k`` to boundary ``tk`` at ``vj``.
+
+    The move passes the stages ``k .. tk-1`` (the first from ``s``, which may lie inside it);
+    each is charged as a stage of the grid (:mod:`ecoacc.planning.grid`): its speeds at both
+    ends on the constant-acceleration profile (v^2 linear in s), resistance averaged over it
+    at its midpoint grade, the torque and power limits at its higher speed. Writes the torque
+    of each stage passed into ``out_torque[0 : tk - k]``.
+
+    Returns ``(ok, accel, dt, torque_cost, dt_sq, energy_j)``: the sums over the stages passed
+    of ``(T [kN m])^2 ds^2``, of ``dt^2`` and of the positive wheel work ``max(T, 0) / R_w ds``.
+    ``params`` as :func:`lookahead`.
+    """
+    mass, rw, grav, cr1, cr2, kd, tmax, pmax, tmin, amin, amax = (
+        params[0], params[1], params[2], params[3], params[4], params[5],
+        params[6], params[7], params[8], params[9], params[10])
+    dist = s_grid[tk] - s
+    if dist <= 1e-9 or v + vj <= 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    a = (vj * vj - v * v) / (2.0 * dist)
+    if a < amin - 1e-9 or a > amax + 1e-9:
+        return False, a, 0.0, 0.0, 0.0, 0.0
+    x0 = s
+    v0 = v
+    dt = 0.0
+    tcost = 0.0
+    dt_sq = 0.0
+    energy = 0.0
+    for b in range(k, tk):
+        x1 = s_grid[b + 1]
+        ds = x1 - x0
+        if b + 1 == tk:
+            v1 = vj
+        else:
+            v1 = np.sqrt(max(v * v + 2.0 * a * (x1 - s), 0.0))
+        if v0 + v1 <= 0.0:
+            return False, a, 0.0, 0.0, 0.0, 0.0
+        th = grade[b]
+        vm = 0.5 * (v0 + v1)
+        fres = mass * grav * (np.cos(th) * (cr1 + cr2 * vm) + np.sin(th)) + kd * 0.5 * (v0 * v0 + v1 * v1)
+        T = rw * (mass * a + fres)
+        vhi = max(v0, v1, 1e-3)
+        if T > min(tmax, pmax * rw / vhi) + 1e-6 or T < tmin - 1e-6:
+            return False, a, 0.0, 0.0, 0.0, 0.0
+        out_torque[b - k] = T
+        dtb = 2.0 * ds / (v0 + v1)
+        dt += dtb
+        dt_sq += dtb * dtb
+        tcost += (T / 1000.0) ** 2 * ds * ds
+        if T > 0.0:
+            energy += T / rw * ds
+        x0 = x1
+        v0 = v1
+    return True, a, dt, tcost, dt_sq, energy
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def multi_stage_tables(s_grid, v_grid, allowed, v_max_b, signal_at, params, grade, lam, m_max, dt_cap,
+                       v_min, w_energy, ok_out, cost_out, dt_out):
+    """Tables of the moves over ``m = 2 .. m_max`` stages from grid speed ``i`` at boundary ``k``
+    to ``i - 1`` (side 0) or ``i + 1`` (side 1) at ``k + m``: ``ok_out[k, i, m - 2, side]``
+    (admissible), ``cost_out`` (eq. 4 plus ``w_energy`` per J of positive wheel work,
+    summed over the stages passed) and ``dt_out`` (both left
+    as given where inadmissible).
+
+    A move is admissible when both ends are admissible grid states, it passes no stop line
+    (one may be at its end), every boundary it passes allows its higher speed, its lower speed
+    is at least ``v_min``, every stage passed meets the torque and power limits, and it takes
+    at most ``dt_cap`` (the slowest one-stage move, which bounds the value function's rows).
+    """
+    n = s_grid.shape[0] - 1
+    n_v = v_grid.shape[0]
+    trq = np.empty(m_max + 1)
+    for k in range(n):
+        for m in range(2, m_max + 1):
+            tk = k + m
+            if tk > n:
+                break
+            if signal_at[tk - 1] >= 0:
+                break  # a stop line inside the move (and so inside every longer one)
+            for i in range(n_v):
+                if not allowed[k, i]:
+                    continue
+                for side in range(2):
+                    j = i - 1 if side == 0 else i + 1
+                    if j < 0 or j >= n_v or not allowed[tk, j]:
+                        continue
+                    v_lo = min(v_grid[i], v_grid[j])
+                    v_hi = max(v_grid[i], v_grid[j])
+                    if v_lo < v_min - 1e-9:
+                        continue
+                    ok = True
+                    for b in range(k + 1, tk):
+                        if v_hi > v_max_b[b] + 1e-9:
+                            ok = False
+                            break
+                    if not ok:
+                        continue
+                    ok, a, dt, tc, dt2, e = move_profile(s_grid, k, s_grid[k], v_grid[i], tk, v_grid[j], params,
+                                                         grade, trq)
+                    if not ok or dt > dt_cap:
+                        continue
+                    ok_out[k, i, m - 2, side] = True
+                    cost_out[k, i, m - 2, side] = tc + lam * dt2 + w_energy * e
+                    dt_out[k, i, m - 2, side] = dt
+
+
 @njit(cache=True, nogil=True, fastmath=True, inline="never")
 def _relax(buf, nxt, m0, m1, q, cf, g, f):
     """buf[m] = min(buf[m], cf + g nxt[m+q] + f nxt[m+q+1]) for m0 <= m < m1 (SIMD loop)."""
@@ -125,15 +233,18 @@ def _fill_penalty(pbuf, m0, m1, d, dt_grid, w_start, w_end, p0, p1, penalty):
 
 
 @njit(cache=True, nogil=True, fastmath=True)
-def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, signal_at, w_start, w_end, w_ptr,
-                  lo_idx, hi_idx, fill_lo, fill_hi, dt_grid, penalty):
-    """Fill ``V[k]`` for k = k_last-1 down to k_first from ``V[k+1]``.
+def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost, m_dt, signal_at, w_start,
+                  w_end, w_ptr, lo_idx, hi_idx, fill_lo, fill_hi, dt_grid, penalty):
+    """Fill ``V[k]`` for k = k_last-1 down to k_first from ``V[k+1]`` (and ``V[k+2..k+M]`` for the
+    moves over several stages, tables ``m_ok``/``m_cost``/``m_dt`` of :func:`multi_stage_tables`;
+    admissibility is a mask, not ``isfinite``, which ``fastmath`` may fold to true).
 
     Rows are stored compactly: absolute time cell ``m`` of stage k lives at ``V[k, j, m - base[k]]``.
     ``lo_idx[k]..hi_idx[k]`` is the time-cell range computed at stage k; the row is then
     extended over ``fill_lo[k]..fill_hi[k]`` (constant below, slope ``penalty`` above) so that
-    the previous stage's interpolation never reads an unset cell.
+    the interpolation of every stage that moves into it never reads an unset cell.
     """
+    n_multi = m_cost.shape[2]
     n_v = V.shape[1]
     width = V.shape[2]
     n_t = int(hi_idx.max()) + 4
@@ -188,6 +299,27 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, signal_at, w_
                     cfs[nj] = np.float32(c)
                     nj += 1
                 _relax_many(buf, v_next, lo, hi + 1, offs, cfs, fs, nj)
+            for mm in range(n_multi):
+                tk = k + 2 + mm
+                for side in range(2):
+                    if not m_ok[k, i, mm, side]:
+                        continue
+                    c = m_cost[k, i, mm, side]
+                    j = i - 1 if side == 0 else i + 1
+                    d = m_dt[k, i, mm, side]
+                    sh = d * inv_dt
+                    q = int(sh)
+                    f = np.float32(sh - q)
+                    v_far = V[tk].reshape(-1)
+                    sig_far = signal_at[tk]
+                    if sig_far >= 0:
+                        _fill_penalty(pbuf, lo, hi + 1, d, dt_grid, w_start, w_end, w_ptr[sig_far],
+                                      w_ptr[sig_far + 1], penalty)
+                        _relax_pen(buf, pbuf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
+                                   np.float32(1.0) - f, f)
+                    else:
+                        _relax(buf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
+                               np.float32(1.0) - f, f)
             for m in range(lo, hi + 1):
                 row[m - b0] = buf[m]
             v_lo = buf[lo]
@@ -225,82 +357,97 @@ def _interp(row, b, t, dt_grid, lo_cell, hi_cell, penalty):
 
 @njit(cache=True, nogil=True, fastmath=True)
 def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_ptr, lo_cell, hi_cell,
-              dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_j):
+              dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_j, m_max, w_energy):
     """Best admissible move from a continuous state (s, v, t) to a grid speed at a boundary.
 
-    The target boundary is ``k+1``, or ``k+2`` when less than half of stage ``k`` remains (so
-    the move is never degenerately short). A stop line passed on the way is charged at its
-    exact crossing time. Returns ``(j, value, accel, dt, torque, target_k)``; ``j = -1`` when
-    no admissible move exists.
+    The nearest target boundary is ``k+1``, or ``k+2`` when less than half of stage ``k``
+    remains (so the move is never degenerately short); it takes every grid speed. Moves over
+    more stages, up to boundary ``k + m_max`` and passing no stop line, take the next grid
+    speed down or up (those of :func:`multi_stage_tables`: the grid speeds either side of an
+    off-grid ``v``). Every move has constant acceleration and is charged stage by stage
+    (:func:`move_profile`); a stop line passed on the way is charged at its exact crossing time.
+
+    The stage cost is eq. 4 plus ``w_energy`` per J of positive wheel work, as in the tables.
+    Returns ``(j, value, accel, dt, torque, target_k, torque_cost, dt_sq, energy_j)`` (torque:
+    that of the first stage passed); ``j = -1`` when no admissible move exists.
 
     ``params`` = (mass, R_w, g, C_r1, C_r2, drag_k, T_max, P_max, T_min, a_min, a_max).
     """
     n_stage = s_grid.shape[0] - 1
-    mass, rw, grav, cr1, cr2, kd, tmax, pmax, tmin, amin, amax = (
-        params[0], params[1], params[2], params[3], params[4], params[5],
-        params[6], params[7], params[8], params[9], params[10])
+    n_v = v_grid.shape[0]
     ds_k = s_grid[k + 1] - s_grid[k]
-    tk = k + 1
+    tk0 = k + 1
     if s_grid[k + 1] - s < 0.5 * ds_k and k + 2 <= n_stage:
-        tk = k + 2
-    dist = s_grid[tk] - s
-    mid_sig = -1
-    d_mid = 0.0
-    if tk == k + 2:
-        mid_sig = signal_at[k + 1]
-        d_mid = s_grid[k + 1] - s
-    th = grade[k] if tk == k + 1 else 0.5 * (grade[k] + grade[k + 1])
-    cth = np.cos(th)
-    sth = np.sin(th)
+        tk0 = k + 2
+    tk_last = min(max(tk0, k + m_max), n_stage)
+    dv = v_grid[1] - v_grid[0] if n_v > 1 else 1.0
+    x = v / dv
+    j_dn = int(np.floor(x + 1e-6))
+    if abs(x - j_dn) < 1e-6:  # on the grid: one step down or up
+        j_up = j_dn + 1
+        j_dn = j_dn - 1
+    else:
+        j_up = j_dn + 1
+    trq = np.empty(tk_last - k + 1)
     best_j = -1
     best_val = 1e38
-    best_a = 0.0
-    best_dt = 0.0
-    best_T = 0.0
-    sig_t = signal_at[tk]
-    for j in range(v_grid.shape[0]):
-        vj = v_grid[j]
-        if tk == n_stage:
-            if j != terminal_j:
+    best = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    best_tk = tk0
+    for tk in range(tk0, tk_last + 1):
+        if tk == tk0:
+            j0, j1 = 0, n_v - 1
+        else:
+            if v < v_min - 1e-9 or signal_at[tk - 1] >= 0 or (tk0 == k + 2 and signal_at[k + 1] >= 0):
+                break  # too slow, or a stop line inside the move
+            j0, j1 = j_dn, j_up
+        sig_t = signal_at[tk]
+        for j in range(j0, j1 + 1):
+            if j < 0 or j >= n_v or tk > tk0 and j != j_dn and j != j_up:
                 continue
-        elif vj < v_min - 1e-9 or vj > v_max_b[tk] + 1e-9:
-            continue
-        if v + vj <= 0.0:
-            continue
-        a = (vj * vj - v * v) / (2.0 * dist)
-        if a < amin - 1e-9 or a > amax + 1e-9:
-            continue
-        vm = 0.5 * (v + vj)
-        fres = mass * grav * (cth * (cr1 + cr2 * vm) + sth) + kd * 0.5 * (v * v + vj * vj)
-        T = rw * (mass * a + fres)
-        vhi = max(v, vj, 1e-3)
-        if T > min(tmax, pmax * rw / vhi) + 1e-6 or T < tmin - 1e-6:
-            continue
-        dt = 2.0 * dist / (v + vj)
-        val = (T / 1000.0) ** 2 * dist * dist + lam * dt * dt
-        if sig_t >= 0:
-            val += penalty * window_distance(t + dt, w_start, w_end, w_ptr[sig_t], w_ptr[sig_t + 1])
-        if mid_sig >= 0:
-            # time to cover d_mid under constant acceleration a from speed v
-            if abs(a) < 1e-12:
-                t_mid = d_mid / v
-            else:
-                v_mid = np.sqrt(max(v * v + 2.0 * a * d_mid, 0.0))
-                t_mid = (v_mid - v) / a
-            val += penalty * window_distance(t + t_mid, w_start, w_end, w_ptr[mid_sig], w_ptr[mid_sig + 1])
-        val += _interp(V[tk, j], base[tk], t + dt, dt_grid, lo_cell[tk], hi_cell[tk], penalty)
-        if val < best_val:
-            best_val = val
-            best_j = j
-            best_a = a
-            best_dt = dt
-            best_T = T
-    return best_j, best_val, best_a, best_dt, best_T, tk
+            vj = v_grid[j]
+            if tk == n_stage:
+                if j != terminal_j:
+                    continue
+            elif vj < v_min - 1e-9 or vj > v_max_b[tk] + 1e-9:
+                continue
+            if tk > tk0:
+                v_hi = max(v, vj)
+                ok = True
+                for b in range(k + 1, tk):
+                    if v_hi > v_max_b[b] + 1e-9:
+                        ok = False
+                        break
+                if not ok:
+                    continue
+            ok, a, dt, tc, dt2, e = move_profile(s_grid, k, s, v, tk, vj, params, grade, trq)
+            if not ok:
+                continue
+            val = tc + lam * dt2 + w_energy * e
+            if sig_t >= 0:
+                val += penalty * window_distance(t + dt, w_start, w_end, w_ptr[sig_t], w_ptr[sig_t + 1])
+            for b in range(k + 1, tk):
+                sig_b = signal_at[b]
+                if sig_b < 0:
+                    continue
+                d_b = s_grid[b] - s
+                if abs(a) < 1e-12:
+                    t_b = d_b / v
+                else:
+                    t_b = (np.sqrt(max(v * v + 2.0 * a * d_b, 0.0)) - v) / a
+                val += penalty * window_distance(t + t_b, w_start, w_end, w_ptr[sig_b], w_ptr[sig_b + 1])
+            val += _interp(V[tk, j], base[tk], t + dt, dt_grid, lo_cell[tk], hi_cell[tk], penalty)
+            if val < best_val:
+                best_val = val
+                best_j = j
+                best_tk = tk
+                best = (a, dt, trq[0], tc, dt2, e)
+    return best_j, best_val, best[0], best[1], best[2], best_tk, best[3], best[4], best[5]
 
 
 @njit(cache=True, nogil=True, fastmath=True)
 def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_at, w_start, w_end, w_ptr,
-                 lo_cell, hi_cell, dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_j):
+                 lo_cell, hi_cell, dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_j, m_max,
+                 w_energy):
     """Forward-simulate the policy in time steps of ``ctrl_dt`` (the MPC reference, Fig. 1).
 
     Returns speeds at the n_steps + 1 prediction instants (the first is v0).
@@ -321,9 +468,9 @@ def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_a
             k = n_stage - 1
         if k < 0:
             k = 0
-        j, val, a, dtm, T, tk = lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_ptr,
-                                          lo_cell, hi_cell, dt_grid, penalty, lam, params, grade,
-                                          v_min, v_max_b, terminal_j)
+        j, val, a, dtm, T, tk, tc, dt2, e = lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start,
+                                                      w_end, w_ptr, lo_cell, hi_cell, dt_grid, penalty, lam,
+                                                      params, grade, v_min, v_max_b, terminal_j, m_max, w_energy)
         if j < 0:
             if tk == n_stage:
                 # too little road left to reach the terminal speed within the bounds (e.g. the
