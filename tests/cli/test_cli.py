@@ -105,7 +105,7 @@ def test_bad_scenario_path_as_module(tmp_path: Path) -> None:
     ("old", "new", "fragments"),
     [
         ("red_s = 38.0", "red_s = 90.0", ("signals[0].red_s: got 90.0", "allowed:")),
-        ("lambda = 50.0", "lambda = -3.0", ("eco.lambda: got -3.0", "allowed: a number >= 0")),
+        ("lambda = 5.0", "lambda = -3.0", ("eco.lambda: got -3.0", "allowed: a number >= 0")),
         ("length_m = 2600.0", "length_m = 2600.0.0", ("scenario: got", "valid TOML")),
     ],
 )

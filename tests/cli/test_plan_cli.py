@@ -83,7 +83,7 @@ def test_plan_json_records_a_feasible_arcadia_plan(arcadia_out) -> None:
     for c in doc["crossings"]:
         start, end = c["window"]
         assert start - WINDOW_TOL_S <= c["time_s"] <= end + WINDOW_TOL_S, c
-    assert doc["lambda"] == 50.0 and doc["reliability"] == 0.9
+    assert doc["lambda"] == 5.0 and doc["reliability"] == 0.9
     assert {"ds_m", "dv_mps", "dt_s", "value_function_mb"} <= set(doc["grid"])
     assert doc["travel_time_s"] > 2600.0 / 15.0
     assert doc["wheel_energy_kwh"] > 0.0 and doc["solve_time_ms"] > 0.0
@@ -254,14 +254,14 @@ def test_infeasible_summary_lists_the_violations() -> None:
 
 
 def test_trade_off_options_reach_the_planner(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """--trade-off lambda at a small lambda crosses a window later than the 3 % time budget
-    allows; the budget's plan records its deadline = fastest x 1.03."""
+    """--trade-off lambda at a small lambda crosses a window later than the time budget
+    allows; the budget's plan records its deadline = fastest x 1.015 (the default 1.5 %)."""
     assert main(["plan", "--out", str(tmp_path / "budget")]) == 0
     assert main(["plan", "--trade-off", "lambda", "--lambda", "0.1", "--out", str(tmp_path / "lam")]) == 0
     budget = json.loads((tmp_path / "budget" / "plan.json").read_text())
     lam = json.loads((tmp_path / "lam" / "plan.json").read_text())
     assert budget["trade_off"] == "time-budget" and lam["trade_off"] == "lambda"
-    assert budget["deadline_s"] == pytest.approx(budget["fastest_travel_time_s"] * 1.03, rel=1e-9)
+    assert budget["deadline_s"] == pytest.approx(budget["fastest_travel_time_s"] * 1.015, rel=1e-9)
     assert budget["travel_time_s"] <= budget["deadline_s"] + 1e-6 < lam["travel_time_s"]
     assert lam["fastest_travel_time_s"] is None
     assert main(["plan", "--max-delay-pct", "101"]) == 2

@@ -205,12 +205,14 @@ def test_default_time_grid_does_not_miss_tight_windows(arcadia, seed):
     with a large fixed penalty the same check lost up to 90 % in cost: window-edge bias.)
     """
     sc = random_corridor(arcadia, 100 + seed)
-    lam = sc.eco.lam
-    fine = EcoPlanner(sc, dt_s=0.1).solve()
-    dflt = EcoPlanner(sc).solve()
+    fine_planner = EcoPlanner(sc, dt_s=0.1)
+    fine = fine_planner.solve()
+    dflt_planner = EcoPlanner(sc)
+    dflt = dflt_planner.solve()
     assert fine.feasible and dflt.feasible
-    j_fine = fine.torque_cost + lam * fine.time_cost_s2
-    j_dflt = dflt.torque_cost + lam * dflt.time_cost_s2
+    # the whole stage cost (eq. 4 and the energy term) of each re-simulated plan
+    j_fine = fine_planner._realised(fine)
+    j_dflt = dflt_planner._realised(dflt)
     assert j_dflt <= j_fine * 1.03
     assert dflt.wheel_energy_kwh == pytest.approx(fine.wheel_energy_kwh, rel=0.02)
 
