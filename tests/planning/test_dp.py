@@ -348,3 +348,25 @@ def test_policy_never_asks_to_stop_just_before_the_road_end(arcadia):
         assert ref[5] > v + 0.5, (s, v, ref[:6])
         v_next, a, _ = pol.control(s, v, 300.0)
         assert a > 0.0
+
+
+def test_energy_term_never_raises_the_planned_energy(arcadia):
+    """Exchange argument: x0 minimises J0 (eq. 4), x1 minimises J0 + w E. Then
+    J0(x1) + w E(x1) <= J0(x0) + w E(x0) and J0(x0) <= J0(x1), so E(x1) <= E(x0) and J0(x0) <= J0(x1);
+    on a descent followed by an ascent the energy term must lower the plan's wheel energy."""
+    from ecoacc.config.scenario import GradeProfile
+
+    road = RoadConfig(length_m=1500.0, speed_limit_mps=14.0,
+                      grade=GradeProfile(positions_m=(200.0, 700.0, 1300.0), grade_percent=(-3.0, 2.0, 0.0)))
+    base = arcadia.replace(road=road, signals=arcadia.signals[:2]).with_eco(trade_off="lambda", lam=20.0)
+    plans = {}
+    for w in (0.0, 30.0):
+        planner = EcoPlanner(base.with_eco(energy_weight=w))
+        res = planner.solve()
+        assert res.feasible, res.message
+        plans[w] = (res.torque_cost + base.eco.lam * res.time_cost_s2, res.wheel_energy_kwh)
+    (j0_x0, e_x0), (j0_x1, e_x1) = plans[0.0], plans[30.0]
+    # tolerance: the DP's time interpolation (each plan is optimal to about 0.1 %)
+    assert e_x1 <= e_x0 * (1 + 1e-3)
+    assert j0_x0 <= j0_x1 * (1 + 1e-3)
+    assert e_x1 < e_x0 * 0.99, (e_x0, e_x1)  # and it does lower it here, by more than 1 %

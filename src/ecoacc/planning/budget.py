@@ -3,7 +3,8 @@
 The DP's memory is dominated by two arrays (:mod:`ecoacc.planning.grid`,
 :mod:`ecoacc.planning.dp`): the per-stage transition tables while they are built
 (``n_stages x n_v x n_v`` of a bool and three float64: 25 bytes per cell, plus the packed
-tables ``n_stages x n_v x width``, 24 bytes per cell, ``width <= n_v``) and the value function
+tables ``n_stages x n_v x width``, 24 bytes per cell, ``width <= n_v``, and the moves over
+several stages, ``n_stages x n_v x 2 (move_stages_max - 1)`` of a bool and two float64) and the value function
 (``(n_stages + 1) x n_v x n_t`` float32, ``n_t`` the time cells up to the deadline). The
 estimate uses ``width = n_v`` and the whole time axis, so it bounds what is allocated
 (arcadia: 0.25 GiB estimated, 0.2 GiB peak measured).
@@ -21,6 +22,7 @@ from ecoacc.planning.grid import speed_grid_count
 BYTES_PER_GIB = 2**30
 BUILD_BYTES_PER_CELL = 25 + 24  # [B] bool + 3 float64 per move while building, 3 float64 packed
 VALUE_BYTES_PER_CELL = 4  # [B] float32
+MULTI_BYTES_PER_MOVE = 1 + 8 + 8  # [B] admissible, cost, time of a move over several stages
 
 
 @dataclass(frozen=True)
@@ -45,7 +47,8 @@ def planner_size(scenario: Scenario, dt_s: float | None = None) -> PlannerSize:
     dt = eco.dt_s if dt_s is None else dt_s
     # the deadline plus the slowest stage (2 ds / v_min) of slack
     n_t = int(math.ceil((eco.max_travel_time_s + 2.0 * eco.ds_m / eco.min_speed_mps) / dt)) + 8
-    size = n * n_v * n_v * BUILD_BYTES_PER_CELL + (n + 1) * n_v * n_t * VALUE_BYTES_PER_CELL
+    size = (n * n_v * n_v * BUILD_BYTES_PER_CELL + (n + 1) * n_v * n_t * VALUE_BYTES_PER_CELL
+            + n * n_v * 2 * (eco.move_stages_max - 1) * MULTI_BYTES_PER_MOVE)
     return PlannerSize(n, n_v, n_t, int(size))
 
 
