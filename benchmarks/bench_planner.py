@@ -211,7 +211,11 @@ def measure_resolve(sc: Scenario, n_reps: int) -> dict:
         internal.append(res.solve_time_s)
         reused.add(res.reused_stages)
         computed.add(res.computed_stages)
-    fresh = EcoPlanner(sc).solve(state, fcs)
+    # a fresh planner with the same time budget's deadline (one of its own would set the deadline
+    # from this state) must find the same plan
+    fresh_planner = EcoPlanner(sc)
+    fresh_planner._budget_deadline_s = planner._budget_deadline_s
+    fresh = fresh_planner.solve(state, fcs)
     med = float(np.median(internal)) * MS_PER_S
     return {
         **info,
