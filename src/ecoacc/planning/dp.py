@@ -2,13 +2,16 @@
 
 Problem
     minimise  sum_k (T_w(k)[kN m]^2 + lambda / v(k)^2) ds^2        (eq. 4, with ds/v = dt)
+              + energy_weight * sum_k max(T_w(k), 0) / R_w ds [kJ]  (positive wheel work; 0 = eq. 4)
     s.t.      space-domain dynamics (eq. 3), torque / acceleration / speed bounds (eq. 5-7),
               t(N) <= t_f (eq. 8), and at every stop line i the crossing time lies in
               [green onset + q_eta(alpha_i), green end] of some cycle (eq. 9-11),
               v(N) = v_end (the speed limit at the road end unless configured).
 
 Method
-    Backward DP over space stages on a (v, t) grid (:mod:`ecoacc.planning.kernel`). The time
+    Backward DP over space stages on a (v, t) grid (:mod:`ecoacc.planning.kernel`), with moves
+    of one stage to any grid speed and of 2..``eco.move_stages_max`` stages to the next grid
+    speed down or up (:mod:`ecoacc.planning.grid`). The time
     constraints are exact penalties: ``penalty`` per second of violation, charged at the exact
     arrival time of every transition into a stop line. Two measured pitfalls bound the slope:
     too small, and the time term outbids it (plans cut through windows at large lambda); too

@@ -1,8 +1,9 @@
 """Numba kernels of the eco-driving DP (Bellman recursion, eq. 12) and its policy queries.
 
 Value function ``V[k, j, m]``: optimal cost-to-go from boundary ``k`` at grid speed ``v_j`` and
-time ``t_m = m * dt``. Time is interpolated linearly; speed is on the grid because the control
-is the next grid speed (see :mod:`ecoacc.planning.grid`).
+time ``t_m = m * dt``. Time is interpolated linearly; speed is on the grid because every move
+ends at a grid speed, one stage ahead or, for the gentle moves, 2..M stages ahead (see
+:mod:`ecoacc.planning.grid`).
 
 Constraints on time are *exact penalties* of slope ``penalty`` per second of violation:
 the arrival time at a stop line is computed exactly at every transition into it (``t_m + dt``
