@@ -58,8 +58,8 @@ from ecoacc.models.signals import SignalForecast
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.planning import kernel
 from ecoacc.planning.budget import check_planner_size
-from ecoacc.planning.grid import J_PER_KJ, StageGrid, build_grid
-from ecoacc.units import GRAVITY_MPS2, J_PER_KWH
+from ecoacc.planning.grid import J_PER_KJ, StageGrid, build_grid, kernel_params
+from ecoacc.units import J_PER_KWH
 
 PENALTY_PER_LAMBDA = 200.0  # [1/s] initial exact-penalty slope per unit of lambda
 LAMBDA_FLOOR = 10.0  # [-] lambda used for the initial slope when lambda is smaller
@@ -271,12 +271,7 @@ class EcoPlanner:
         self._valid_from = n + 2  # stages >= this hold a valid value function
         self._win_sig: list[bytes | None] = [None] * len(scenario.signals)
         self._windows = self._pack_windows([SignalForecast(sg) for sg in scenario.signals])
-        self._params = np.array([
-            veh.mass_kg, veh.wheel_radius_m, GRAVITY_MPS2, veh.rolling_coef, veh.rolling_coef_speed_spm,
-            0.5 * veh.air_density_kgpm3 * veh.frontal_area_m2 * veh.drag_coef,
-            veh.wheel_torque_max_nm, veh.power_max_w, veh.wheel_torque_min_nm, veh.accel_min_mps2,
-            veh.accel_max_mps2,
-        ])
+        self._params = kernel_params(veh)
         self._grade = g.grade_rad
         self._lock = threading.RLock()
         self._version = 0
@@ -560,18 +555,6 @@ class EcoPlanner:
         solve_time = time.perf_counter() - t_start
         return self._evaluate(state, policy, solve_time, reused, computed)
 
-    def _stage_torque_nm(self, b: int, v_b: float, a: float) -> float:
-        """Wheel torque of stage ``b`` entered at ``v_b`` under constant acceleration ``a`` (as
-        :func:`kernel.move_profile` charges it)."""
-        g = self.grid
-        ds = float(g.s_m[b + 1] - g.s_m[b])
-        v_e = math.sqrt(max(v_b * v_b + 2.0 * a * ds, 0.0))
-        mass, rw, grav, cr1, cr2, kd = self._params[:6]
-        th = float(g.grade_rad[b])
-        f_res = (mass * grav * (math.cos(th) * (cr1 + cr2 * 0.5 * (v_b + v_e)) + math.sin(th))
-                 + kd * 0.5 * (v_b * v_b + v_e * v_e))
-        return float(rw * (mass * a + f_res))
-
     # ------------------------------------------------------------------------------------
     def _evaluate(self, state: PlannerState, policy: Policy, solve_time: float, reused: int,
                   computed: int) -> PlanResult:
@@ -588,6 +571,7 @@ class EcoPlanner:
         violations: list[Violation] = []
         crossings: list[Crossing] = []
         length = g.s_m[-1]
+        stage_torque = np.empty(g.move_stages_max + 1)
         with self._lock:
             while s < length - 1e-9:
                 j, val, a, dt, T, tk, tc, dt2, e_j = kernel.lookahead(*self._look_args(k, s, v, t))
@@ -624,7 +608,10 @@ class EcoPlanner:
                 torque_cost += tc
                 time_sq += dt2
                 T_l.append(T)
-                # the boundaries a move over several stages passes (constant acceleration)
+                # the boundaries a move over several stages passes (constant acceleration), with
+                # the torque of each stage as the move was charged
+                if tk > k + 1:
+                    kernel.move_profile(g.s_m, k, s, v, tk, v_next, self._params, self._grade, stage_torque)
                 for b in range(k + 1, tk):
                     if g.s_m[b] <= s + 1e-9:
                         continue
@@ -634,7 +621,7 @@ class EcoPlanner:
                     s_l.append(float(g.s_m[b]))
                     t_l.append(float(t_b))
                     v_l.append(float(v_b))
-                    T_l.append(float(self._stage_torque_nm(b, v_b, a)))
+                    T_l.append(float(stage_torque[b - k]))
                 s, v, t = float(g.s_m[tk]), v_next, t + dt
                 k = min(tk, g.n_stages - 1)
                 s_l.append(s)

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecoacc.config.scenario import Scenario
+from ecoacc.config.scenario import Scenario, VehicleConfig
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.planning import kernel
 from ecoacc.units import GRAVITY_MPS2, NM_PER_KNM
@@ -102,6 +102,15 @@ class StageGrid:
         """Index k of the stage containing ``s_m`` (the last stage for s >= L)."""
         k = int(np.searchsorted(self.s_m, s_m, side="right")) - 1
         return min(max(k, 0), self.n_stages - 1)
+
+
+def kernel_params(vehicle: VehicleConfig) -> np.ndarray:
+    """The vehicle as the kernels take it (``params`` of :func:`kernel.lookahead`)."""
+    return np.array([
+        vehicle.mass_kg, vehicle.wheel_radius_m, GRAVITY_MPS2, vehicle.rolling_coef,
+        vehicle.rolling_coef_speed_spm, VehicleModel(vehicle).drag_k, vehicle.wheel_torque_max_nm,
+        vehicle.power_max_w, vehicle.wheel_torque_min_nm, vehicle.accel_min_mps2, vehicle.accel_max_mps2,
+    ])
 
 
 def stage_boundaries(length_m: float, stop_lines_m: list[float], ds_max_m: float) -> np.ndarray:
@@ -208,11 +217,7 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     m_dt = np.full((n, n_v, n_multi, 2), np.inf)
     finite = np.isfinite(dt_t) & np.isfinite(cost_t)
     if n_multi > 0 and finite.any():
-        params = np.array([
-            veh.mass_kg, veh.wheel_radius_m, GRAVITY_MPS2, veh.rolling_coef, veh.rolling_coef_speed_spm,
-            model.drag_k, veh.wheel_torque_max_nm, veh.power_max_w, veh.wheel_torque_min_nm,
-            veh.accel_min_mps2, veh.accel_max_mps2,
-        ])
+        params = kernel_params(veh)
         dt_cap = float(dt_t[finite].max())  # the slowest one-stage move bounds a row's time shift
         kernel.multi_stage_tables(s, v, allowed, v_max, signal_at, params, grade_rad, float(lam),
                                   eco.move_stages_max, dt_cap, eco.min_speed_mps, eco.energy_weight / J_PER_KJ,

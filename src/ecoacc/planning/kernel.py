@@ -96,6 +96,15 @@ def move_profile(s_grid, k, s, v, tk, vj, params, grade, out_torque):
 
 
 @njit(cache=True, nogil=True, fastmath=True)
+def _within_limits(v_max_b, k, tk, v_hi):
+    """Whether every boundary strictly between ``k`` and ``tk`` allows the speed ``v_hi``."""
+    for b in range(k + 1, tk):
+        if v_hi > v_max_b[b] + 1e-9:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True, fastmath=True)
 def multi_stage_tables(s_grid, v_grid, allowed, v_max_b, signal_at, params, grade, lam, m_max, dt_cap,
                        v_min, w_energy, ok_out, cost_out, dt_out):
     """Tables of the moves over ``m = 2 .. m_max`` stages from grid speed ``i`` at boundary ``k``
@@ -126,16 +135,9 @@ def multi_stage_tables(s_grid, v_grid, allowed, v_max_b, signal_at, params, grad
                     j = i - 1 if side == 0 else i + 1
                     if j < 0 or j >= n_v or not allowed[tk, j]:
                         continue
-                    v_lo = min(v_grid[i], v_grid[j])
-                    v_hi = max(v_grid[i], v_grid[j])
-                    if v_lo < v_min - 1e-9:
+                    if min(v_grid[i], v_grid[j]) < v_min - 1e-9:
                         continue
-                    ok = True
-                    for b in range(k + 1, tk):
-                        if v_hi > v_max_b[b] + 1e-9:
-                            ok = False
-                            break
-                    if not ok:
+                    if not _within_limits(v_max_b, k, tk, max(v_grid[i], v_grid[j])):
                         continue
                     ok, a, dt, tc, dt2, e = move_profile(s_grid, k, s_grid[k], v_grid[i], tk, v_grid[j], params,
                                                          grade, trq)
@@ -411,15 +413,8 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
                     continue
             elif vj < v_min - 1e-9 or vj > v_max_b[tk] + 1e-9:
                 continue
-            if tk > tk0:
-                v_hi = max(v, vj)
-                ok = True
-                for b in range(k + 1, tk):
-                    if v_hi > v_max_b[b] + 1e-9:
-                        ok = False
-                        break
-                if not ok:
-                    continue
+            if tk > tk0 and not _within_limits(v_max_b, k, tk, max(v, vj)):
+                continue
             ok, a, dt, tc, dt2, e = move_profile(s_grid, k, s, v, tk, vj, params, grade, trq)
             if not ok:
                 continue
