@@ -13,10 +13,10 @@ from ecoacc.config.scenario import load_scenario, scenario_from_mapping
 from ecoacc.envs.sumo import SumoOptions
 from ecoacc.envs.sumo import network as sumo_net
 from ecoacc.errors import ConfigError
+from ecoacc.evaluation.truth import simulator_contacts
 from ecoacc.experiments.runs import to_json
 from ecoacc.reliability.campaign import REPLAY_FORMAT, campaign_specs, replay_episode, run_spec, spec_parts
 from ecoacc.reliability.draws import CYCLE_S, GREEN_SLACK_S, RED_FRACTION, SUMO_DEMAND_SCALE
-from ecoacc.reliability.episode import _env_contacts
 
 HAVE_LIBSUMO = importlib.util.find_spec("libsumo") is not None
 needs_sumo = (
@@ -114,13 +114,13 @@ def test_sumo_collision_reports_are_counted_once_per_contact_and_classified():
         {"t_s": 90.0, "other": "l4", "ego_role": "collider", "type": "collision", "same_lane": True},
     ]
     gap_hits = [{"t_s": 90.2, "avoidable": False}]  # the truth log saw the last one (classified kinematically)
-    out = _env_contacts(reports, gap_hits, dt)
+    out = simulator_contacts(reports, gap_hits, dt)
     assert [(c["t_s"], c["other"], c["avoidable"]) for c in out] == [
         (10.0, "f1", False),  # rear-ended by a follower on the ego's lane
         (50.0, "s7", True),  # crossing traffic hit the ego in the junction: counted against it
         (80.0, "l3", True),  # the ego hit something its gap did not show
     ]
-    assert all(c["source"] == "sumo" for c in out)
+    assert all(c["source"] == "simulator" for c in out)
 
 
 @needs_sumo[0]

@@ -15,11 +15,11 @@ import pytest
 from ecoacc.config.scenario import RoadConfig, SignalConfig, TrafficEvent, load_scenario
 from ecoacc.control.controller import AccController
 from ecoacc.envs.builtin import EnvOptions
+from ecoacc.evaluation.metrics import D_MIN_TOL
 from ecoacc.models.observation import Observation, RadarTrack
 from ecoacc.reliability.episode import run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec, FaultyMpc
 from ecoacc.sim.loop import LoopOptions
-from ecoacc.sim.summary import D_MIN_TOL
 
 
 @pytest.fixture(scope="module")

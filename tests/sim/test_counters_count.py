@@ -1,6 +1,8 @@
 """Every safety counter counts: a blind driver (constant speed, no signal, no lead) is driven
 through reds and into a stopped car, and the loop's counters must equal an oracle computed
-from the signal programs and the kinematics by hand, not from the project's metrics."""
+from the signal programs and the kinematics by hand, not from the project's metrics. The summary
+holds the ground-truth evaluator's counts; ``counter_mismatches`` must be empty, so the live
+counters of the loop count the same."""
 
 from __future__ import annotations
 
@@ -53,6 +55,7 @@ def test_every_red_crossed_is_counted_once_and_no_green_one():
     assert [i for i, _ in oracle] == [0, 2]  # the design above: red, green, red
     summ = res.summary
     assert summ.red_light_violations == len(oracle)
+    assert summ.counter_mismatches == {}  # the loop's live counter agrees with the evaluator
     got = [(e.signal_index, e.t_s, e.v_mps) for e in summ.red_light_violation_events]
     assert [g[0] for g in got] == [i for i, _ in oracle]
     for (_, tc), (_, te, ve) in zip(oracle, got, strict=True):
@@ -82,3 +85,4 @@ def test_driving_into_a_stopped_car_is_one_collision():
     t_hi = t[k_cut] + 15.0 / (V_MPS - v_lead[k_hit])
     assert t_lo - 1e-9 <= t[k_hit] and t[k_hit - 1] <= t_hi + 1e-9
     assert res.summary.collisions == 1
+    assert res.summary.counter_mismatches == {}

@@ -68,6 +68,7 @@ def test_constant_speed_energy_is_the_resistive_work(grade_pct):
     work_j = resistance_n(sc.vehicle, v, theta) * res.summary.distance_m
     # rounding only: the speed is exact, so is the force (uphill: m g h with h = d sin(theta) included)
     assert res.summary.wheel_energy_kwh * J_PER_KWH == pytest.approx(work_j, rel=1e-6)
+    assert res.summary.counter_mismatches == {}  # the loop's live energy is the evaluator's
 
 
 def test_start_from_rest_energy_is_kinetic_plus_resistive_work():

@@ -75,7 +75,7 @@ def test_speeding_is_counted_against_the_zone_limits():
 
     from ecoacc.config.scenario import SpeedZone
     from ecoacc.envs.builtin import EnvOptions
-    from ecoacc.sim.summary import SPEEDING_TOL_MPS
+    from ecoacc.evaluation.metrics import SPEEDING_TOL_MPS
 
     road = RoadConfig(length_m=500.0, speed_limit_mps=15.0,
                       speed_zones=(SpeedZone(start_m=10.0, end_m=60.0, limit_mps=8.0),))
@@ -89,6 +89,7 @@ def test_speeding_is_counted_against_the_zone_limits():
     assert res.summary.speed_limit_violations == _runs(over) >= 1
     assert res.summary.max_speed_excess_mps == pytest.approx(float(np.max(v - limit)), abs=0.3)
     assert res.summary.max_speed_excess_mps >= 5.0 - 1e-6  # the start: 20 m/s on a 15 m/s road
+    assert res.summary.counter_mismatches == {}  # the live counter agrees with the evaluator
 
 
 def test_d_min_breaches_are_counted():
@@ -98,7 +99,7 @@ def test_d_min_breaches_are_counted():
 
     from ecoacc.config.scenario import TrafficEvent
     from ecoacc.envs.builtin import EnvOptions
-    from ecoacc.sim.summary import D_MIN_TOL
+    from ecoacc.evaluation.metrics import D_MIN_TOL
 
     sc = load_scenario("arcadia").replace(road=RoadConfig(length_m=600.0, speed_limit_mps=15.0), signals=())
     ev = TrafficEvent(kind="cut_in", t_s=4.0, gap_m=1.5, speed_mps=12.0)
@@ -108,6 +109,7 @@ def test_d_min_breaches_are_counted():
     below = np.isfinite(gap) & (gap > 0.0) & (gap < sc.acc.d_min_m * (1.0 - D_MIN_TOL))
     assert below.any() and res.summary.collisions == 0
     assert res.summary.d_min_violations == _runs(below) == 1
+    assert res.summary.counter_mismatches == {}
 
 
 def test_trace_rows_are_taken_at_the_start_of_their_step():

@@ -116,7 +116,7 @@ class GlosaCorridor(SumoCorridor):
         """
         ep = self._require_running()
         dt, road, api, sim = self.dt_s, self.scenario.road, ep.sim.api, ep.sim
-        t0, s0 = self._t(ep), ep.s_m
+        t0, s0, v0 = self._t(ep), ep.s_m, ep.v_mps
         phases_before = list(ep.phases)
         try:
             self._sumo_step(ep)
@@ -138,7 +138,7 @@ class GlosaCorridor(SumoCorridor):
             raise
         # SUMO's Euler update: constant speed v1 over the step
         crossings = self._crossings(ep, phases_before, t0, s0, v1, s1 - s0, v1)
-        return self._finish_step(ep, crossings, collided)
+        return self._finish_step(ep, crossings, collided, start=(t0, s0, v0))
 
 
 def run_glosa_episode(
@@ -207,7 +207,10 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
                       source=SOURCE, mpc_status=None, planner_version=0)
         obs = obs_new
         clock.stepped(t, obs)
-    summary = recorder.summary(obs, t0_s=t0, completed=clock.completed, wall_time_s=time.perf_counter() - wall0)
+    wall_s = time.perf_counter() - wall0
     reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))
-    return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=None,
+    summary = recorder.summary(obs, t0_s=t0, completed=clock.completed, wall_time_s=wall_s, red_windows=reds,
+                               env_collisions=env.collision_reports())
+    return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=None, truth=recorder.truth,
+                         evaluation=recorder.evaluation,
                          red_windows=tuple(np.asarray(r) for r in reds))

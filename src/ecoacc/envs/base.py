@@ -53,6 +53,11 @@ class StepInfo:
     lead_v_mps: float | None  # true speed of the vehicle ahead
     crossings: tuple[SignalCrossing, ...] = ()
     collision: bool = False  # true gap <= 0 at the end of the step
+    # the true state at the start of the step (NaN: the environment does not report it; the
+    # recorder then takes the previous step's state, or the reset observation's)
+    t_start_s: float = math.nan
+    s_start_m: float = math.nan
+    v_start_mps: float = math.nan
 
 
 @runtime_checkable

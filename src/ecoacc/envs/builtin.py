@@ -26,6 +26,7 @@ Conventions (documented behaviour)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -245,7 +246,8 @@ class BuiltinCorridorEnv:
         self._random_cut_in(ds)
         self._apply_due_events()
         ep.done = ep.s_m >= road.length_m
-        return self._observe(crossings, swept_lead_id=lead0[0] if lead0 is not None else None)
+        obs, info = self._observe(crossings, swept_lead_id=lead0[0] if lead0 is not None else None)
+        return obs, dataclasses.replace(info, t_start_s=t0, s_start_m=s0, v_start_mps=v0)
 
     def red_windows(self, signal_index: int, t0_s: float, t1_s: float) -> np.ndarray:
         """True red intervals of signal ``signal_index`` overlapping ``[t0_s, t1_s]``, (n, 2)."""

@@ -10,7 +10,7 @@ below 5 m/s, linear in between); the averaging windows are the standard's:
   5.0 m/s^3 (v <= 5 m/s).
 
 They are used twice: the ACC MPC plans within a fraction of them (soft constraints, see
-:mod:`ecoacc.control.mpc`), and the reliability metrics (:mod:`ecoacc.reliability.metrics`)
+:mod:`ecoacc.control.mpc`), and the reliability metrics (:mod:`ecoacc.evaluation.metrics`)
 check the driven trajectory against them.
 """
 

@@ -2,9 +2,8 @@
 
 Layers (imported downward only): :mod:`~ecoacc.reliability.faults` (fault models as wrappers
 around an :class:`~ecoacc.envs.base.Environment` and :class:`~ecoacc.control.mpc.AccMpc`),
-:mod:`~ecoacc.reliability.metrics` (ground-truth safety and ISO 15622 comfort metrics, kinematic
-avoidability), :mod:`~ecoacc.reliability.episode` (one faulty episode of the control stack users
-run, evaluated on ground truth), :mod:`~ecoacc.reliability.library` (declarative maneuvers as TOML
+:mod:`~ecoacc.reliability.episode` (one faulty episode of the control stack users run, evaluated
+on ground truth by :mod:`ecoacc.evaluation`), :mod:`~ecoacc.reliability.library` (declarative maneuvers as TOML
 data files with pass criteria and verdicts) and :mod:`~ecoacc.reliability.campaign` (randomised
 corridors x faults, per-run records, replay files).
 

@@ -41,8 +41,8 @@ Layout of ``out_dir``::
     DIR/campaign.json        the aggregate (written atomically at the end)
 
 A run *fails* when it has an avoidable collision, a red-light violation, a stranding (the road
-end not reached within the time limit), a comfort exceedance outside emergency braking, or
-an error (recorded with its traceback; the campaign goes on). On SUMO, collisions that SUMO
+end not reached within the time limit), a comfort exceedance outside emergency braking, a
+live counter that disagrees with the ground-truth evaluator (a bug in one of them), or an error (recorded with its traceback; the campaign goes on). On SUMO, collisions that SUMO
 reports for the ego but the true gap does not show (a follower or crossing vehicle hitting it)
 are counted too (:func:`~ecoacc.reliability.episode.evaluate`).
 """
@@ -179,6 +179,8 @@ def failure_reasons(ev: dict) -> list[str]:
     if ev.get("d_min_violations_avoidable"):
         worst = min(b["gap_m"] for b in ev["d_min_breaches"] if b["avoidable"])
         out.append(f"{ev['d_min_violations_avoidable']} avoidable d_min violation(s), gap down to {worst:.2f} m")
+    if ev.get("counter_mismatches"):
+        out.append(f"live counters disagree with the ground-truth evaluator: {ev['counter_mismatches']}")
     return out
 
 

@@ -54,10 +54,10 @@ from ecoacc.config.scenario import RoadConfig, Scenario, SignalConfig, TrafficEv
 from ecoacc.config.schema import field, from_mapping
 from ecoacc.envs.builtin import EnvOptions
 from ecoacc.errors import ConfigError
+from ecoacc.evaluation.metrics import brake_limit_mps2, lead_profile_avoidable, stop_or_clear
 from ecoacc.models.signals import Phase, SignalTimeline
 from ecoacc.reliability.episode import FaultyEpisode, run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec
-from ecoacc.reliability.metrics import brake_limit_mps2, lead_profile_avoidable, stop_or_clear
 from ecoacc.sim.loop import LoopOptions
 
 BASE_SCENARIO = "arcadia"  # vehicle, [eco], [acc], [traffic] of every maneuver

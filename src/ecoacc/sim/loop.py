@@ -10,7 +10,9 @@ Every ``acc.dt_s`` (200 ms), against one environment:
    forward-simulated; for ACC-only it is the speed limit;
 3. the **ACC** (:class:`~ecoacc.control.controller.AccController`: MPC + fallbacks) computes the
    wheel torque, which the environment applies;
-4. the step is recorded on the environment's ground truth (:mod:`ecoacc.sim.summary`).
+4. the step is recorded on the environment's ground truth (:mod:`ecoacc.sim.summary`); at the
+   end every figure of the summary comes from the ground-truth evaluator
+   (:func:`ecoacc.evaluation.truth.evaluate_truth`) on the environment's true-state log.
 
 ``LoopOptions(realtime=True)`` runs the eco-driving task in a worker thread (the numba kernels
 release the GIL) on its own planner (double-buffered, so a query never waits for a solve), paces
@@ -34,6 +36,7 @@ from ecoacc.control.controller import AccController
 from ecoacc.control.guard import ObservationGuard
 from ecoacc.envs.base import Environment
 from ecoacc.errors import ConfigError
+from ecoacc.evaluation.truth import GroundTruth, TruthLog
 from ecoacc.models.observation import Observation, ego_state_problem
 from ecoacc.planning.dp import PlanResult
 from ecoacc.sim.controllers import make_controller
@@ -75,6 +78,8 @@ class EpisodeResult:
     trace: Trace
     initial_plan: PlanResult | None
     red_windows: tuple[np.ndarray, ...]  # true red periods per signal over the episode
+    truth: TruthLog | None = None  # the environment's true-state log
+    evaluation: GroundTruth | None = None  # every ground-truth figure (evaluate_truth on truth)
 
 
 class EpisodeClock:
@@ -186,9 +191,11 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                     time.sleep(pause)
     finally:
         controller.close()
-    summary = recorder.summary(obs, t0_s=t0, completed=clock.completed, wall_time_s=time.perf_counter() - wall0,
+    wall_s = time.perf_counter() - wall0
+    reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))
+    summary = recorder.summary(obs, t0_s=t0, completed=clock.completed, wall_time_s=wall_s,
+                               red_windows=reds, env_collisions=env.collision_reports(),
                                planner=controller.planner_stats(), realtime=options.realtime,
                                deadline_misses=deadline_misses)
-    reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))
     return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=controller.initial_plan,
-                         red_windows=reds)
+                         red_windows=reds, truth=recorder.truth, evaluation=recorder.evaluation)

@@ -24,6 +24,7 @@ stretch of steps above the local speed limit (speed zones included) by more than
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -34,14 +35,15 @@ import numpy as np
 from ecoacc import __version__
 from ecoacc.config.scenario import Scenario
 from ecoacc.control.controller import FALLBACK_SOURCES
+from ecoacc.evaluation.metrics import D_MIN_TOL, SPEEDING_TOL_MPS
+from ecoacc.evaluation.truth import GroundTruth, TruthLog, evaluate_truth
 from ecoacc.models.kinematics import STOP_SPEED_MPS
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase
 from ecoacc.units import MS_PER_S, j_to_kwh
 
+LOG = logging.getLogger(__name__)
 SUMMARY_SCHEMA_VERSION = 1
-SPEEDING_TOL_MPS = 0.5  # [m/s] driving above the local limit by more than this is speeding
-D_MIN_TOL = 0.1  # [-] a true gap below d_min (1 - this) is a d_min breach
 TRACE_COLUMNS = (
     "t_s", "s_m", "v_mps", "a_mps2", "wheel_torque_nm", "v_ref_mps", "gap_m", "lead_v_mps",
     "next_signal_m", "next_signal_state", "source", "mpc_status", "planner_version",
@@ -158,6 +160,7 @@ class EpisodeSummary:
     speed_limit_violations: int  # stretches above the local limit by more than SPEEDING_TOL_MPS
     max_speed_excess_mps: float  # largest speed above the local limit (0: never above it)
     d_min_violations: int  # stretches of the true gap below d_min (1 - D_MIN_TOL), a collision excluded
+    counter_mismatches: dict[str, list]  # live counters that disagree with the evaluator: {name: [live, truth]}
     # how the controller worked
     mpc_solve_ms: TimingStats
     planner_solve_ms: TimingStats
@@ -200,34 +203,12 @@ class EpisodeSummary:
         return out
 
 
-def speeding(scenario: Scenario, s_m: Sequence[float], v_mps: Sequence[float],
-             t_s: Sequence[float] | None = None) -> dict:
-    """Speeding on ground truth: the speed above the local limit at the front bumper.
-
-    A violation is a stretch of steps whose speed exceeds the limit there (speed zones included)
-    by more than ``SPEEDING_TOL_MPS``; ``max_speed_excess_mps`` is the largest excess (0 if the car
-    never drove above the limit).
-    """
-    s, v = np.asarray(s_m, dtype=float), np.asarray(v_mps, dtype=float)
-    road = scenario.road
-    ok = np.isfinite(s) & np.isfinite(v)
-    limit = np.array([road.speed_limit_at(min(max(x, 0.0), road.length_m)) if f else np.inf
-                      for x, f in zip(s, ok, strict=True)])
-    excess = np.where(ok, v - limit, -np.inf)
-    over = excess > SPEEDING_TOL_MPS
-    starts = np.flatnonzero(over & ~np.concatenate(([False], over[:-1])))
-    events = [{"t_s": float(t_s[k]) if t_s is not None else None, "s_m": float(s[k]),
-               "v_mps": float(v[k]), "limit_mps": float(limit[k])} for k in starts]
-    return {
-        "speed_limit_violations": len(starts),
-        "speed_limit_violation_events": events,
-        "speeding_steps": int(over.sum()),
-        "max_speed_excess_mps": float(max(np.max(excess), 0.0)) if len(excess) else 0.0,
-    }
-
-
 class EpisodeMetrics:
-    """Ground-truth metrics of an episode, accumulated step by step (module docstring)."""
+    """Live counters of an episode, accumulated step by step from the environment's per-step
+    reports (its :class:`~ecoacc.envs.base.StepInfo`: the stop lines it saw crossed and their
+    phase, its collision flag, the true state). The summary takes every figure from the
+    ground-truth evaluator (:func:`~ecoacc.evaluation.truth.evaluate_truth`) and records where
+    these live counts disagree with it (:func:`counter_mismatches`)."""
 
     def __init__(self, scenario: Scenario) -> None:
         self.scenario = scenario
@@ -245,9 +226,9 @@ class EpisodeMetrics:
         self._below_d_min = False
         self._d_min_floor_m = scenario.acc.d_min_m * (1.0 - D_MIN_TOL)
 
-    def update(self, s_prev: float, v_prev: float, obs_new: Observation, info) -> None:
-        """Account one step from (s_prev, v_prev) to ``obs_new`` with ground truth ``info``."""
-        ds = obs_new.s_m - s_prev
+    def update(self, s_prev: float, v_prev: float, info) -> None:
+        """Account one step from the true state ``(s_prev, v_prev)`` to ground truth ``info``."""
+        ds = info.s_m - s_prev
         self.energy_j += max(info.applied_torque_nm / self.scenario.vehicle.wheel_radius_m * ds, 0.0)
         for c in info.crossings:
             if c.phase == Phase.RED:
@@ -259,7 +240,7 @@ class EpisodeMetrics:
             self.min_gap_m = min(self.min_gap_m, info.true_gap_m)
         if v_prev >= STOP_SPEED_MPS:
             self._moving = True
-        if self._moving and v_prev >= STOP_SPEED_MPS > obs_new.v_mps:
+        if self._moving and v_prev >= STOP_SPEED_MPS > info.v_mps:
             self.stops += 1
         road = self.scenario.road
         if math.isfinite(info.s_m) and math.isfinite(info.v_mps):  # speeding, on ground truth
@@ -272,6 +253,32 @@ class EpisodeMetrics:
         below = gap is not None and 0.0 < gap < self._d_min_floor_m
         self.d_min_violations += below and not self._below_d_min
         self._below_d_min = below
+
+
+ENERGY_MATCH_REL = 1e-9  # [-] live and evaluated energy: the same sum in another order
+
+
+def counter_mismatches(live: EpisodeMetrics, truth: GroundTruth) -> dict[str, list]:
+    """``{counter: [live, ground truth]}`` for every live counter that disagrees with the
+    evaluator (empty: they agree)."""
+    out: dict[str, list] = {}
+    pairs = {
+        "red_light_violations": (len(live.violation_events), truth.red_light_violations),
+        "stops": (live.stops, truth.stops),
+        "speed_limit_violations": (live.speed_limit_violations, truth.speed_limit_violations),
+        "d_min_violations": (live.d_min_violations, truth.d_min_violations),
+    }
+    for name, (a, b) in pairs.items():
+        if int(a) != int(b):
+            out[name] = [int(a), int(b)]
+    if live.collisions != len(truth.collisions):
+        out["collisions"] = [int(live.collisions), len(truth.collisions)]
+    if not math.isclose(live.energy_j, truth.energy_j, rel_tol=ENERGY_MATCH_REL, abs_tol=1e-6):
+        out["energy_j"] = [float(live.energy_j), float(truth.energy_j)]
+    live_excess = max(live.max_speed_excess_mps, 0.0)
+    if not math.isclose(live_excess, truth.max_speed_excess_mps, abs_tol=1e-9):
+        out["max_speed_excess_mps"] = [float(live_excess), float(truth.max_speed_excess_mps)]
+    return out
 
 
 class EpisodeRecorder:
@@ -296,7 +303,9 @@ class EpisodeRecorder:
                          "seed": int(seed), "lam": lam, "reliability": reliability,
                          "trade_off": scenario.eco.trade_off, "max_delay_pct": scenario.eco.max_delay_pct}
         self.trace = Trace()
+        self.truth = TruthLog(dt_s=scenario.acc.dt_s)
         self.metrics = EpisodeMetrics(scenario)
+        self.evaluation: GroundTruth | None = None
         self.mpc_ms: list[float] = []
         self.fallback_steps = 0
         self.sources: dict[str, int] = {}
@@ -309,22 +318,34 @@ class EpisodeRecorder:
         r = obs0.radar
         self._gap_start_m = float(r.gap_m) if r is not None else math.nan
         self._lead_v_start_mps = float(r.lead_speed_mps(obs0.v_mps)) if r is not None else math.nan
+        # provisional: the first step's StepInfo gives the true start where the environment reports it
+        self.truth.start(obs0.t_s, obs0.s_m, obs0.v_mps)
 
     def step(self, s_prev: float, v_prev: float, obs_new: Observation, info, *, t_s: float,
              v_ref_mps: float, next_signal, source: str, mpc_status: str | None,
              planner_version: int, solve_time_s: float = 0.0) -> None:
-        """Record one step: from ``(s_prev, v_prev)`` at ``t_s`` to ``obs_new``, ground truth ``info``."""
+        """Record one step: from ``(s_prev, v_prev)`` at ``t_s`` to ``obs_new``, ground truth ``info``.
+
+        ``s_prev``, ``v_prev`` are what the controller saw; the trace and the metrics use the
+        environment's true state (``info`` and its ``*_start`` fields).
+        """
+        log = self.truth
+        if log.steps == 0 and math.isfinite(info.s_start_m):
+            log.start(info.t_start_s, info.s_start_m, info.v_start_mps)
+        s_true, v_true = log.s_m[-1], log.v_mps[-1]
         if solve_time_s > 0:
             self.mpc_ms.append(solve_time_s * MS_PER_S)
         if source in FALLBACK_SOURCES:
             self.fallback_steps += 1
         self.sources[source] = self.sources.get(source, 0) + 1
-        self.metrics.update(s_prev, v_prev, obs_new, info)
+        self.metrics.update(s_true, v_true, info)
+        log.add(t_s=info.t_s, s_m=info.s_m, v_mps=info.v_mps, torque_nm=info.applied_torque_nm,
+                gap_m=info.true_gap_m, lead_v_mps=info.lead_v_mps, source=source)
         gap_start, lead_start = self._gap_start_m, self._lead_v_start_mps
         self._gap_start_m = info.true_gap_m if info.true_gap_m is not None else math.nan
         self._lead_v_start_mps = info.lead_v_mps if info.lead_v_mps is not None else math.nan
         self.trace.add(
-            t_s=t_s, s_m=s_prev, v_mps=v_prev, a_mps2=obs_new.a_mps2, wheel_torque_nm=info.applied_torque_nm,
+            t_s=t_s, s_m=s_true, v_mps=v_true, a_mps2=obs_new.a_mps2, wheel_torque_nm=info.applied_torque_nm,
             v_ref_mps=v_ref_mps, gap_m=gap_start, lead_v_mps=lead_start,
             next_signal_m=next_signal.position_m if next_signal else math.nan,
             next_signal_state=int(next_signal.phase) if next_signal else -1,
@@ -332,29 +353,43 @@ class EpisodeRecorder:
         )
 
     def summary(self, obs_final: Observation, *, t0_s: float, completed: bool, wall_time_s: float,
+                red_windows: Sequence[np.ndarray], env_collisions: Sequence[dict] = (),
                 planner: PlannerStats | None = None, realtime: bool = False,
                 deadline_misses: int | None = None) -> EpisodeSummary:
-        """The :class:`EpisodeSummary` of the episode that ended at ``obs_final``."""
+        """The :class:`EpisodeSummary` of the episode that ended at ``obs_final``.
+
+        Every ground-truth figure is the evaluator's (:func:`~ecoacc.evaluation.truth.evaluate_truth`
+        on :attr:`truth`, with the true ``red_windows`` of each signal and the simulator's
+        ``env_collisions``; kept in :attr:`evaluation`); the live counters are checked against it
+        (``counter_mismatches``).
+        """
         sc, m, trace = self.scenario, self.metrics, self.trace
+        ev = self.evaluation = evaluate_truth(sc, self.truth, red_windows, env_collisions=env_collisions)
+        mismatches = counter_mismatches(m, ev)
+        if mismatches:
+            LOG.warning("%s: live counters disagree with the ground-truth evaluator: %s", sc.name, mismatches)
         planner = planner or PlannerStats()
         length = sc.road.length_m
         v = trace.array("v_mps")
-        v_final = obs_final.v_mps
+        v_final = self.truth.v_mps[-1]
         missing_ke_j = 0.5 * sc.vehicle.mass_kg * max(sc.road.speed_limit_at(length) ** 2 - v_final**2, 0.0)
+        s_final, t_final = self.truth.s_m[-1], self.truth.t_s[-1]
         return EpisodeSummary(
             **self.identity,
-            completed=bool(completed), travel_time_s=float(obs_final.t_s - t0_s),
-            distance_m=float(min(obs_final.s_m, length) - (trace.columns["s_m"][0] if len(trace) else 0.0)),
-            wheel_energy_kwh=j_to_kwh(m.energy_j), final_speed_mps=float(v_final),
-            wheel_energy_kwh_at_equal_final_speed=j_to_kwh(m.energy_j + missing_ke_j),
-            stops=int(m.stops), mean_speed_mps=float(v.mean()) if len(v) else 0.0,
+            completed=bool(completed), travel_time_s=float(t_final - t0_s),
+            distance_m=float(min(s_final, length) - self.truth.s_m[0]),
+            wheel_energy_kwh=j_to_kwh(ev.energy_j), final_speed_mps=float(v_final),
+            wheel_energy_kwh_at_equal_final_speed=j_to_kwh(ev.energy_j + missing_ke_j),
+            stops=int(ev.stops), mean_speed_mps=float(v.mean()) if len(v) else 0.0,
             std_speed_mps=float(v.std()) if len(v) else 0.0,
-            min_gap_m=(float(m.min_gap_m) if math.isfinite(m.min_gap_m) else None),
-            red_light_violations=len(m.violation_events),
-            red_light_violation_events=tuple(m.violation_events), collisions=int(m.collisions),
-            speed_limit_violations=int(m.speed_limit_violations),
-            max_speed_excess_mps=float(m.max_speed_excess_mps),
-            d_min_violations=int(m.d_min_violations),
+            min_gap_m=ev.min_gap_m,
+            red_light_violations=ev.red_light_violations,
+            red_light_violation_events=tuple(RedLightEvent(signal_index=c.signal_index, t_s=c.t_s, v_mps=c.v_mps)
+                                             for c in ev.red_light_crossings),
+            collisions=len(ev.collisions),
+            speed_limit_violations=int(ev.speed_limit_violations),
+            max_speed_excess_mps=float(ev.max_speed_excess_mps),
+            d_min_violations=int(ev.d_min_violations), counter_mismatches=mismatches,
             mpc_solve_ms=TimingStats.of_ms(self.mpc_ms),
             planner_solve_ms=TimingStats.of_seconds(planner.solve_times_s),
             planner_solves=len(planner.solve_times_s),

@@ -372,10 +372,12 @@ class SumoCorridor:
         return collided
 
     def _finish_step(self, ep: SumoEpisode, crossings: tuple[SignalCrossing, ...],
-                     collided: bool) -> tuple[Observation, StepInfo]:
+                     collided: bool, *, start: tuple[float, float, float]) -> tuple[Observation, StepInfo]:
+        """The observation and ground truth after a step that began at ``start`` = (t, s, v)."""
         obs, info = self._observe(crossings)
-        if collided and not info.collision:
-            info = dataclasses.replace(info, collision=True)
+        t0, s0, v0 = start
+        info = dataclasses.replace(info, collision=info.collision or collided, t_start_s=t0, s_start_m=s0,
+                                   v_start_mps=v0)
         return obs, info
 
     def _lane_and_pos(self, s_m: float) -> tuple[int, float]:

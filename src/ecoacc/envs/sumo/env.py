@@ -83,7 +83,7 @@ class SumoCorridorEnv(SumoCorridor):
             self._end_episode()
             raise
         crossings = self._crossings(ep, phases_before, t0, s0, v0, ds, v1)
-        return self._finish_step(ep, crossings, collided)
+        return self._finish_step(ep, crossings, collided, start=(t0, s0, v0))
 
     def _sync_ego(self, ep: SumoEpisode) -> None:
         api, sim = ep.sim.api, ep.sim

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ecoacc.reliability.metrics import LEAD_ACCEL_BOUND_MPS2, swept_gaps
+from ecoacc.evaluation.metrics import LEAD_ACCEL_BOUND_MPS2, swept_gaps
 
 DT_S = 0.2
 
@@ -44,7 +44,7 @@ def test_metrics_of_a_very_short_episode(n):
     """A 40 m road ends within the 2 s emergency window: the metrics still have n steps
     (np.convolve's 'same' returned the window's length and the comparison failed)."""
     from ecoacc.config.scenario import load_scenario
-    from ecoacc.reliability.metrics import episode_metrics
+    from ecoacc.evaluation.metrics import episode_metrics
 
     sc = load_scenario("arcadia")
     t = np.arange(n) * DT_S

@@ -1,4 +1,9 @@
-"""Ground-truth safety and comfort metrics of one episode, and kinematic avoidability.
+"""Ground-truth safety and comfort metrics of one episode, and kinematic avoidability (the
+building blocks of :func:`ecoacc.evaluation.truth.evaluate_truth`).
+
+Speeding: a stretch of steps above the local limit (speed zones included) by more than
+``SPEEDING_TOL_MPS``. A ``d_min`` breach: a stretch of the true gap below
+``acc.d_min_m (1 - D_MIN_TOL)``, a collision excluded.
 
 Comfort: the ISO 15622:2018 FSRA limits of :mod:`ecoacc.models.comfort` (2 s average
 deceleration and acceleration, 1 s average negative jerk, speed dependent), evaluated at the
@@ -41,13 +46,40 @@ from ecoacc.models.comfort import (
     jerk_limit_mps3,
 )
 from ecoacc.models.kinematics import LEAD_BRAKING_MPS2, LEAD_DECEL_WINDOW_S, MIN_ROOM_M, NEW_LEAD_JUMP_M
-from ecoacc.sim.summary import D_MIN_TOL
 
+SPEEDING_TOL_MPS = 0.5  # [m/s] driving above the local limit by more than this is speeding
+D_MIN_TOL = 0.1  # [-] a true gap below d_min (1 - this) is a d_min breach
 COMFORT_TOL = 0.02  # [-] relative tolerance on the comfort limits (round-off at a limit)
 EMERGENCY_WINDOW_PAD_S = 2.0  # [s] an emergency window extends this far before and after
 TIME_GAP_MIN_SPEED_MPS = 1.0  # [m/s] the time gap is evaluated above this ego speed
 INITIAL_TRANSIENT_S = 2.0  # [s] a random initial state (speed drawn apart from the traffic and signals
 # ahead) may need hard braking at once: the first seconds count as emergency when they brake
+
+
+def speeding(scenario: Scenario, s_m: Sequence[float], v_mps: Sequence[float],
+             t_s: Sequence[float] | None = None) -> dict:
+    """Speeding on ground truth: the speed above the local limit at the front bumper.
+
+    A violation is a stretch of steps whose speed exceeds the limit there (speed zones included)
+    by more than ``SPEEDING_TOL_MPS``; ``max_speed_excess_mps`` is the largest excess (0 if the car
+    never drove above the limit).
+    """
+    s, v = np.asarray(s_m, dtype=float), np.asarray(v_mps, dtype=float)
+    road = scenario.road
+    ok = np.isfinite(s) & np.isfinite(v)
+    limit = np.array([road.speed_limit_at(min(max(x, 0.0), road.length_m)) if f else np.inf
+                      for x, f in zip(s, ok, strict=True)])
+    excess = np.where(ok, v - limit, -np.inf)
+    over = excess > SPEEDING_TOL_MPS
+    starts = np.flatnonzero(over & ~np.concatenate(([False], over[:-1])))
+    events = [{"t_s": float(t_s[k]) if t_s is not None else None, "s_m": float(s[k]),
+               "v_mps": float(v[k]), "limit_mps": float(limit[k])} for k in starts]
+    return {
+        "speed_limit_violations": len(starts),
+        "speed_limit_violation_events": events,
+        "speeding_steps": int(over.sum()),
+        "max_speed_excess_mps": float(max(np.max(excess), 0.0)) if len(excess) else 0.0,
+    }
 
 
 def brake_limit_mps2(scenario: Scenario) -> float:
