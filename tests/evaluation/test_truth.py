@@ -17,6 +17,7 @@ import pytest
 from ecoacc.config.scenario import RoadConfig, SignalConfig, SpeedZone, load_scenario
 from ecoacc.evaluation.metrics import D_MIN_TOL, LEAD_ACCEL_BOUND_MPS2, SPEEDING_TOL_MPS
 from ecoacc.evaluation.truth import TruthLog, evaluate_truth, stop_line_crossings
+from ecoacc.models.kinematics import STOP_SPEED_MPS
 from ecoacc.sim.summary import EpisodeMetrics, counter_mismatches
 
 DT = 0.2
@@ -47,13 +48,41 @@ def _constant_accel(v0, a, steps, s0=0.0):
 
 
 def test_the_crossing_time_is_that_of_the_constant_acceleration_motion():
-    """From rest at 2 m/s^2 the bumper reaches 9 m at t = sqrt(2 * 9 / 2) = 3 s, speed 6 m/s."""
+    """From rest at 2 m/s^2 the bumper reaches 8.41 m at t = sqrt(8.41) = 2.9 s (mid-step), at
+    5.8 m/s; at a constant 12 m/s, 100 m at 100 / 12 s; creeping at 0.5 m/s, 1.05 m at 2.1 s."""
     t, s, v = _constant_accel(0.0, 2.0, 30)
-    (i, tc, vc), = stop_line_crossings(t, s, v, [9.0], DT)
-    assert i == 0 and tc == pytest.approx(3.0, abs=1e-9) and vc == pytest.approx(6.0, abs=1e-9)
-    t, s, v = _constant_accel(12.0, 0.0, 50)  # constant speed: 100 m at 100 / 12 s
-    (_, tc, _), = stop_line_crossings(t, s, v, [100.0], DT)
-    assert tc == pytest.approx(100.0 / 12.0, abs=1e-9)
+    (i, tc, vc), = stop_line_crossings(t, s, v, [8.41], DT)
+    assert i == 0 and tc == pytest.approx(2.9, abs=1e-9) and vc == pytest.approx(5.8, abs=1e-9)
+    t, s, v = _constant_accel(12.0, 0.0, 50)
+    (_, tc, vc), = stop_line_crossings(t, s, v, [100.0], DT)
+    assert tc == pytest.approx(100.0 / 12.0, abs=1e-9) and vc == pytest.approx(12.0, abs=1e-9)
+    t, s, v = _constant_accel(0.5, 0.0, 20)
+    (_, tc, vc), = stop_line_crossings(t, s, v, [1.05], DT)
+    assert tc == pytest.approx(2.1, abs=1e-9) and vc == pytest.approx(0.5, abs=1e-9)
+    # braking from 1 m/s at 0.5 m/s^2: 0.5 m = t - t^2 / 4 at t = 2 - sqrt(2), speed 1 / sqrt(2)
+    t, s, v = _constant_accel(1.0, -0.5, 5)
+    (_, tc, vc), = stop_line_crossings(t, s, v, [0.5], DT)
+    assert tc == pytest.approx(2.0 - math.sqrt(2.0), abs=1e-9) and vc == pytest.approx(math.sqrt(0.5), abs=1e-9)
+
+
+def test_crossings_are_listed_in_time_order():
+    """Braking from 10 m/s at 1 m/s^2: the line at 20 m is passed before the one at 40 m, and
+    faster (the order by time is not the order by speed)."""
+    t, s, v = _constant_accel(10.0, -1.0, 40)
+    got = stop_line_crossings(t, s, v, [20.0, 40.0], DT)
+    assert [c[0] for c in got] == [0, 1] and got[0][2] > got[1][2]
+    assert [c[1] for c in got] == pytest.approx([10.0 - math.sqrt(60.0), 10.0 - math.sqrt(20.0)], abs=1e-9)
+
+
+@pytest.mark.parametrize(("red", "counted"), [((0.625, 10.0), 1), ((0.0, 0.625), 0)])
+def test_a_red_interval_holds_from_its_onset_and_ends_before_its_end(red, counted):
+    """Exact binary fractions: 8 m/s, 0.25 s steps, the line at 5 m is reached at 0.625 s."""
+    sc = _scenario([SignalConfig(position_m=5.0, cycle_s=60.0, red_s=20.0, yellow_s=3.0, offset_s=0.0)])
+    log = TruthLog(dt_s=0.25)
+    log.start(0.0, 0.0, 8.0)
+    for k in range(1, 8):
+        log.add(t_s=0.25 * k, s_m=2.0 * k, v_mps=8.0, torque_nm=0.0, gap_m=None, lead_v_mps=None, source="mpc")
+    assert evaluate_truth(sc, log, [np.array([red])]).red_light_violations == counted
 
 
 @pytest.mark.parametrize(("red", "counted"), [
@@ -73,7 +102,8 @@ def test_a_red_crossing_counts_exactly_when_the_bumper_is_at_the_line_during_red
 
 
 def test_two_reds_and_a_green_of_three_signals_count_two_a_stop_before_the_line_none():
-    sigs = [SignalConfig(position_m=p, cycle_s=60.0, red_s=20.0, yellow_s=3.0, offset_s=0.0) for p in (50.0, 100.0, 150.0)]
+    sigs = [SignalConfig(position_m=p, cycle_s=60.0, red_s=20.0, yellow_s=3.0, offset_s=0.0)
+            for p in (50.0, 100.0, 150.0)]
     sc = _scenario(sigs)
     t, s, v = _constant_accel(10.0, 0.0, 100)  # lines at 5, 10, 15 s
     reds = [np.array([[4.0, 6.0]]), np.array([[11.0, 20.0]]), np.array([[14.0, 16.0], [70.0, 90.0]])]
@@ -94,6 +124,13 @@ def test_a_contact_counts_once_per_contact_and_one_passed_through_within_a_step_
     lead = [0.0] * (n + 1)
     ev = evaluate_truth(sc, _log(t, s, v, gap=gap, lead=lead), [])
     assert len(ev.collisions) == 1 and ev.collisions[0]["t_s"] == pytest.approx(1.6, abs=1e-9)
+    assert ev.collisions[0]["source"] == "gap" and ev.collisions[0]["row"] == 8  # the state after step 8
+    # a contact right after the first step counts too
+    ev1 = evaluate_truth(sc, _log(t, s, v, gap=[1.0, -1.0] + [math.nan] * (n - 1), lead=lead), [])
+    assert [c["t_s"] for c in ev1.collisions] == pytest.approx([0.2])
+    # touching counts: a gap of exactly 0 m
+    gap0 = [1.0, 0.5, 0.0, 0.0, 2.0] + [math.nan] * (n - 4)
+    assert len(evaluate_truth(sc, _log(t, s, v, gap=gap0, lead=lead), []).collisions) == 1
     # ... separated: one step overlapping, then a new car 45 m from the start, overlapped from t = 4.6 s
     gap2 = [15.0 - x if x < 17.0 else 45.0 - x for x in s]
     ev2 = evaluate_truth(sc, _log(t, s, v, gap=gap2, lead=lead), [])
@@ -105,7 +142,75 @@ def test_a_contact_counts_once_per_contact_and_one_passed_through_within_a_step_
     lead3 = [math.nan, 0.0, 0.0, 0.0, 0.0, 0.0]
     ev3 = evaluate_truth(sc, _log(t, s, v, gap=gap3, lead=lead3), [])
     assert len(ev3.collisions) == 1 and ev3.collisions[0]["t_s"] == pytest.approx(0.4, abs=1e-9)
-    assert ev3.min_swept_gap_m == pytest.approx(0.1 + 0.5 * LEAD_ACCEL_BOUND_MPS2 * DT**2 - 30.0 * DT, abs=1e-9) and ev3.min_gap_m == pytest.approx(0.1)
+    swept = 0.1 + 0.5 * LEAD_ACCEL_BOUND_MPS2 * DT**2 - 30.0 * DT
+    assert ev3.min_swept_gap_m == pytest.approx(swept, abs=1e-9) and ev3.min_gap_m == pytest.approx(0.1)
+
+
+def test_simulator_reports_add_the_contacts_the_gaps_do_not_show():
+    """A follower's rear-end (no gap of the ego shows it) is added as unavoidable; a report at a
+    contact the gaps show is that contact, not a second one."""
+    sc = _scenario()
+    n = 30
+    t, s, v = _constant_accel(10.0, 0.0, n)
+    gap = list(15.0 - s)
+    lead = [0.0] * (n + 1)
+    reports = [{"t_s": 1.6, "other": "lead", "ego_role": "collider", "same_lane": True},
+               {"t_s": 4.0, "other": "follower", "ego_role": "victim", "same_lane": True}]
+    reports[1].update(type="collision", s_m=40.0, v_mps=10.0)
+    ev = evaluate_truth(sc, _log(t, s, v, gap=gap, lead=lead), [], env_collisions=reports)
+    assert [(c["t_s"], c["source"]) for c in ev.collisions] == [(pytest.approx(1.6), "gap"), (4.0, "simulator")]
+    rec = ev.collisions[1]
+    assert rec["avoidable"] is False and rec["reason"] == "a follower on the ego's lane hit the ego"
+    assert (rec["ego_role"], rec["type"], rec["other"], rec["same_lane"], rec["s_m"], rec["v_mps"]) == (
+        "victim", "collision", "follower", True, 40.0, 10.0)
+    assert evaluate_truth(sc, _log(t, s, v), [], env_collisions=reports[1:]).collisions[0]["t_s"] == 4.0
+
+
+def test_a_log_without_a_step_counts_nothing():
+    sc = _scenario([SignalConfig(position_m=100.0, cycle_s=60.0, red_s=20.0, yellow_s=3.0, offset_s=0.0)])
+    log = TruthLog(dt_s=DT)
+    log.start(0.0, 0.0, 10.0)
+    ev = evaluate_truth(sc, log, [np.array([[0.0, 60.0]])])
+    assert (ev.steps, ev.energy_j, ev.stops, ev.red_light_violations, len(ev.collisions)) == (0, 0.0, 0, 0, 0)
+    assert ev.longest_standstill_s == 0.0 and not ev.comfort["comfort_exceedance"]
+
+
+def test_the_counts_of_an_empty_road():
+    """No vehicle ahead: no gap figures at all (None, not NaN), no contacts, and the number of
+    steps is the log's."""
+    sc = _scenario()
+    t, s, v = _constant_accel(10.0, 0.0, 12)
+    ev = evaluate_truth(sc, _log(t, s, v), [])
+    assert ev.steps == 12 and ev.min_gap_m is None and ev.min_swept_gap_m is None and not ev.collisions
+
+
+def test_hard_braking_is_a_comfort_exceedance_unless_the_braking_fallback_commanded_it():
+    """After 5 s at 20 m/s (past the initial transient), 6 m/s^2 for 3 s exceeds the ISO 15622 2 s
+    average deceleration limit (3.5 m/s^2 at 20 m/s up to 5 at 5 m/s) where the MPC commanded it;
+    commanded by the braking fallback, it is emergency braking."""
+    sc = _scenario(road=RoadConfig(length_m=1000.0, speed_limit_mps=20.0))
+    tb, sb, vb = _constant_accel(20.0, -6.0, 15)
+    t = np.concatenate((np.arange(25) * DT, 5.0 + tb))
+    s = np.concatenate((np.arange(25) * DT * 20.0, 100.0 + sb))
+    v = np.concatenate((np.full(25, 20.0), vb))
+    n = len(t) - 1
+    ev = evaluate_truth(sc, _log(t, s, v, sources=["mpc"] * n), [])
+    dec = ev.comfort["comfort_detail"]["decel"]
+    assert ev.comfort["comfort_exceedance"] and dec["limit"] < dec["value"] <= 6.0 + 1e-9
+    assert ev.comfort["peak_decel_mps2"] == pytest.approx(6.0, abs=1e-9)
+    assert not evaluate_truth(sc, _log(t, s, v, sources=["braking"] * n), []).comfort["comfort_exceedance"]
+
+
+def test_the_longest_standstill_is_the_longest_run_of_standing_steps():
+    sc = _scenario()
+    v = [5.0, 2.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0]
+    s = np.concatenate(([0.0], np.cumsum(0.5 * (np.array(v[1:]) + np.array(v[:-1])) * DT)))
+    t = np.arange(len(v)) * DT
+    assert evaluate_truth(sc, _log(t, s, v), []).longest_standstill_s == pytest.approx(6 * DT)
+    # STOP_SPEED_MPS itself is moving; a log that never stands has no standstill
+    for v, longest in (([1.0, STOP_SPEED_MPS, STOP_SPEED_MPS, 1.0], 0.0), ([3.0, 2.0, 1.0], 0.0)):
+        s = np.concatenate(([0.0], np.cumsum(0.5 * (np.array(v[1:]) + np.array(v[:-1])) * DT)))
+        assert evaluate_truth(sc, _log(np.arange(len(v)) * DT, s, v), []).longest_standstill_s == longest
 
 
 def test_speeding_stretches_follow_the_zone_limits():
@@ -115,6 +220,7 @@ def test_speeding_stretches_follow_the_zone_limits():
     ev = evaluate_truth(sc, _log(t, s, v), [])
     assert ev.speed_limit_violations == 1
     assert ev.max_speed_excess_mps == pytest.approx(2.0, abs=1e-9)
+    assert ev.speed_limit_violation_events[0]["t_s"] == pytest.approx(10.0)  # at 100 m
     # 8.4 m/s in the zone is within the 0.5 m/s tolerance: no stretch, the excess still reported
     t, s, v = _constant_accel(8.0 + SPEEDING_TOL_MPS - 0.1, 0.0, 200)
     ev = evaluate_truth(sc, _log(t, s, v), [])
@@ -138,6 +244,11 @@ def test_stops_count_each_fall_below_walking_pace_after_moving():
     s = np.concatenate(([0.0], np.cumsum(0.5 * (np.array(v[1:]) + np.array(v[:-1])) * DT)))
     t = np.arange(len(v)) * DT
     assert evaluate_truth(sc, _log(t, s, v), []).stops == 3
+    # at the threshold: STOP_SPEED_MPS is moving, anything below it is standing
+    for v, stops in (([0.0, STOP_SPEED_MPS, 0.0], 1), ([0.0, 0.09, 0.0], 0), ([1.0, STOP_SPEED_MPS, 1.0], 0),
+                     ([0.0, 1.0, 2.0], 0)):
+        s = np.concatenate(([0.0], np.cumsum(0.5 * (np.array(v[1:]) + np.array(v[:-1])) * DT)))
+        assert evaluate_truth(sc, _log(np.arange(3) * DT, s, v), []).stops == stops, v
 
 
 def test_energy_is_the_positive_work_of_the_applied_torque():
@@ -160,6 +271,11 @@ def test_the_live_counters_are_checked_against_the_evaluator():
     live.stops = 1
     mm = counter_mismatches(live, ev)
     assert mm["stops"] == [1, 0] and mm["red_light_violations"] == [0, 1] and "energy_j" in mm
+
+
+def test_a_log_must_start_before_it_grows():
+    with pytest.raises(ValueError, match="^TruthLog.add before TruthLog.start$"):
+        TruthLog(dt_s=DT).add(t_s=0.2, s_m=1.0, v_mps=5.0, torque_nm=0.0, gap_m=None, lead_v_mps=None, source="mpc")
 
 
 def test_bad_red_windows_are_refused():

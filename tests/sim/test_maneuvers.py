@@ -576,12 +576,15 @@ def test_negative_position_at_reset_keeps_the_loop_running() -> None:
 
 
 def test_infeasible_plan_falls_back_to_the_cruise_reference() -> None:
-    """A deadline of 180 s (free flow at 15 m/s: 173 s) that no schedule through arcadia's
-    crossing windows meets: the eco planner reports the plan infeasible, and eco-acc must then
-    drive on the ACC-only cruise reference (and say so) instead of following the penalised policy
-    (which crawled at the minimum speed on SUMO's actuated programs)."""
-    sc = load_scenario("arcadia")
-    sc = sc.with_eco(max_travel_time_s=180.0)
+    """A deadline of 56 s on arcadia's first 800 m (free flow at 15 m/s: 53 s) that no schedule
+    through its two crossing windows meets: the eco planner reports the plan infeasible, and
+    eco-acc must then drive on the ACC-only cruise reference (and say so) instead of following
+    the penalised policy (which crawled at the minimum speed on SUMO's actuated programs)."""
+    base = load_scenario("arcadia")
+    sc = base.replace(road=dataclasses.replace(base.road, length_m=800.0),
+                      signals=tuple(sg for sg in base.signals if sg.position_m < 500.0))
+    sc = sc.with_eco(max_travel_time_s=56.0)
+    assert len(sc.signals) == 2
     env = BuiltinCorridorEnv(sc, traffic="none")
     try:
         res = run_episode(sc, env, seed=0, options=LoopOptions(controller="eco-acc", max_time_s=600.0), traffic="none")
@@ -592,3 +595,8 @@ def test_infeasible_plan_falls_back_to_the_cruise_reference() -> None:
     assert s["completed"], f"stopped at {res.trace.array('s_m')[-1]:.0f} m"
     assert s["planner_infeasible_steps"] > 0
     assert s["red_light_violations"] == 0
+    # on the cruise reference: at the speed limit whenever the ACC is free to follow it (no red
+    # ahead): the trip takes at most the free-flow time plus the waits at the two reds
+    v_ref = res.trace.array("v_ref_mps")
+    infeasible = s["planner_infeasible_steps"]
+    assert np.sum(np.isclose(v_ref, sc.road.speed_limit_mps)) >= infeasible

@@ -19,8 +19,8 @@ reports, into :class:`GroundTruth`:
 - **speeding** (:func:`~ecoacc.evaluation.metrics.speeding`), **d_min breaches**
   (:func:`~ecoacc.evaluation.metrics.d_min_breaches`), **comfort exceedances**
   (:func:`~ecoacc.evaluation.metrics.episode_metrics`), each with its kinematic avoidability;
-- **stops**: the speed falling below :data:`~ecoacc.models.kinematics.STOP_SPEED_MPS` after the
-  car first moved at or above it;
+- **stops**: the speed falling from at least :data:`~ecoacc.models.kinematics.STOP_SPEED_MPS`
+  to below it within a step;
 - **wheel energy**: ``sum_k max(T_k / R_w (s_{k+1} - s_k), 0)``, the positive work of the applied
   torque (constant over a step).
 
@@ -142,7 +142,10 @@ def stop_line_crossings(t_s: np.ndarray, s_m: np.ndarray, v_mps: np.ndarray, sto
                         dt_s: float) -> list[tuple[int, float, float]]:
     """``(signal index, time, speed)`` of every stop line the front bumper reaches: line ``p``
     with ``s_k < p <= s_{k+1}``, at the constant acceleration that joins ``(s_k, v_k)`` to
-    ``s_{k+1}`` within the step (the speed at the crossing from the same motion, >= 0)."""
+    ``s_{k+1}`` within the step (the speed at the crossing from the same motion, >= 0).
+
+    In time order: the lines are given in increasing position and the ego never moves back.
+    """
     out = []
     for i, p in enumerate(stops_m):
         for k in np.flatnonzero((s_m[:-1] < p) & (s_m[1:] >= p)):
@@ -155,7 +158,7 @@ def stop_line_crossings(t_s: np.ndarray, s_m: np.ndarray, v_mps: np.ndarray, sto
                 tau = (-v0 + math.sqrt(disc)) / acc
             tau = min(max(tau, 0.0), dt)
             out.append((i, float(t_s[k] + tau), float(max(v0 + acc * tau, 0.0))))
-    return sorted(out, key=lambda c: (c[1], c[0]))
+    return out
 
 
 def _in_red(t: float, windows: np.ndarray) -> bool:
@@ -232,12 +235,7 @@ def evaluate_truth(scenario: Scenario, log: TruthLog, red_windows: Sequence[np.n
                          **collision_avoidable(scenario, t1, s1, v1, gap, vl, k)})
         prev_hit = hit
     collisions = sorted(hits + simulator_contacts(list(env_collisions), hits, dt), key=lambda c: c["t_s"])
-    moving, stops = False, 0
-    for k in range(n):
-        if v[k] >= STOP_SPEED_MPS:
-            moving = True
-        if moving and v[k] >= STOP_SPEED_MPS > v[k + 1]:
-            stops += 1
+    stops = int(np.sum((v[:-1] >= STOP_SPEED_MPS) & (v[1:] < STOP_SPEED_MPS))) if n else 0
     spd = speeding(scenario, s1, v1, t1)
     breaches = d_min_breaches(scenario, t1, s1, v1, gap, vl)
     comfort = episode_metrics(scenario, t1, v1, a1, gap, vl, log.sources)

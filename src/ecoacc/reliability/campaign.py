@@ -41,10 +41,11 @@ Layout of ``out_dir``::
     DIR/campaign.json        the aggregate (written atomically at the end)
 
 A run *fails* when it has an avoidable collision, a red-light violation, a stranding (the road
-end not reached within the time limit), a comfort exceedance outside emergency braking, a
-live counter that disagrees with the ground-truth evaluator (a bug in one of them), or an error (recorded with its traceback; the campaign goes on). On SUMO, collisions that SUMO
-reports for the ego but the true gap does not show (a follower or crossing vehicle hitting it)
-are counted too (:func:`~ecoacc.reliability.episode.evaluate`).
+end not reached within the time limit), a comfort exceedance outside emergency braking, a live
+counter that disagrees with the ground-truth evaluator (a bug in one of them), or an error
+(recorded with its traceback; the campaign goes on). On SUMO, collisions that SUMO reports for
+the ego but the true gap does not show (a follower or crossing vehicle hitting it) are counted
+too (:func:`~ecoacc.reliability.episode.evaluate`).
 """
 
 from __future__ import annotations

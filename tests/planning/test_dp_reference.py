@@ -1,0 +1,145 @@
+"""The eco-driving DP against an independent reference on a corridor with two signals and a
+chance constraint (paper eq. 3-12 with eta > 0).
+
+The reference enumerates every trip of constant-acceleration moves on the DP's space and speed
+grid and writes everything else from the paper, not from the planner's code:
+
+- the crossing windows of eq. 9-11 from the signal's program and its queue-delay PMF: a cycle
+  ``n`` starts green at ``offset + n cycle``; green lasts ``cycle - red - yellow``; the usable
+  yellow is ``yellow - yellow_margin``; the chance constraint ``P(t >= onset + alpha) >= eta``
+  for the empirical PMF of ``alpha`` is ``t >= onset + q``, ``q`` the smallest value whose
+  cumulative probability reaches ``eta`` (computed here by sorting, independently of
+  ``pmf_quantile``);
+- the stage cost of eq. 4, ``T^2 ds^2 + lambda dt^2`` (torque in kN m), with the torque of eq. 1
+  inverted for the move's acceleration at the stage's mean speed;
+- the bounds of eq. 5-8 (torque, acceleration, speed) and the arrival bound.
+
+The DP's trip must be feasible for the reference, and its cost the reference's optimum to 0.1 %
+(a 5 ms time grid).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ecoacc.config.scenario import EcoConfig, Pmf, RoadConfig, SignalConfig, load_scenario
+from ecoacc.models.vehicle import VehicleModel
+from ecoacc.planning.dp import EcoPlanner
+from ecoacc.units import NM_PER_KNM
+
+QUEUE = Pmf(values=(0.0, 2.0, 4.0, 6.0), probs=(0.4, 0.3, 0.2, 0.1))
+
+
+def quantile(pmf: Pmf, eta: float) -> float:
+    """Smallest x with P(alpha <= x) >= eta (0 for eta = 0)."""
+    if eta <= 0.0:
+        return 0.0
+    acc = 0.0
+    for x, p in sorted(zip(pmf.values, pmf.probs, strict=True)):
+        acc += p
+        if acc >= eta - 1e-12:
+            return x
+    return max(pmf.values)
+
+
+def windows(sig: SignalConfig, eta: float, yellow_margin_s: float, t_max_s: float) -> list[tuple[float, float]]:
+    green = sig.cycle_s - sig.red_s - sig.yellow_s
+    usable_yellow = max(sig.yellow_s - yellow_margin_s, 0.0)
+    q = quantile(sig.queue_delay_s, eta)
+    out = []
+    for n in range(-2, int(t_max_s / sig.cycle_s) + 3):
+        onset = sig.offset_s + n * sig.cycle_s
+        start, end = onset + q, onset + green + usable_yellow
+        if end > start:
+            out.append((start, end))
+    return out
+
+
+def scenario(eta: float, offsets: tuple[float, float]):
+    sigs = tuple(SignalConfig(position_m=p, cycle_s=24.0, red_s=12.0, yellow_s=2.0, offset_s=o, queue_delay_s=QUEUE)
+                 for p, o in zip((20.0, 50.0), offsets, strict=True))
+    eco = EcoConfig(lam=20.0, reliability=eta, ds_m=10.0, dv_mps=1.5, dt_s=0.005, trade_off="lambda",
+                    max_travel_time_s=60.0, min_speed_mps=1.5, final_speed_mps=4.5, move_stages_max=1,
+                    energy_weight=0.0, yellow_margin_s=1.0)
+    return load_scenario("arcadia").replace(road=RoadConfig(length_m=70.0, speed_limit_mps=6.0), signals=sigs, eco=eco)
+
+
+def reference(sc) -> tuple[float, tuple[float, ...] | None, list[float]]:
+    """(least cost, speeds after each stage, crossing times) by enumeration."""
+    eco, veh = sc.eco, sc.vehicle
+    model = VehicleModel(veh)
+    v = np.arange(0, int(sc.road.speed_limit_mps / eco.dv_mps + 1e-9) + 1) * eco.dv_mps
+    s = np.arange(0.0, sc.road.length_m + 1e-9, eco.ds_m)
+    n = len(s) - 1
+    lines = {int(round(sig.position_m / eco.ds_m)): windows(sig, eco.reliability, eco.yellow_margin_s, 120.0)
+             for sig in sc.signals}
+    j_end = int(round(sc.final_speed_mps / eco.dv_mps))
+    choices = [j for j in range(len(v)) if v[j] >= eco.min_speed_mps - 1e-9]
+    best: list = [math.inf, None, None]
+
+    def stage(vi: float, vj: float):
+        a = (vj**2 - vi**2) / (2 * eco.ds_m)
+        if not (veh.accel_min_mps2 <= a <= veh.accel_max_mps2):
+            return None
+        vm = 0.5 * (vi + vj)
+        # eq. 1: T = R (m a + F_res), drag at the mean of v^2 over the stage (constant a in space)
+        f_res = model.resistance_force_n(vm) - model.drag_k * vm**2 + model.drag_k * 0.5 * (vi**2 + vj**2)
+        torque = veh.wheel_radius_m * (veh.mass_kg * a + f_res)
+        if not (veh.wheel_torque_min_nm <= torque <= float(model.torque_max_nm(max(vi, vj)))):
+            return None
+        dt = 2 * eco.ds_m / (vi + vj)
+        return dt, (torque / NM_PER_KNM) ** 2 * eco.ds_m**2 + eco.lam * dt**2
+
+    def dfs(k, j, t, cost, speeds, crossings):
+        if cost >= best[0]:
+            return
+        if k == n:
+            if j == j_end and t <= eco.max_travel_time_s:
+                best[:] = [cost, speeds, crossings]
+            return
+        for jj in (choices if k + 1 < n else [j_end]):
+            st = stage(v[j], v[jj])
+            if st is None:
+                continue
+            dt, c = st
+            cr = crossings
+            if k + 1 in lines:
+                if not any(a0 <= t + dt <= b0 for a0, b0 in lines[k + 1]):
+                    continue
+                cr = (*crossings, t + dt)
+            dfs(k + 1, jj, t + dt, cost + c, (*speeds, v[jj]), cr)
+
+    dfs(0, 0, 0.0, 0.0, (), ())
+    return best[0], best[1], best[2]
+
+
+@pytest.mark.parametrize(("eta", "offsets"), [(0.0, (6.0, 2.0)), (0.75, (6.0, 2.0)), (0.75, (-4.0, 10.0))])
+def test_dp_equals_the_reference_on_two_signals_with_a_chance_constraint(eta, offsets):
+    sc = scenario(eta, offsets)
+    best, speeds, crossings = reference(sc)
+    assert speeds is not None, "the reference problem must be feasible"
+    res = EcoPlanner(sc).solve()
+    assert res.feasible, res.message
+    realised = res.torque_cost + sc.eco.lam * res.time_cost_s2
+    assert realised >= best * (1 - 1e-9)  # a feasible trip cannot beat the enumeration
+    assert realised == pytest.approx(best, rel=1e-3)
+    # the optimum may be tied (a dip one stage earlier or later costs the same on a flat road):
+    # the DP's trip must be one of the reference's feasible trips: every crossing in its window
+    for c, sig in zip(res.crossings, sc.signals, strict=True):
+        w = windows(sig, sc.eco.reliability, sc.eco.yellow_margin_s, 120.0)
+        assert any(a - 1e-9 <= c.time_s <= b + 1e-9 for a, b in w), (c, w)
+    assert len(res.crossings) == len(crossings) == 2
+
+
+def test_the_chance_constraint_changes_the_optimum():
+    """The case is built so that eta matters: with eta = 0.75 (q = 4 s) the reference trip of
+    eta = 0 is no longer allowed, and both the reference and the DP pay for it."""
+    free, _, cross0 = reference(scenario(0.0, (6.0, 2.0)))
+    held, _, cross1 = reference(scenario(0.75, (6.0, 2.0)))
+    assert held > free * (1 + 1e-6)
+    w1 = windows(scenario(0.75, (6.0, 2.0)).signals[0], 0.75, 1.0, 120.0)
+    assert not all(any(a <= t <= b for a, b in w1) for t in cross0[:1])
+    assert EcoPlanner(scenario(0.75, (6.0, 2.0))).solve().cost > EcoPlanner(scenario(0.0, (6.0, 2.0))).solve().cost

@@ -1,0 +1,254 @@
+#!/usr/bin/env python3
+"""Mutation testing of the safety-critical code: how many deliberate bugs the tests catch.
+
+Two parts, each a separate command (neither runs in ``python -m pytest``):
+
+``python tools/mutation.py named``
+    The mutants that matter most, written by hand: each disables or weakens one safety or energy
+    figure (the red-light counter, the collision counter, the evaluator's red check, the energy
+    integral, the green margin, the stop-line rows, ...). Each is applied to a scratch copy of the
+    tree and the tests named for it are run; every one of them must fail. About 5 minutes on 2
+    cores; this is the fast subset.
+
+``python tools/mutation.py mutmut [GROUP ...]``
+    mutmut 3 (``pip install -e '.[mutation]'``) over each group's modules with the tests that
+    guard them, in a scratch copy; prints killed / survived / no test / timeout per module and the
+    mutation score, ``killed / (all - documented equivalent)``, where the equivalent mutants are
+    the ones listed in ``tools/mutation_survivors.md`` (one per line, ``- `name` ...``).
+    ``--json FILE`` writes the counts and the surviving mutants.
+
+Exit status: 0 when every named mutant is caught (``named``) or every group's score reaches
+``--min-score`` (``mutmut``, default 0: report only); 1 otherwise; 2 for a bad argument.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SURVIVORS_FILE = ROOT / "tools" / "mutation_survivors.md"
+
+
+@dataclass(frozen=True)
+class Named:
+    """A hand-written mutant: replace ``old`` (which must occur exactly once) by ``new``."""
+
+    name: str
+    path: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+
+
+NAMED: tuple[Named, ...] = (
+    Named("live red-light counter disabled", "src/ecoacc/sim/summary.py",
+          "            if c.phase == Phase.RED:\n", "            if False:\n",
+          ("tests/sim/test_counters_count.py",)),
+    Named("evaluator's red check disabled", "src/ecoacc/evaluation/truth.py",
+          "if _in_red(tc, red_windows[i]))", "if False)",
+          ("tests/sim/test_counters_count.py", "tests/evaluation/test_truth.py")),
+    Named("live collision counter disabled", "src/ecoacc/sim/summary.py",
+          "            self.collisions += 1\n", "            self.collisions += 0\n",
+          ("tests/sim/test_counters_count.py",)),
+    Named("evaluator's contacts dropped", "src/ecoacc/evaluation/truth.py",
+          "        if hit and not prev_hit:\n", "        if False:\n",
+          ("tests/sim/test_counters_count.py", "tests/evaluation/test_truth.py")),
+    Named("live energy -10 %", "src/ecoacc/sim/summary.py",
+          "self.energy_j += max(info.applied_torque_nm", "self.energy_j += 0.9 * max(info.applied_torque_nm",
+          ("tests/sim/test_energy_oracles.py",)),
+    Named("evaluator's energy -10 %", "src/ecoacc/evaluation/truth.py",
+          "energy = float(np.sum(", "energy = 0.9 * float(np.sum(",
+          ("tests/sim/test_energy_oracles.py", "tests/evaluation/test_truth.py")),
+    Named("planner's reported energy -20 %", "src/ecoacc/planning/dp.py",
+          "wheel_energy_kwh=energy_j / J_PER_KWH,", "wheel_energy_kwh=0.8 * energy_j / J_PER_KWH,",
+          ("tests/planning/test_plan_energy.py",)),
+    Named("speeding never counted", "src/ecoacc/evaluation/metrics.py",
+          "    over = excess > SPEEDING_TOL_MPS\n", "    over = excess > np.inf\n",
+          ("tests/sim/test_summary.py", "tests/evaluation/test_truth.py")),
+    Named("d_min breaches never counted", "src/ecoacc/evaluation/metrics.py",
+          "    below = np.isfinite(gap) & (gap < floor) & (gap > 0.0)\n",
+          "    below = np.isfinite(gap) & (gap < 0.0) & (gap > 0.0)\n",
+          ("tests/sim/test_summary.py", "tests/evaluation/test_truth.py")),
+    Named("green margin forced to 0", "src/ecoacc/control/signal_logic.py",
+          "< t_green + acc.green_margin_s)", "< t_green + 0.0 * acc.green_margin_s)",
+          ("tests/control/test_close_signals.py::test_a_red_is_held_until_green_margin_s_after_the_broadcast_green",)),
+    Named("shifted plan across a red line used", "src/ecoacc/control/fallback.py",
+          "    if red_now and context[0] is not None and", "    if False and red_now and context[0] is not None and",
+          ("tests/control/test_fallback.py",)),
+    Named("shifted plan used closer than d_min", "src/ecoacc/control/fallback.py",
+          "    if gap_m is not None and (gap_m < acc.d_min_m or", "    if False and (gap_m < acc.d_min_m or",
+          ("tests/control/test_fallback.py",)),
+    Named("hard stop-line rows made soft", "src/ecoacc/control/mpc.py",
+          "stop, go, soft = md == TL_HARD, md == TL_GO, md == TL_SOFT",
+          "stop, go, soft = md == -1, md == TL_GO, (md == TL_SOFT) | (md == TL_HARD)",
+          ("tests/control/test_stop_line_rows.py",)),
+)
+
+
+def _copy_tree(dst: Path) -> None:
+    """The tracked files of the working tree (with their working-tree contents) into ``dst``."""
+    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                           check=True, capture_output=True).stdout.split(b"\0")
+    for raw in files:
+        if not raw:
+            continue
+        rel = raw.decode()
+        src = ROOT / rel
+        if src.is_file():
+            (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst / rel)
+
+
+def _pytest(tree: Path, tests: tuple[str, ...], log) -> int:
+    env = {"PYTHONPATH": str(tree / "src"), "PATH": "/usr/bin:/bin", "HOME": str(tree)}
+    import os
+    env = {**os.environ, **env}
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    return subprocess.run(cmd, cwd=tree, env=env, stdout=log, stderr=subprocess.STDOUT).returncode
+
+
+def run_named(workdir: Path) -> int:
+    tree = workdir / "named"
+    if tree.exists():
+        shutil.rmtree(tree)
+    _copy_tree(tree)
+    missed = 0
+    for m in NAMED:
+        target = tree / m.path
+        text = target.read_text("utf-8")
+        if text.count(m.old) != 1:
+            print(f"[{m.name}] cannot apply: {m.old!r} occurs {text.count(m.old)} times in {m.path}")
+            missed += 1
+            continue
+        target.write_text(text.replace(m.old, m.new), "utf-8")
+        t0 = time.perf_counter()
+        with open(workdir / f"named-{re.sub(r'[^a-z0-9]+', '-', m.name.lower())}.log", "w") as log:
+            rc = _pytest(tree, m.tests, log)
+        target.write_text(text, "utf-8")
+        caught = rc == 1  # tests ran and failed (not: collection error, usage error)
+        missed += not caught
+        print(f"{'caught' if caught else 'MISSED'}  {m.name:40s} ({time.perf_counter() - t0:5.1f} s, "
+              f"pytest exit {rc}; {' '.join(m.tests)})", flush=True)
+    print(f"{len(NAMED) - missed} of {len(NAMED)} named mutants caught")
+    return 0 if missed == 0 else 1
+
+
+# mutmut groups: the modules mutated and the tests that guard them (fast ones: mutmut runs, for
+# each mutant, the tests that executed the mutated function)
+GROUPS: dict[str, dict[str, list[str]]] = {
+    "evaluation": {
+        "mutate": ["src/ecoacc/evaluation/truth.py"],
+        "tests": ["tests/evaluation", "tests/sim/test_counters_count.py", "tests/sim/test_summary.py",
+                  "tests/sim/test_energy_oracles.py",
+                  "tests/reliability/test_campaign_sumo.py::test_sumo_collision_reports_are_counted_once_per_contact_and_classified"],
+    },
+    "evaluation-metrics": {
+        "mutate": ["src/ecoacc/evaluation/metrics.py"],
+        "tests": ["tests/evaluation", "tests/sim/test_counters_count.py", "tests/sim/test_summary.py"],
+    },
+    "signal-logic": {
+        "mutate": ["src/ecoacc/control/signal_logic.py"],
+        "tests": ["tests/control/test_fallback.py", "tests/control/test_reference.py"],
+    },
+}
+
+
+def _equivalent() -> set[str]:
+    if not SURVIVORS_FILE.exists():
+        return set()
+    return set(re.findall(r"^- `([^`]+)`", SURVIVORS_FILE.read_text("utf-8"), flags=re.M))
+
+
+def run_mutmut(workdir: Path, groups: list[str], min_score: float, json_out: Path | None) -> int:
+    mutmut = shutil.which("mutmut") or str(Path(sys.executable).with_name("mutmut"))
+    if not Path(mutmut).exists():
+        print("mutation: mutmut is not installed (pip install -e '.[mutation]')", file=sys.stderr)
+        return 2
+    equivalent = _equivalent()
+    report, ok = {}, True
+    for g in groups:
+        spec = GROUPS[g]
+        tree = workdir / f"mutmut-{g}"
+        if tree.exists():
+            shutil.rmtree(tree)
+        _copy_tree(tree)
+        cfg = tree / "pyproject.toml"
+        text = re.sub(r"\n\[tool\.mutmut\].*?(?=\n\[|\Z)", "\n", cfg.read_text("utf-8"), flags=re.S)
+        text += ("\n[tool.mutmut]\nsource_paths = [\"src/\"]\n"
+                 f"only_mutate = {json.dumps(spec['mutate'])}\n"
+                 "pytest_add_cli_args = [\"-p\", \"no:cacheprovider\", \"-x\", \"-q\"]\n"
+                 f"pytest_add_cli_args_test_selection = {json.dumps(spec['tests'])}\n"
+                 "timeout_multiplier = 5.0\n")
+        cfg.write_text(text, "utf-8")
+        t0 = time.perf_counter()
+        with open(workdir / f"mutmut-{g}.log", "w") as log:
+            subprocess.run([mutmut, "run"], cwd=tree, stdout=log, stderr=subprocess.STDOUT)
+        out = subprocess.run([mutmut, "results", "--all", "true"], cwd=tree, capture_output=True, text=True).stdout
+        rows = [ln.strip().rsplit(": ", 1) for ln in out.splitlines() if ": " in ln]
+        counts: dict[str, int] = {}
+        survivors = []
+        for name, status in rows:
+            if status == "survived" and name in equivalent:
+                status = "equivalent"
+            counts[status] = counts.get(status, 0) + 1
+            if status in ("survived", "no tests"):
+                survivors.append(name)
+        total = sum(counts.values())
+        killed = counts.get("killed", 0) + counts.get("timeout", 0)
+        denom = total - counts.get("equivalent", 0)
+        score = killed / denom if denom else 1.0
+        ok &= score >= min_score
+        report[g] = {"modules": spec["mutate"], "counts": counts, "score": score, "survivors": survivors,
+                     "wall_s": time.perf_counter() - t0}
+        print(f"{g:20s} {total:5d} mutants  " + "  ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+              + f"  score {100 * score:.1f} %  ({time.perf_counter() - t0:.0f} s)", flush=True)
+    if json_out is not None:
+        json_out.write_text(json.dumps(report, indent=1), "utf-8")
+    return 0 if ok else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="what", required=True)
+    sub.add_parser("named", help="the hand-written mutants of the safety and energy figures")
+    mm = sub.add_parser("mutmut", help="mutmut over the named groups")
+    mm.add_argument("groups", nargs="*", default=list(GROUPS), help=f"of: {', '.join(GROUPS)} (default: all)")
+    mm.add_argument("--min-score", type=float, default=0.0, help="fail below this score (0-1)")
+    mm.add_argument("--json", type=Path, default=None, help="write the counts and survivors here")
+    p.add_argument("--workdir", type=Path, default=None, help="scratch folder (default: a temporary one)")
+    args = p.parse_args(argv)
+    if args.what == "mutmut":
+        bad = [g for g in args.groups if g not in GROUPS]
+        if bad:
+            print(f"mutation: group {bad[0]!r}: allowed: {', '.join(GROUPS)}", file=sys.stderr)
+            return 2
+        if not 0.0 <= args.min_score <= 1.0:
+            print(f"mutation: --min-score {args.min_score}: allowed: a number in [0, 1]", file=sys.stderr)
+            return 2
+    tmp = None
+    if args.workdir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="ecoacc-mutation-")
+        workdir = Path(tmp.name)
+    else:
+        workdir = args.workdir
+        workdir.mkdir(parents=True, exist_ok=True)
+    try:
+        if args.what == "named":
+            return run_named(workdir)
+        return run_mutmut(workdir, args.groups, args.min_score, args.json)
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
