@@ -157,7 +157,8 @@ GROUPS: dict[str, dict[str, list[str]]] = {
     },
     "signal-logic": {
         "mutate": ["src/ecoacc/control/signal_logic.py"],
-        "tests": ["tests/control/test_fallback.py", "tests/control/test_reference.py"],
+        "tests": ["tests/control/test_signal_logic.py", "tests/control/test_fallback.py",
+                  "tests/control/test_close_signals.py::test_a_red_is_held_until_green_margin_s_after_the_broadcast_green"],
     },
 }
 

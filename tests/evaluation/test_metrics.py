@@ -155,3 +155,45 @@ def test_a_contact_with_a_car_that_appeared_ahead_is_avoidable_iff_full_braking_
     assert out["avoidable"] is (margin_m > 0)
     assert out["min_gap_max_braking_m"] == pytest.approx(margin_m, abs=1e-6)
     assert out["impact_speed_mps"] == pytest.approx(20.0)
+
+
+def test_a_contact_with_a_braking_lead_extrapolates_its_braking():
+    """Ego at 20 m/s, a lead at 15 m/s braking at 3 m/s^2 appears 12 m ahead (the ego did not
+    brake and hit it). Full braking one step after it appeared, against the lead braking on at
+    3 m/s^2 to a stop (extrapolated past the contact): the least gap over the step times, from the
+    closed forms x_L = g + 15 tau - 1.5 tau^2 (to its stop) and the ego's reaction-then-braking
+    motion; the impact speed is the closing speed at the contact."""
+    from ecoacc.config.scenario import load_scenario
+    from ecoacc.evaluation.metrics import brake_limit_mps2, collision_avoidable
+
+    sc = load_scenario("arcadia")
+    b, dt = brake_limit_mps2(sc), sc.acc.dt_s
+    n = 12
+    t = np.arange(n) * dt
+    s = 20.0 * t
+    tau = np.clip(t - t[2], 0.0, None)
+    x_lead = s[2] + 12.0 + 15.0 * tau - 1.5 * tau**2
+    v_lead = 15.0 - 3.0 * tau
+    gap = np.where(t >= t[2], x_lead - s, np.nan)
+    vl = np.where(t >= t[2], v_lead, np.nan)
+    k_hit = int(np.flatnonzero(gap <= 0.0)[0])
+    out = collision_avoidable(sc, t, s, np.full(n, 20.0), gap, vl, k_hit)
+    T = np.arange(200) * dt
+    lead = 12.0 + 15.0 * np.minimum(T, 5.0) - 1.5 * np.minimum(T, 5.0) ** 2
+    tb = np.clip(T - dt, 0.0, 20.0 / b)
+    ego = 20.0 * np.minimum(T, dt) + 20.0 * tb - 0.5 * b * tb**2
+    assert out["min_gap_max_braking_m"] == pytest.approx(float(np.min(lead - ego)), abs=1e-6)
+    assert out["avoidable"] is bool(np.min(lead - ego) > 0.0)
+    assert out["impact_speed_mps"] == pytest.approx(20.0 - v_lead[k_hit], abs=1e-9) and v_lead[k_hit] > 5.0
+
+
+def test_a_moving_lead_hit_after_reaction_reports_the_closing_speed():
+    """Ego 20 m/s, lead 10 m/s braking at 8 m/s^2 5 m ahead, the ego brakes at 4 m/s^2 after
+    1 s: it hits during its reaction, at t with 5 + 10 t - 4 t^2 = 20 t, i.e. 4 t^2 + 10 t - 5 = 0,
+    t = 0.40 s, when the lead does 10 - 3.2 = 6.8 m/s: impact at 13.2 m/s (0.01 s sampling)."""
+    from ecoacc.evaluation.metrics import lead_profile_avoidable
+
+    out = lead_profile_avoidable(ego_v_mps=20.0, gap_m=5.0, lead_v_mps=10.0, lead_decel_mps2=8.0,
+                                 brake_mps2=4.0, reaction_s=1.0)
+    t_hit = (-10.0 + np.sqrt(100.0 + 80.0)) / 8.0
+    assert not out["avoidable"] and out["impact_speed_mps"] == pytest.approx(20.0 - (10.0 - 8.0 * t_hit), abs=0.1)

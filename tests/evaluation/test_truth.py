@@ -164,6 +164,13 @@ def test_simulator_reports_add_the_contacts_the_gaps_do_not_show():
     assert (rec["ego_role"], rec["type"], rec["other"], rec["same_lane"], rec["s_m"], rec["v_mps"]) == (
         "victim", "collision", "follower", True, 40.0, 10.0)
     assert evaluate_truth(sc, _log(t, s, v), [], env_collisions=reports[1:]).collisions[0]["t_s"] == 4.0
+    # the other two kinds of report: the ego hit something its gap did not show; crossing traffic
+    others = [{"t_s": 5.0, "other": "x", "ego_role": "collider", "same_lane": True},
+              {"t_s": 6.0, "other": "y", "ego_role": "victim", "same_lane": False}]
+    got = evaluate_truth(sc, _log(t, s, v), [], env_collisions=others).collisions
+    assert [(c["avoidable"], c["reason"]) for c in got] == [
+        (True, "the ego hit a vehicle the true gap did not show"),
+        (True, "crossing or merging traffic hit the ego (e.g. still in the junction)")]
 
 
 def test_a_log_without_a_step_counts_nothing():
@@ -231,11 +238,14 @@ def test_d_min_breaches_are_stretches_below_the_floor_and_exclude_contacts():
     sc = _scenario()
     floor = sc.acc.d_min_m * (1.0 - D_MIN_TOL)
     t, s, v = _constant_accel(10.0, 0.0, 10)
-    gap = [10.0, 8.0, floor - 0.5, floor - 1.0, 8.0, floor - 0.2, 9.0, 9.0, 9.0, 9.0, 9.0]
+    # 3.0 m is d_min itself: above the floor 0.9 d_min = 2.7 m; exactly at the floor is no breach
+    gap = [10.0, 8.0, floor - 0.5, floor - 1.0, 8.0, floor - 0.2, 3.0, floor, 9.0, 9.0, 9.0]
     lead = [10.0] * 11
     ev = evaluate_truth(sc, _log(t, s, v, gap=gap, lead=lead), [])
     assert ev.d_min_violations == 2 and not ev.collisions
     assert [b["t_s"] for b in ev.d_min_breaches] == pytest.approx([0.4, 1.0])
+    first = ev.d_min_breaches[0]
+    assert first["gap_m"] == pytest.approx(floor - 0.5) and first["floor_m"] == pytest.approx(2.7)
 
 
 def test_stops_count_each_fall_below_walking_pace_after_moving():

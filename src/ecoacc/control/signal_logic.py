@@ -173,10 +173,9 @@ class SignalLogic:
         k = np.arange(N + 1)
         red = (k * ts >= t_red - 1e-9) & ((k - 1) * ts < t_green)
         if decision == DECISION_STOP:
-            mode[red] = TL_HARD
+            mode[red] = TL_HARD  # the steps after the next green onset stay TL_NONE
             mode[(k * ts < t_red - 1e-9)] = TL_SOFT
-            mode[(k - 1) * ts >= t_green] = TL_NONE
-            if msg.phase == Phase.RED and N >= 1:
+            if msg.phase == Phase.RED:
                 # still red now: hold the line until green_margin_s after the broadcast onset
                 # (the step that starts now always ends behind it). Actuated timing can run
                 # late: a fault campaign saw red crossings at 1.6-3.6 m/s when the ego crept

@@ -217,15 +217,14 @@ def evaluate_truth(scenario: Scenario, log: TruthLog, red_windows: Sequence[np.n
     n = log.steps
     dt = log.dt_s
     r_w = scenario.vehicle.wheel_radius_m
-    ds = np.diff(s) if n else np.zeros(0)
-    energy = float(np.sum(np.maximum(torque / r_w * np.nan_to_num(ds), 0.0))) if n else 0.0
+    energy = float(np.sum(np.maximum(torque / r_w * np.nan_to_num(np.diff(s)), 0.0)))
     stops_m = [sg.position_m for sg in scenario.signals]
     reds = tuple(RedLightCrossing(signal_index=i, t_s=tc, v_mps=vc)
                  for i, tc, vc in stop_line_crossings(t, s, v, stops_m, dt) if _in_red(tc, red_windows[i]))
     # rows after each step (the states the controller produced)
     t1, s1, v1 = t[1:], s[1:], v[1:]
     gap, vl = swept_gaps(dt, s1, a["gap_m"][1:], a["lead_v_mps"][1:])
-    a1 = np.diff(v) / dt if n else np.zeros(0)
+    a1 = np.diff(v) / dt
     hits = []
     prev_hit = False
     for k in range(n):
@@ -235,7 +234,7 @@ def evaluate_truth(scenario: Scenario, log: TruthLog, red_windows: Sequence[np.n
                          **collision_avoidable(scenario, t1, s1, v1, gap, vl, k)})
         prev_hit = hit
     collisions = sorted(hits + simulator_contacts(list(env_collisions), hits, dt), key=lambda c: c["t_s"])
-    stops = int(np.sum((v[:-1] >= STOP_SPEED_MPS) & (v[1:] < STOP_SPEED_MPS))) if n else 0
+    stops = int(np.sum((v[:-1] >= STOP_SPEED_MPS) & (v[1:] < STOP_SPEED_MPS)))
     spd = speeding(scenario, s1, v1, t1)
     breaches = d_min_breaches(scenario, t1, s1, v1, gap, vl)
     comfort = episode_metrics(scenario, t1, v1, a1, gap, vl, log.sources)
