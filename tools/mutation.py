@@ -112,7 +112,7 @@ def _pytest(tree: Path, tests: tuple[str, ...], log) -> int:
     env = {"PYTHONPATH": str(tree / "src"), "PATH": "/usr/bin:/bin", "HOME": str(tree)}
     import os
     env = {**os.environ, **env}
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-n", "0", "-p", "no:cacheprovider", *tests]
     return subprocess.run(cmd, cwd=tree, env=env, stdout=log, stderr=subprocess.STDOUT).returncode
 
 
@@ -186,7 +186,7 @@ def run_mutmut(workdir: Path, groups: list[str], min_score: float, json_out: Pat
         text = re.sub(r"\n\[tool\.mutmut\].*?(?=\n\[|\Z)", "\n", cfg.read_text("utf-8"), flags=re.S)
         text += ("\n[tool.mutmut]\nsource_paths = [\"src/\"]\n"
                  f"only_mutate = {json.dumps(spec['mutate'])}\n"
-                 "pytest_add_cli_args = [\"-p\", \"no:cacheprovider\", \"-x\", \"-q\"]\n"
+                 "pytest_add_cli_args = [\"-n\", \"0\", \"-p\", \"no:cacheprovider\", \"-x\", \"-q\"]\n"
                  f"pytest_add_cli_args_test_selection = {json.dumps(spec['tests'])}\n"
                  "timeout_multiplier = 5.0\n")
         cfg.write_text(text, "utf-8")
