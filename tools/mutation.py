@@ -155,6 +155,11 @@ GROUPS: dict[str, dict[str, list[str]]] = {
         "mutate": ["src/ecoacc/evaluation/metrics.py"],
         "tests": ["tests/evaluation", "tests/sim/test_counters_count.py", "tests/sim/test_summary.py"],
     },
+    "fallback": {
+        "mutate": ["src/ecoacc/control/fallback.py"],
+        "tests": ["tests/control/test_braking_profile.py", "tests/control/test_fallback.py",
+                  "tests/reliability/test_fallback_chain.py"],
+    },
     "signal-logic": {
         "mutate": ["src/ecoacc/control/signal_logic.py"],
         "tests": ["tests/control/test_signal_logic.py", "tests/control/test_fallback.py",
