@@ -69,7 +69,7 @@ def run_faulty_episode(
         diagnostics = dict(base_env.diagnostics())
     finally:
         base_env.close()
-    evaluation = evaluate(scenario, result)
+    evaluation = evaluate(result)
     evaluation["faults_injected"] = dict(fenv.injected)
     evaluation["faults_injected"]["mpc_failures"] = mpc.injected
     evaluation["mpc_faults_applied"] = True
@@ -79,7 +79,7 @@ def run_faulty_episode(
     return FaultyEpisode(result=result, truth=fenv.truth, evaluation=evaluation)
 
 
-def evaluate(scenario: Scenario, result: EpisodeResult) -> dict:
+def evaluate(result: EpisodeResult) -> dict:
     """Safety and comfort of an episode: the ground-truth evaluator's figures
     (:attr:`EpisodeResult.evaluation`, :func:`~ecoacc.evaluation.truth.evaluate_truth` on the
     environment's true-state log), as the campaign's record."""

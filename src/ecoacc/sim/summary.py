@@ -37,6 +37,7 @@ from ecoacc.config.scenario import Scenario
 from ecoacc.control.controller import FALLBACK_SOURCES
 from ecoacc.evaluation.metrics import D_MIN_TOL, SPEEDING_TOL_MPS
 from ecoacc.evaluation.truth import GroundTruth, TruthLog, evaluate_truth
+from ecoacc.evaluation.truth import RedLightCrossing as RedLightEvent  # one record of a red crossing
 from ecoacc.models.kinematics import STOP_SPEED_MPS
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase
@@ -93,15 +94,6 @@ class TimingStats:
             return cls()
         a = np.asarray(values_ms, dtype=float)
         return cls(median=float(np.median(a)), p99=float(np.percentile(a, 99)), max=float(a.max()))
-
-
-@dataclass(frozen=True, kw_only=True)
-class RedLightEvent:
-    """The front bumper crossed a stop line while the signal was red."""
-
-    signal_index: int
-    t_s: float  # interpolated crossing time [s]
-    v_mps: float  # speed at the crossing [m/s]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -216,7 +208,6 @@ class EpisodeMetrics:
         self.violation_events: list[RedLightEvent] = []
         self.collisions = 0
         self._in_collision = False
-        self.min_gap_m = math.inf
         self.stops = 0
         self._moving = False
         self.speed_limit_violations = 0
@@ -236,8 +227,6 @@ class EpisodeMetrics:
         if info.collision and not self._in_collision:
             self.collisions += 1
         self._in_collision = info.collision
-        if info.true_gap_m is not None:
-            self.min_gap_m = min(self.min_gap_m, info.true_gap_m)
         if v_prev >= STOP_SPEED_MPS:
             self._moving = True
         if self._moving and v_prev >= STOP_SPEED_MPS > info.v_mps:
@@ -384,8 +373,7 @@ class EpisodeRecorder:
             std_speed_mps=float(v.std()) if len(v) else 0.0,
             min_gap_m=ev.min_gap_m,
             red_light_violations=ev.red_light_violations,
-            red_light_violation_events=tuple(RedLightEvent(signal_index=c.signal_index, t_s=c.t_s, v_mps=c.v_mps)
-                                             for c in ev.red_light_crossings),
+            red_light_violation_events=ev.red_light_crossings,
             collisions=len(ev.collisions),
             speed_limit_violations=int(ev.speed_limit_violations),
             max_speed_excess_mps=float(ev.max_speed_excess_mps),
