@@ -163,6 +163,34 @@ GROUPS: dict[str, dict[str, list[str]]] = {
         "mutate": ["src/ecoacc/control/signal_logic.py"],
         "tests": ["tests/control/test_signal_logic.py", "tests/control/test_fallback.py",
                   "tests/control/test_close_signals.py::test_a_red_is_held_until_green_margin_s_after_the_broadcast_green"],
+    },    "guard": {
+        "mutate": ["src/ecoacc/control/guard.py"],
+        "tests": ["tests/control/test_guard.py", "tests/reliability/test_faults.py",
+                  "tests/reliability/test_fallback_chain.py"],
+    },
+    "loop": {
+        "mutate": ["src/ecoacc/sim/loop.py"],
+        "tests": ["tests/sim/test_loop.py", "tests/sim/test_counters_count.py", "tests/sim/test_energy_oracles.py",
+                  "tests/sim/test_summary.py", "tests/reliability/test_fallback_chain.py",
+                  "tests/reliability/test_faults.py"],
+    },
+    "signal-windows": {
+        "mutate": ["src/ecoacc/models/signals.py"],
+        "tests": ["tests/models/test_signals.py", "tests/planning/test_dp_reference.py",
+                  "tests/sim/test_yellow_plan.py", "tests/envs/test_builtin.py"],
+    },
+    "controller": {
+        "mutate": ["src/ecoacc/control/controller.py"],
+        "tests": ["tests/control/test_comfort.py", "tests/control/test_fallback.py", "tests/control/test_guard.py",
+                  "tests/control/test_closed_loop.py", "tests/control/test_road_limits.py",
+                  "tests/control/test_stop_line_rows.py", "tests/reliability/test_fallback_chain.py"],
+    },
+    "mpc": {
+        "mutate": ["src/ecoacc/control/mpc.py"],
+        "tests": ["tests/control/test_reference.py", "tests/control/test_qp_layout.py",
+                  "tests/control/test_stop_line_rows.py", "tests/control/test_comfort.py",
+                  "tests/control/test_closed_loop.py", "tests/control/test_road_limits.py",
+                  "tests/control/test_invariant_sets.py"],
     },
 }
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -180,3 +181,282 @@ def test_spat_never_received_is_a_red_of_unknown_end(controller):
     assert s.red_light_violations == 0 and not s.completed
     assert ep.result.trace.array("s_m").max() < 40.0
     assert ep.result.trace.array("v_mps")[-50:].max() < 0.1  # standing, not creeping
+
+
+# -- each rule of the guard at its boundary (direct inputs, exact numbers) ------------------------
+# Three stop lines at 200, 300 and 400 m; arcadia's numbers: dt 0.2 s, horizon 40 steps (a red of
+# unknown end lasts 40 x 0.2 + 1 = 9 s), yellow deceleration 3.5 m/s^2 (stopping reach
+# v^2 <= 7 d), d_min 3 m, lead braking assumption 6 m/s^2; holds of 1 s, phantom 2 s.
+LINES_M = (200.0, 300.0, 400.0)
+
+
+def _guard3(**options):
+    from ecoacc.control.guard import GuardOptions
+
+    sc = load_scenario("arcadia")
+    sigs = tuple(SignalConfig(position_m=p, cycle_s=90.0, red_s=30.0, yellow_s=4.0) for p in LINES_M)
+    g = ObservationGuard(sc.replace(road=RoadConfig(length_m=500.0, speed_limit_mps=15.0), signals=sigs),
+                         GuardOptions(**options) if options else None)
+    assert (g.dt_s, g.reach_decel_mps2, g.d_min_m, g.lead_decel_max_mps2) == (0.2, 3.5, 3.0, 6.0)
+    return g
+
+
+def sensor_counts(g):
+    """The guard's counts of its sensor and radar rules (the SPaT ones left out)."""
+    return {k: n for k, n in g.counts.items() if "spat" not in k and "red" not in k}
+
+
+def msg(i, t, *, phase=Phase.GREEN, ttc=30.0, pos=None):
+    return SpatMessage(signal_index=i, position_m=LINES_M[i] if pos is None else pos, phase=phase,
+                       time_to_change_s=ttc, timestamp_s=t)
+
+
+def synthetic_red(i, t):
+    return SpatMessage(signal_index=i, position_m=LINES_M[i], phase=Phase.RED, time_to_change_s=9.0,
+                       timestamp_s=t, synthetic=True)
+
+
+def test_the_guard_options_are_checked_by_name():
+    from ecoacc.config.schema import ConfigError
+    from ecoacc.control.guard import GuardOptions
+
+    with pytest.raises(ConfigError, match=r"guard\.spat_max_age_s"):
+        GuardOptions(spat_max_age_s=0.0)
+
+
+def test_an_invalid_time_is_the_last_one_plus_a_step():
+    g = _guard3()
+    assert g.filter(obs(math.nan, 100.0, 10.0)).t_s == 0.0  # no time yet: 0
+    assert g.filter(obs(3.0, 100.0, 10.0)).t_s == 3.0
+    assert g.filter(obs(math.inf, 102.0, 10.0)).t_s == pytest.approx(3.2, abs=1e-12)
+    assert g.filter(obs(math.nan, 104.0, 10.0)).t_s == pytest.approx(3.4, abs=1e-12)
+
+
+def test_the_speed_hold_ends_exactly_sensor_hold_s_after_the_last_valid_value():
+    g = _guard3()
+    g.filter(obs(5.0, 100.0, 10.0))
+    assert g.filter(obs(5.5, 105.0, math.nan)).v_mps == 10.0
+    assert g.filter(obs(6.0, 110.0, -1.0)).v_mps == 10.0  # exactly 1 s after: still held
+    assert sensor_counts(g) == {"held_v_mps": 2}
+    assert g.filter(obs(6.25, 112.5, -1.0)).v_mps == -1.0  # beyond: passed on (the ACC stops)
+    assert sensor_counts(g) == {"held_v_mps": 2}
+
+
+def test_the_position_hold_dead_reckons_from_the_last_valid_fix():
+    g = _guard3()
+    g.filter(obs(5.0, 100.0, 10.0))
+    assert g.filter(obs(5.5, -1.0, 10.0)).s_m == pytest.approx(105.0, abs=1e-12)  # negative: invalid
+    assert g.filter(obs(6.0, math.nan, 8.0)).s_m == pytest.approx(108.0, abs=1e-12)  # 1 s at the speed now
+    assert sensor_counts(g) == {"held_s_m": 2}
+    assert math.isnan(g.filter(obs(6.25, math.nan, 8.0)).s_m)
+
+
+def test_nothing_is_held_before_a_first_valid_value():
+    g = _guard3()
+    o = g.filter(obs(0.0, math.nan, math.nan))
+    assert math.isnan(o.s_m) and math.isnan(o.v_mps) and sensor_counts(g) == {}
+    o = g.filter(obs(0.2, math.nan, 10.0))  # a valid speed, still no position to reckon from
+    assert math.isnan(o.s_m) and o.v_mps == 10.0 and sensor_counts(g) == {}
+
+
+def test_no_dead_reckoning_without_a_valid_speed():
+    g = _guard3()
+    g.filter(obs(0.0, 100.0, math.nan))  # a position, never a speed
+    o = g.filter(obs(0.2, math.nan, math.nan))
+    assert math.isnan(o.s_m) and sensor_counts(g) == {}
+    o = g.filter(obs(0.4, math.nan, -1.0))
+    assert math.isnan(o.s_m) and sensor_counts(g) == {}
+
+
+@pytest.mark.parametrize(("s", "v"), [(math.nan, 10.0), (100.0, -1.0), (100.0, math.nan)])
+def test_a_track_seen_without_a_valid_ego_state_is_not_remembered(s, v):
+    """The lead's position is the ego's plus the gap: without a valid ego state there is no lead
+    to coast when the track is then lost."""
+    g = _guard3()
+    r = RadarTrack(gap_m=20.0, rel_speed_mps=0.0)
+    assert g.filter(obs(0.0, s, v, radar=r)).radar == r  # passed on as measured
+    assert g.filter(obs(0.2, 102.0, 10.0)).radar is None
+
+
+def test_a_negative_gap_is_invalid_and_the_track_is_coasted():
+    g = _guard3()
+    g.filter(obs(0.0, 100.0, 10.0, radar=RadarTrack(gap_m=20.0, rel_speed_mps=-2.0)))
+    r = g.filter(obs(0.2, 102.0, 10.0, radar=RadarTrack(gap_m=-0.5, rel_speed_mps=-2.0))).radar
+    assert r == RadarTrack(gap_m=pytest.approx(20.0 - 0.4, abs=1e-12), rel_speed_mps=pytest.approx(-2.0, abs=1e-12))
+    assert sensor_counts(g) == {"invalid_radar": 1, "coasted_radar": 1}
+
+
+def test_a_lost_track_is_not_an_invalid_one():
+    g = _guard3()
+    g.filter(obs(0.0, 100.0, 10.0, radar=RadarTrack(gap_m=50.0, rel_speed_mps=0.0)))
+    g.filter(obs(0.2, 102.0, 10.0))
+    assert sensor_counts(g) == {"coasted_radar": 1}
+
+
+def test_a_repeated_radar_frame_does_not_break_the_estimate():
+    g = _guard3()
+    r = RadarTrack(gap_m=20.0, rel_speed_mps=0.0)
+    g.filter(obs(1.0, 100.0, 10.0, radar=r))
+    assert g.filter(obs(1.0, 100.0, 10.0, radar=r)).radar == r  # the same time twice
+
+
+def _lead_braking_estimate(spacing_s, miss_m=2.0, hold_s=0.5):
+    """Fixes at t = 0 (lead 20 m ahead at 10 m/s) and t = spacing_s (lead at 8 m/s, ``miss_m``
+    short of its prediction); then lost for 0.4 s (within the hold): the coasted relative speed
+    tells the acceleration estimate, 8 + a 0.4 - 10."""
+    g = _guard3(radar_hold_s=hold_s)
+    g.filter(obs(0.0, 0.0, 10.0, radar=RadarTrack(gap_m=20.0, rel_speed_mps=0.0)))
+    s1 = 10.0 * spacing_s
+    x1 = 20.0 + 10.0 * spacing_s - miss_m
+    g.filter(obs(spacing_s, s1, 10.0, radar=RadarTrack(gap_m=x1 - s1, rel_speed_mps=-2.0)))
+    r = g.filter(obs(spacing_s + 0.4, s1 + 4.0, 10.0)).radar
+    return (r.rel_speed_mps + 2.0) / 0.4
+
+
+@pytest.mark.parametrize(("spacing_s", "miss_m", "estimate"), [
+    (1.0, 2.0, LEAD_ACCEL_SMOOTHING * -2.0),   # fixes 1 s = 2 x hold apart: the same track
+    (1.0, 3.0, LEAD_ACCEL_SMOOTHING * -2.0),   # 3 m from the prediction: still the same track
+    (1.0, 3.25, 0.0),                          # further: a new vehicle, the estimate restarts
+    (1.25, 2.0, 0.0),                          # more than 2 x hold apart: restarts
+])
+def test_the_lead_acceleration_estimate_restarts_for_a_new_track(spacing_s, miss_m, estimate):
+    assert _lead_braking_estimate(spacing_s, miss_m) == pytest.approx(estimate, abs=1e-9)
+
+
+@pytest.mark.parametrize(("gap_m", "v", "phantom"), [
+    (33.0, 10.0, True),    # d_min + 3 s x 10 m/s = 33 m: close (the boundary included)
+    (33.25, 10.0, False),
+    (25.0, 10.0, True),
+    (18.0, 2.0, True),     # slow: d_min + 15 m
+    (18.25, 2.0, False),
+])
+def test_a_lost_track_is_a_phantom_within_the_time_gap_or_15_m(gap_m, v, phantom):
+    g = _guard3()
+    g.filter(obs(0.0, 20.0, v, radar=RadarTrack(gap_m=gap_m, rel_speed_mps=0.0)))
+    assert (g.filter(obs(1.5, 20.0 + 1.5 * v, v)).radar is not None) is phantom
+
+
+def test_the_coast_lasts_exactly_radar_hold_s():
+    g = _guard3()
+    g.filter(obs(0.0, 20.0, 10.0, radar=RadarTrack(gap_m=60.0, rel_speed_mps=0.0)))
+    assert g.filter(obs(1.0, 30.0, 10.0)).radar is not None
+    assert g.filter(obs(1.25, 32.5, 10.0)).radar is None
+
+
+@pytest.mark.parametrize(("rear_m", "lead_v", "turning"), [
+    (195.0, 6.0, True),    # exactly 5 m before the line
+    (194.5, 6.0, False),
+    (230.0, 6.0, True),    # exactly 30 m past it
+    (230.5, 6.0, False),
+    (210.0, 1.0, True),    # exactly the junction speed
+    (210.0, 0.75, False),
+])
+def test_the_junction_zone_boundaries(rear_m, lead_v, turning):
+    """A turning lead is only coasted (gone after the hold); any other close one is a phantom."""
+    g = _guard3()
+    ego = rear_m - 12.0
+    g.filter(obs(0.0, ego, lead_v, radar=RadarTrack(gap_m=12.0, rel_speed_mps=0.0)))
+    assert (g.filter(obs(1.5, ego, 0.0)).radar is None) is turning
+
+
+def test_braking_to_a_stop_stands_still():
+    from ecoacc.control.guard import _braking
+
+    assert _braking(10.0, 4.0, -2.0, 5.0) == (14.0, 0.0)  # stops after 2 s, 4 m on
+    assert _braking(10.0, 4.0, 0.0, 5.0) == (30.0, 4.0)
+    assert _braking(10.0, 4.0, -2.0, 1.0) == (13.0, 2.0)
+
+
+# ---- SPaT -------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("bad", [
+    dict(i=3), dict(i=-1), dict(pos=-1.0), dict(pos=math.nan), dict(ttc=-0.5), dict(ttc=math.inf),
+    dict(t=math.nan), dict(t=0.5),  # a time stamp after the observation's
+])
+def test_an_invalid_spat_message_is_dropped_and_counted(bad):
+    """Each check on its own: the message is not kept, so the first signal (which has no other
+    message, 100 m ahead at 10 m/s: within reach) is a red of unknown end."""
+    g = _guard3()
+    m = msg(0, bad.pop("t", 0.0), **{k: v for k, v in bad.items() if k != "i"})
+    if "i" in bad:
+        m = dataclasses.replace(m, signal_index=bad["i"])
+    o = g.filter(obs(0.0, 100.0, 10.0, spat=[m]))
+    assert o.spat == (synthetic_red(0, 0.0),)
+    assert g.counts == {"invalid_spat": 1, "stale_spat_red": 1}
+
+
+def test_a_spat_message_with_a_non_integer_index_is_dropped():
+    g = _guard3()
+    o = g.filter(obs(0.0, 100.0, 10.0, spat=[dataclasses.replace(msg(0, 0.0), signal_index=0.0)]))
+    assert o.spat == (synthetic_red(0, 0.0),) and g.counts["invalid_spat"] == 1
+
+
+def test_the_newest_message_of_a_signal_wins_and_a_late_one_is_ignored():
+    g = _guard3()
+    g.filter(obs(1.0, 100.0, 10.0, spat=[msg(0, 1.0, ttc=20.0)]))
+    o = g.filter(obs(1.2, 102.0, 10.0, spat=[msg(0, 0.5, ttc=25.0)]))  # delayed, older
+    assert o.spat[0] == msg(0, 1.0, ttc=20.0)
+    o = g.filter(obs(1.4, 104.0, 10.0, spat=[msg(0, 1.0, ttc=19.0)]))  # same stamp: the latest
+    assert o.spat[0] == msg(0, 1.0, ttc=19.0)
+
+
+def test_without_a_valid_ego_state_the_spat_is_passed_on_as_received():
+    assert _guard3().filter(obs(0.0, 100.0, -1.0)).spat == ()
+    assert _guard3().filter(obs(0.0, math.nan, 10.0)).spat == ()
+    raw = (msg(1, 0.0),)
+    assert _guard3().filter(obs(0.0, math.nan, 10.0, spat=raw)).spat == raw
+
+
+def test_a_line_at_the_front_bumper_is_behind():
+    g = _guard3()
+    o = g.filter(obs(0.0, 200.0, 0.0, spat=[msg(1, 0.0), msg(2, 0.0)]))
+    assert o.spat == (msg(1, 0.0), msg(2, 0.0))
+
+
+def test_spat_exactly_spat_max_age_s_old_is_fresh():
+    g = _guard3()
+    g.filter(obs(0.0, 100.0, 10.0, spat=[msg(0, 0.0)]))
+    assert g.filter(obs(1.0, 110.0, 10.0)).spat == (msg(0, 0.0),)
+
+
+def test_signals_beyond_the_first_pass_when_fresh_and_are_left_out_when_stale():
+    g = _guard3()
+    o = g.filter(obs(0.0, 100.0, 10.0, spat=[msg(0, 0.0), msg(1, 0.0), msg(2, 0.0)]))
+    assert o.spat == (msg(0, 0.0), msg(1, 0.0), msg(2, 0.0))
+    o = g.filter(obs(1.5, 115.0, 10.0, spat=[msg(0, 1.5), msg(2, 1.5)]))  # signal 1 stale
+    assert o.spat == (msg(0, 1.5), msg(2, 1.5))
+    o = g.filter(obs(1.7, 117.0, 10.0, spat=[msg(1, 1.7), msg(2, 1.7)]))  # the first one stale now
+    assert o.spat == (msg(0, 1.5), msg(1, 1.7), msg(2, 1.7))  # 0.2 s old: fresh still
+
+
+@pytest.mark.parametrize(("ttc", "age", "expired"), [(0.5, 0.6, True), (0.5, 0.5, True), (0.8, 0.0, False),
+                                                     (0.8, 0.6, False)])
+def test_a_red_whose_countdown_ran_out_is_a_red_of_unknown_end(ttc, age, expired):
+    g = _guard3()
+    red = msg(0, 2.0, phase=Phase.RED, ttc=ttc)
+    g.filter(obs(2.0, 100.0, 10.0, spat=[red]))
+    o = g.filter(obs(2.0 + age, 100.0, 10.0))
+    assert o.spat == ((synthetic_red(0, 2.0 + age),) if expired else (red,))
+    assert g.counts == ({"expired_red": 1 + (age == 0.0)} if expired else {})
+
+
+def test_an_expired_red_is_a_red_of_unknown_end_even_when_committed():
+    g = _guard3()
+    red = msg(0, 2.0, phase=Phase.RED, ttc=0.0)
+    o = g.filter(obs(2.0, 199.0, 15.0, spat=[red]))  # 1 m before the line at 15 m/s
+    assert o.spat == (synthetic_red(0, 2.0),) and g.counts == {"expired_red": 1}
+
+
+@pytest.mark.parametrize(("s", "v", "red"), [
+    (193.0, 7.0, True),     # v^2 = 49 = 7 x 7 m: exactly within reach
+    (193.25, 7.0, False),
+    (188.0, 10.0, False),   # 100 > 7 x 12 = 84
+    (170.0, 10.0, True),    # 100 <= 7 x 30
+    (199.75, 0.0, True),    # standing just before the line
+])
+def test_stale_spat_is_red_exactly_within_stopping_reach(s, v, red):
+    g = _guard3()
+    g.filter(obs(0.0, s, v, spat=[msg(0, 0.0)]))
+    o = g.filter(obs(1.5, s, v))
+    assert o.spat == ((synthetic_red(0, 1.5),) if red else (msg(0, 0.0),))
+    assert g.counts == ({"stale_spat_red": 1} if red else {"stale_spat_committed": 1})

@@ -94,7 +94,6 @@ class ObservationGuard:
     """Plausibility and freshness filter of the observations given to the ACC (module docstring)."""
 
     def __init__(self, scenario: Scenario, options: GuardOptions | None = None) -> None:
-        self.scenario = scenario
         self.options = options or GuardOptions()
         self.dt_s = scenario.acc.dt_s
         self.positions_m = [sig.position_m for sig in scenario.signals]
@@ -159,7 +158,7 @@ class ObservationGuard:
         phantom = self._lead_close and self._lead is not None and not self._turning(*self._lead[1:])
         limit = hold + (self.options.radar_phantom_s if phantom else 0.0)
         if self._lead is None or not valid_ego or t - self._lead[0] > limit + TIME_EPS_S:
-            return None if r is None else r  # nothing to coast: pass on (invalid -> ACC fallback)
+            return r  # nothing to coast: pass on (None, or invalid -> the ACC's fallback)
         t0, x0, vl = self._lead
         tau = t - t0
         x, v_l = _braking(x0, vl, min(max(self._lead_accel, -LEAD_DECEL_BOUND_MPS2), 0.0), min(tau, hold))
