@@ -1,0 +1,173 @@
+"""The closed loop's own paths (``ecoacc.sim.loop``): when an episode ends, what the controllers
+see, what a bad first observation does, what the summary records of the options.
+
+Each test drives a short road (100-300 m) with recording stand-ins for the parts the loop calls:
+a guard that counts its calls, an ACC that records the references it is handed, a progress
+callback that records its calls; the assertions are the loop's contract, counted by hand.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from ecoacc.config.scenario import RoadConfig, SignalConfig, load_scenario
+from ecoacc.control.controller import AccController
+from ecoacc.control.guard import ObservationGuard
+from ecoacc.envs.builtin import BuiltinCorridorEnv, EnvOptions
+from ecoacc.models.observation import Observation
+from ecoacc.sim.loop import PROGRESS_PERIOD_S, EpisodeClock, LoopOptions, run_episode
+
+
+@pytest.fixture(scope="module")
+def road():
+    """120 m, no signal, 15 m/s: acc-only from 10 m/s arrives within about 10 s."""
+    return load_scenario("arcadia").replace(road=RoadConfig(length_m=120.0, speed_limit_mps=15.0), signals=())
+
+
+def _env(sc, v0=10.0):
+    return BuiltinCorridorEnv(sc, traffic="none", options=EnvOptions(initial_v_mps=v0))
+
+
+def _o(t, *, done=False, s=0.0):
+    return Observation(t_s=t, s_m=s, v_mps=10.0, a_mps2=0.0, radar=None, spat=(), done=done)
+
+
+# ---- EpisodeClock -----------------------------------------------------------------------------
+
+def test_the_episode_ends_at_the_time_limit_not_completed():
+    c = EpisodeClock(100.0, 30.0, 500.0, None)
+    assert not c.over(_o(129.8))
+    assert c.over(_o(130.0))  # exactly t0 + max_time_s: over
+    assert c.completed is False
+
+
+def test_the_road_end_within_the_limit_is_completed_the_limit_itself_included():
+    c = EpisodeClock(100.0, 30.0, 500.0, None)
+    assert c.over(_o(130.0, done=True)) and c.completed is True
+    late = EpisodeClock(100.0, 30.0, 500.0, None)
+    assert late.over(_o(130.25, done=True)) and late.completed is False
+
+
+def test_progress_is_reported_at_the_first_step_and_every_period_after():
+    calls = []
+    c = EpisodeClock(5.0, 100.0, 500.0, lambda s, n: calls.append((s, n)))
+    t = 5.0
+    for k in range(int(25.0 / 0.25) + 1):  # steps beginning at 5.0 .. 30.0 s
+        t = 5.0 + 0.25 * k
+        c.stepped(t, _o(t + 0.25, s=t))
+    assert PROGRESS_PERIOD_S == 10.0
+    assert calls == [(5.0, 500.0), (15.0, 500.0), (25.0, 500.0)]
+
+
+# ---- what the controllers see -----------------------------------------------------------------
+
+class CountingGuard(ObservationGuard):
+    def __init__(self, scenario, *, fail=False):
+        super().__init__(scenario)
+        self.calls, self.fail = 0, fail
+
+    def filter(self, obs):
+        self.calls += 1
+        if self.fail:
+            raise RuntimeError("guard down")
+        return dataclasses.replace(super().filter(obs), a_mps2=-99.0)  # a mark the ACC will see
+
+
+class RecordingAcc(AccController):
+    def __init__(self, scenario):
+        super().__init__(scenario, realtime=False)
+        self.seen: list[tuple[Observation, np.ndarray]] = []
+
+    def step(self, obs, v_ref_mps):
+        self.seen.append((obs, np.array(v_ref_mps, dtype=float)))
+        return super().step(obs, v_ref_mps)
+
+
+def test_every_observation_passes_the_guard_and_the_acc_acts_on_its_output(road):
+    guard, acc = CountingGuard(road), RecordingAcc(road)
+    res = run_episode(road, _env(road), seed=0, guard=guard, acc=acc, options=LoopOptions(controller="acc-only"))
+    assert res.summary.completed
+    steps = len(res.trace)
+    assert guard.calls == steps + 1  # the first observation and one per step
+    assert len(acc.seen) == steps and all(o.a_mps2 == -99.0 for o, _ in acc.seen)
+
+
+def test_without_the_guard_the_acc_gets_the_raw_observation(road):
+    guard, acc = CountingGuard(road), RecordingAcc(road)
+    res = run_episode(road, _env(road), seed=0, guard=guard, acc=acc,
+                      options=LoopOptions(controller="acc-only", guard=False))
+    assert res.summary.completed and guard.calls == 0
+    assert all(o.a_mps2 != -99.0 and isinstance(o, Observation) for o, _ in acc.seen)
+
+
+def test_a_guard_that_fails_never_stops_the_loop(road):
+    guard, acc = CountingGuard(road, fail=True), RecordingAcc(road)
+    res = run_episode(road, _env(road), seed=0, guard=guard, acc=acc, options=LoopOptions(controller="acc-only"))
+    assert res.summary.completed and guard.calls == len(res.trace) + 1
+    assert all(isinstance(o, Observation) for o, _ in acc.seen)  # the raw observation went on
+
+
+class BadStartEnv(BuiltinCorridorEnv):
+    """The first ``bad_steps`` observations report a NaN speed (no valid value before it, so
+    the guard has nothing to hold)."""
+
+    bad_steps = 3
+
+    def reset(self, seed):
+        self._n = 0
+        return self._spoil(super().reset(seed))
+
+    def step(self, torque_nm):
+        obs, info = super().step(torque_nm)
+        self._n += 1
+        return self._spoil(obs), info
+
+    def _spoil(self, obs):
+        return dataclasses.replace(obs, v_mps=math.nan) if self._n < self.bad_steps else obs
+
+
+@pytest.mark.parametrize("controller", ["acc-only", "eco-acc"])
+def test_an_invalid_first_state_holds_still_then_the_planner_starts(road, controller):
+    """While the ego state is invalid the ACC is handed a standstill reference (there is no
+    earlier one) and the planner is not started; on the first valid state it starts, and the
+    trip completes."""
+    acc = RecordingAcc(road)
+    env = BadStartEnv(road, traffic="none", options=EnvOptions(initial_v_mps=10.0))
+    res = run_episode(road, env, seed=0, acc=acc, options=LoopOptions(controller=controller))
+    assert res.summary.completed
+    for o, ref in acc.seen[:3]:
+        assert math.isnan(o.v_mps)
+        assert ref.shape == (road.acc.horizon_steps + 1,) and np.all(ref == 0.0)
+    assert not math.isnan(acc.seen[3][0].v_mps) and np.any(acc.seen[3][1] > 0.0)
+    if controller == "eco-acc":
+        assert res.initial_plan is not None and res.initial_plan.feasible
+
+
+# ---- what the summary records -----------------------------------------------------------------
+
+def test_the_options_in_effect_reach_the_planner_and_the_summary():
+    sc = load_scenario("arcadia").replace(
+        road=RoadConfig(length_m=300.0, speed_limit_mps=15.0),
+        signals=(SignalConfig(position_m=200.0, cycle_s=60.0, red_s=30.0, yellow_s=3.0),))
+    res = run_episode(sc, _env(sc), seed=4, traffic="mine",
+                      options=LoopOptions(controller="eco-acc", lam=7.0, reliability=0.8))
+    s = res.summary
+    assert (s.controller, s.traffic, s.seed, s.lam, s.reliability) == ("eco-acc", "mine", 4, 7.0, 0.8)
+    assert (res.initial_plan.lam, res.initial_plan.reliability) == (7.0, 0.8)
+    assert s.deadline_misses is None  # not paced by the wall clock: no deadline to miss
+    d = run_episode(sc, _env(sc), seed=4, options=LoopOptions(controller="eco-acc"))
+    assert (d.summary.traffic, d.summary.lam, d.summary.reliability) == ("unknown", sc.eco.lam, sc.eco.reliability)
+    assert (d.initial_plan.lam, d.initial_plan.reliability) == (sc.eco.lam, sc.eco.reliability)
+    assert sc.eco.lam != 7.0 and sc.eco.reliability != 0.8
+
+
+def test_progress_reaches_the_caller_with_the_road_length(road):
+    calls = []
+    res = run_episode(road, _env(road), seed=0, options=LoopOptions(controller="acc-only"),
+                      progress=lambda s, n: calls.append((s, n)))
+    assert calls and calls[0][1] == 120.0 and all(n == 120.0 for _, n in calls)
+    assert len(calls) == 1 + int(res.summary.travel_time_s // PROGRESS_PERIOD_S)
