@@ -170,7 +170,8 @@ GROUPS: dict[str, dict[str, list[str]]] = {
     },
     "loop": {
         "mutate": ["src/ecoacc/sim/loop.py"],
-        "tests": ["tests/sim/test_loop_paths.py", "tests/sim/test_loop.py", "tests/sim/test_counters_count.py", "tests/sim/test_energy_oracles.py",
+        "tests": ["tests/sim/test_loop_paths.py", "tests/sim/test_loop.py",
+                  "tests/sim/test_counters_count.py", "tests/sim/test_energy_oracles.py",
                   "tests/sim/test_summary.py", "tests/reliability/test_fallback_chain.py",
                   "tests/reliability/test_faults.py"],
     },
@@ -181,7 +182,8 @@ GROUPS: dict[str, dict[str, list[str]]] = {
     },
     "controller": {
         "mutate": ["src/ecoacc/control/controller.py"],
-        "tests": ["tests/control/test_comfort.py", "tests/control/test_fallback.py", "tests/control/test_guard.py",
+        "tests": ["tests/control/test_controller_rules.py", "tests/control/test_comfort.py",
+                  "tests/control/test_fallback.py", "tests/control/test_guard.py",
                   "tests/control/test_closed_loop.py", "tests/control/test_road_limits.py",
                   "tests/control/test_stop_line_rows.py", "tests/reliability/test_fallback_chain.py"],
     },

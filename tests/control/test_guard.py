@@ -377,6 +377,7 @@ def test_an_invalid_spat_message_is_dropped_and_counted(bad):
     """Each check on its own: the message is not kept, so the first signal (which has no other
     message, 100 m ahead at 10 m/s: within reach) is a red of unknown end."""
     g = _guard3()
+    bad = dict(bad)  # the parameter is shared between runs
     m = msg(0, bad.pop("t", 0.0), **{k: v for k, v in bad.items() if k != "i"})
     if "i" in bad:
         m = dataclasses.replace(m, signal_index=bad["i"])

@@ -1,0 +1,230 @@
+"""The ACC controller's own rules (``ecoacc.control.controller``), each with numbers worked out
+by hand: the comfort envelopes that shape the reference, the required deceleration of the
+emergency switch at its floors and thresholds, the speed limits ahead, the brake limit on a
+grade, and what the fallback chain commands when the MPC fails or the input is invalid.
+
+Envelope numbers: comfort deceleration b = 2 m/s^2, so a stop envelope at distance d allows
+sqrt(4 d) (d = 9 m: 6 m/s), a lower limit v_c at distance d allows sqrt(v_c^2 + 4 d)
+(6 m/s at 16 m: 10 m/s), a lead at v_L with the gap G - D beyond the desired one allows
+sqrt(v_L^2 + 4 (G - D)); dt 0.2 s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ecoacc.config.scenario import RoadConfig, SpeedZone, load_scenario
+from ecoacc.control.controller import EMERGENCY_HOLD_S, AccController, shape_reference
+from ecoacc.control.mpc import TL_HARD, AccMpc, MpcResult
+from ecoacc.control.signal_logic import DECISION_STOP, StopLinePlan
+from ecoacc.models.kinematics import LEAD_BRAKING_MPS2, MIN_ROOM_M
+from ecoacc.models.observation import Observation, RadarTrack
+from ecoacc.units import GRAVITY_MPS2
+
+SC = load_scenario("arcadia")
+ACC = SC.acc
+N = ACC.horizon_steps
+DT = 0.2
+
+
+def _shape(v_ref, **kw):
+    args = dict(v0_mps=10.0, dt_s=DT, comfort_decel_mps2=2.0, accel_mps2=2.0, stop_distance_m=None,
+                stop_until_s=math.inf, gap_m=None, lead_speed_mps=0.0, desired_gap_m=0.0,
+                open_speed_mps=2.0, open_time_s=1.0)
+    args.update(kw)
+    return shape_reference(np.asarray(v_ref, dtype=float), **args)
+
+
+# ---- shape_reference --------------------------------------------------------------------------
+
+def test_nothing_ahead_leaves_the_reference_and_clips_it_at_zero():
+    out = _shape([10.0, 12.0, -1.0, 3.0])
+    assert out.tolist() == [10.0, 12.0, 0.0, 3.0]
+
+
+def test_the_stop_envelope_by_hand():
+    """d = 9 m: step 0 and step 1 are at s = 0 (6 m/s); step 2 at s = 0.1 (6 + 6) = 1.2 m."""
+    out = _shape(np.full(4, 15.0), stop_distance_m=9.0)
+    assert out[0] == 6.0 and out[1] == 6.0
+    assert out[2] == pytest.approx(math.sqrt(4.0 * (9.0 - 1.2)), abs=1e-12)
+    s3 = 1.2 + 0.1 * (6.0 + out[2])  # 6 m/s -> out[2] (a decrease: not accel-limited)
+    assert out[3] == pytest.approx(math.sqrt(4.0 * (9.0 - s3)), abs=1e-12)
+
+
+def test_the_stop_envelope_is_zero_past_the_line():
+    assert _shape(np.full(3, 15.0), stop_distance_m=-2.0).tolist() == [0.0, 0.0, 0.0]
+
+
+def test_the_stop_envelope_applies_while_step_k_minus_1_is_before_the_red_end():
+    """stop_until 0.4 s: steps 0, 1, 2 ((k - 1) dt = -0.2, 0, 0.2 < 0.4) stop, step 3 does not."""
+    out = _shape(np.full(5, 10.0), stop_distance_m=0.0, stop_until_s=0.4)
+    assert out.tolist() == [0.0, 0.0, 0.0, 10.0, 10.0]
+
+
+def test_the_travel_uses_the_acceleration_limit():
+    """From 0 m/s (the reference at step 0), 2 m/s^2: 0.4, 0.8 m/s at steps 1, 2; the travel to
+    step 3 is 0.1 (0 + 0.4) + 0.1 (0.4 + 0.8) = 0.16 m, so step 3's stop envelope at d = 1 m is
+    sqrt(4 x 0.84)."""
+    out = _shape([0.0, 15.0, 15.0, 15.0], v0_mps=0.0, stop_distance_m=1.0)
+    assert out[0] == 0.0 and out[1] == 2.0
+    assert out[2] == pytest.approx(math.sqrt(4.0 * (1.0 - 0.04)), abs=1e-12)
+    assert out[3] == pytest.approx(math.sqrt(4.0 * (1.0 - 0.16)), abs=1e-12)
+
+
+def test_a_lower_speed_limit_ahead_by_hand():
+    out = _shape(np.full(3, 15.0), speed_caps=((16.0, 6.0),))
+    assert out[0] == 10.0 and out[1] == 10.0
+    assert out[2] == pytest.approx(math.sqrt(36.0 + 4.0 * (16.0 - 2.0)), abs=1e-12)  # s = 0.1 (10 + 10)
+    assert _shape(np.full(2, 15.0), speed_caps=((-1.0, 6.0),)).tolist() == [6.0, 6.0]  # inside the zone
+
+
+def test_the_lead_envelope_beyond_the_desired_gap():
+    """G = 31, D = 20, v_L = 10: sqrt(100 + 44) = 12 at step 0; step 1's gap is 31 + 10 x 0.2 -
+    0.2 x 12 = 30.6, so sqrt(100 + 4 x 10.6)."""
+    out = _shape(np.full(2, 15.0), gap_m=31.0, lead_speed_mps=10.0, desired_gap_m=20.0)
+    assert out[0] == 12.0
+    assert out[1] == pytest.approx(math.sqrt(100.0 + 4.0 * (30.6 - 20.0)), abs=1e-12)
+
+
+@pytest.mark.parametrize(("gap", "expected"), [(18.5, 8.5), (15.0, 8.0), (20.0, 10.0)])
+def test_inside_the_desired_gap_it_runs_below_the_lead(gap, expected):
+    """Short by 1.5 m: 1.5 / 1 s below the lead; short by 5 m: at most 2 m/s below; exactly at
+    the desired gap: the lead's speed."""
+    out = _shape([15.0], gap_m=gap, lead_speed_mps=10.0, desired_gap_m=20.0)
+    assert out[0] == pytest.approx(expected, abs=1e-12)
+
+
+# ---- the required deceleration (emergency switch) ---------------------------------------------
+
+def _obs(v, gap=None, v_lead=None, t=0.0, s=0.0):
+    radar = None if gap is None else RadarTrack(gap_m=gap, rel_speed_mps=v_lead - v)
+    return Observation(t_s=t, s_m=s, v_mps=v, a_mps2=0.0, radar=radar, spat=(), done=False)
+
+
+def _stop(decision="none", modes=(), distance=40.0):
+    mode = np.zeros(N + 1, dtype=int)
+    for k in modes:
+        mode[k] = TL_HARD
+    return StopLinePlan(signal_index=0 if decision != "none" else None, distance_m=distance, decision=decision,
+                        tl_mode=mode, terminal_tl=False, red_start_s=0.0, red_end_s=30.0)
+
+
+def test_a_lead_inside_d_min_uses_the_room_floor():
+    ctrl = AccController(SC)
+    need = ctrl.emergency_decel_mps2(_obs(15.0, gap=2.0, v_lead=13.0), _stop())
+    assert need == pytest.approx(4.0 / (2.0 * MIN_ROOM_M), abs=1e-9)
+
+
+def test_a_faster_lead_needs_no_deceleration():
+    ctrl = AccController(SC)
+    assert ctrl.emergency_decel_mps2(_obs(10.0, gap=5.0, v_lead=13.0), _stop()) == 0.0
+
+
+def test_a_lead_braking_at_the_threshold_is_not_a_braking_lead():
+    ctrl = AccController(SC)
+    o = _obs(15.0, gap=20.0, v_lead=15.0)
+    assert ctrl.emergency_decel_mps2(o, _stop(), lead_decel_mps2=LEAD_BRAKING_MPS2) == 0.0
+    above = ctrl.emergency_decel_mps2(o, _stop(), lead_decel_mps2=4.0)
+    assert above == pytest.approx(225.0 / (2.0 * (17.0 + 225.0 / 8.0)), abs=1e-9)
+
+
+def test_the_red_line_counts_only_for_a_stop_with_hard_rows_after_now():
+    ctrl = AccController(SC)
+    assert ctrl.emergency_decel_mps2(_obs(15.0), _stop(DECISION_STOP, modes=(0,))) == 0.0
+    assert ctrl.emergency_decel_mps2(_obs(15.0), _stop("go", modes=(1, 2))) == 0.0
+    assert ctrl.emergency_decel_mps2(_obs(15.0), _stop(DECISION_STOP, modes=(N,))) == pytest.approx(
+        225.0 / 80.0, abs=1e-6)
+
+
+def test_an_emergency_lifts_comfort_for_exactly_the_hold():
+    """A lead 2 m/s slower 3.5 m ahead at 15 m/s needs 4 / 1 = 4 m/s^2: above the comfort limit;
+    comfort returns EMERGENCY_HOLD_S after the last emergency step."""
+    ctrl = AccController(SC)
+    assert not ctrl._comfort_applies(_obs(15.0, gap=3.5, v_lead=13.0, t=5.0), _stop())
+    far = dict(gap=80.0, v_lead=15.0)
+    assert not ctrl._comfort_applies(_obs(15.0, t=5.0 + EMERGENCY_HOLD_S - 0.2, **far), _stop())
+    assert ctrl._comfort_applies(_obs(15.0, t=5.0 + EMERGENCY_HOLD_S, **far), _stop())
+
+
+# ---- the road ahead ---------------------------------------------------------------------------
+
+def _zoned():
+    zones = (SpeedZone(start_m=300.0, end_m=400.0, limit_mps=8.0), SpeedZone(start_m=600.0, end_m=700.0,
+                                                                                 limit_mps=20.0))
+    return SC.replace(road=RoadConfig(length_m=1000.0, speed_limit_mps=15.0, speed_zones=zones), signals=())
+
+
+def test_speed_caps_list_the_lower_limits_within_reach():
+    ctrl = AccController(_zoned())
+    reach = 15.0**2 / (2.0 * ACC.comfort_decel_mps2) + 15.0 * N * ACC.dt_s
+    assert ctrl.speed_caps(150.0, 15.0) == ((150.0, 8.0),)
+    assert ctrl.speed_caps(300.0 - reach, 15.0) == ((reach, 8.0),)  # exactly at reach: in
+    assert ctrl.speed_caps(300.0 - reach - 0.5, 15.0) == ()
+    assert ctrl.speed_caps(300.0, 15.0) == ()  # at the zone start: it is here, not ahead
+    assert ctrl.speed_caps(350.0, 8.0) == ()  # the zone end (back to 15) is not lower
+    assert ctrl.speed_caps(550.0, 15.0) == ()  # 20 m/s ahead: higher
+
+
+def test_the_brake_limit_on_a_grade():
+    ctrl = AccController(SC)
+    veh = SC.vehicle
+    flat = -veh.wheel_torque_min_nm / (veh.mass_kg * veh.wheel_radius_m) + GRAVITY_MPS2 * veh.rolling_coef
+    assert ctrl._brake_limit_mps2(0.0) == pytest.approx(flat, rel=1e-12)
+    g = math.atan(-0.06)
+    down = flat - GRAVITY_MPS2 * veh.rolling_coef + GRAVITY_MPS2 * (math.cos(g) * veh.rolling_coef + math.sin(g))
+    assert ctrl._brake_limit_mps2(g) == pytest.approx(down, rel=1e-12)
+    assert ctrl._brake_limit_mps2(g) < flat - 0.5
+
+
+# ---- the fallback chain's commands -------------------------------------------------------------
+
+class FailingMpc(AccMpc):
+    def solve(self, inp):
+        return MpcResult(success=False, status="infeasible", message="forced", torque_nm=np.zeros(self.N),
+                         v_mps=np.zeros(self.N + 1), d_tl_m=np.zeros(self.N + 1), d_f_m=np.zeros(self.N + 1),
+                         solve_time_s=0.001)
+
+
+def test_a_failed_solve_on_a_free_road_coasts_with_the_status_and_time():
+    ctrl = AccController(SC.replace(signals=()), mpc=FailingMpc(SC.replace(signals=())))
+    res = ctrl.step(_obs(10.0, s=100.0), np.full(N + 1, 10.0))
+    assert (res.success, res.status, res.source, res.torque_nm, res.solve_time_s) == (
+        False, "infeasible", "braking", 0.0, 0.001)
+    assert res.predicted_v_mps.tolist() == [10.0] * (N + 1) and res.predicted_torque_nm.tolist() == [0.0] * N
+
+
+def test_a_failed_solve_behind_a_close_lead_brakes_at_the_profile():
+    """A lead standing 20 m ahead at 10 m/s: d = 20 - 3 - 1 = 16 <= 100 / 8 + 2 = 14.5? No: 16 >
+    14.5 and 1.1 x 100 / 32 = 3.44 < 4: coast; 15 m ahead: d = 11: 1.1 x 100 / 22 = 5 m/s^2."""
+    sc = SC.replace(signals=())
+    ctrl = AccController(sc, mpc=FailingMpc(sc))
+    assert ctrl.step(_obs(10.0, gap=20.0, v_lead=0.0, s=100.0), np.full(N + 1, 10.0)).torque_nm == 0.0
+    res = ctrl.step(_obs(10.0, gap=15.0, v_lead=0.0, s=100.2, t=0.2), np.full(N + 1, 10.0))
+    expected = float(ctrl.vehicle.torque_for_accel_nm(-5.0, 10.0, 0.0))
+    assert res.source == "braking" and res.torque_nm == pytest.approx(expected, rel=1e-9)
+    assert res.predicted_v_mps[:3] == pytest.approx([10.0, 9.0, 8.0], abs=1e-9)
+
+
+def test_an_invalid_input_is_a_firm_stop_with_the_steepest_downhill_torque():
+    sc = SC.replace(signals=())
+    ctrl = AccController(sc)
+    ctrl.step(_obs(10.0, s=100.0), np.full(N + 1, 10.0))
+    bad = Observation(t_s=0.2, s_m=102.0, v_mps=math.nan, a_mps2=0.0, radar=None, spat=(), done=False)
+    res = ctrl.step(bad, np.full(N + 1, 10.0))
+    assert (res.success, res.status, res.source) == (False, "invalid_input", "braking")
+    grade = ctrl.mpc.grade_range_rad[0]
+    v_last = 10.0  # the last valid speed
+    expected = max(float(ctrl.vehicle.torque_for_accel_nm(-ACC.brake_decel_mps2, v_last, grade)),
+                   sc.vehicle.wheel_torque_min_nm)
+    assert res.torque_nm == pytest.approx(min(expected, 0.0), rel=1e-9)
+    assert res.predicted_v_mps[1] == pytest.approx(v_last - ACC.brake_decel_mps2 * ACC.dt_s, abs=1e-12)
+
+
+def test_a_bad_reference_is_an_invalid_input():
+    ctrl = AccController(SC.replace(signals=()))
+    for ref in (np.full(N, 10.0), np.full(N + 1, -1.0), np.full(N + 1, math.nan), "fast"):
+        res = ctrl.step(_obs(10.0, s=100.0), ref)
+        assert res.status == "invalid_input" and f"{N + 1} finite speeds" in res.message
