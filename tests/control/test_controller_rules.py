@@ -228,3 +228,175 @@ def test_a_bad_reference_is_an_invalid_input():
     for ref in (np.full(N, 10.0), np.full(N + 1, -1.0), np.full(N + 1, math.nan), "fast"):
         res = ctrl.step(_obs(10.0, s=100.0), ref)
         assert res.status == "invalid_input" and f"{N + 1} finite speeds" in res.message
+
+
+# ---- the fallback chain against the road, the signals and the lead ----------------------------
+
+class FailAfter(AccMpc):
+    """Solves ``ok`` times, then fails (no wall-clock deadline)."""
+
+    def __init__(self, scenario, ok=0):
+        super().__init__(scenario, enforce_deadline=False)
+        self.ok, self.calls = ok, 0
+
+    def solve(self, inp):
+        self.calls += 1
+        if self.calls > self.ok:
+            return MpcResult(success=False, status="infeasible", message="forced", solve_time_s=0.0)
+        return super().solve(inp)
+
+
+def _road(length=300.0, signals=(), **road):
+    return SC.replace(road=RoadConfig(length_m=length, speed_limit_mps=15.0, **road), signals=signals)
+
+
+def _spat(i, pos, phase, ttc=20.0, t=0.0):
+    from ecoacc.models.observation import SpatMessage
+
+    return SpatMessage(signal_index=i, position_m=pos, phase=phase, time_to_change_s=ttc, timestamp_s=t)
+
+
+def _at(t, s, v, *, spat=(), gap=None, v_lead=None):
+    radar = None if gap is None else RadarTrack(gap_m=gap, rel_speed_mps=v_lead - v)
+    return Observation(t_s=t, s_m=s, v_mps=v, a_mps2=0.0, radar=radar, spat=tuple(spat), done=False)
+
+
+def _sig(p):
+    from ecoacc.config.scenario import SignalConfig
+
+    return SignalConfig(position_m=p, cycle_s=60.0, red_s=30.0, yellow_s=3.0)
+
+
+def test_a_failed_solve_at_a_red_brakes_for_the_line_less_half_the_stop_margin():
+    """Red 15 m ahead at 10 m/s: the braking profile's line is 15 - 0.5 = 14.5 m away, less the
+    half step 1 m: 1.1 x 100 / 27 = 4.07 m/s^2."""
+    from ecoacc.models.signals import Phase
+
+    sc = _road(signals=(_sig(115.0),))
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    res = ctrl.step(_at(0.0, 100.0, 10.0, spat=[_spat(0, 115.0, Phase.RED)]), np.full(N + 1, 10.0))
+    assert (res.decision, res.source) == ("stop", "braking") and ACC.stop_margin_m == 1.0
+    expected = float(ctrl.vehicle.torque_for_accel_nm(-1.1 * 100.0 / 27.0, 10.0, 0.0))
+    assert res.torque_nm == pytest.approx(expected, rel=1e-9)
+
+
+def _close_signals():
+    """A green 10 m ahead, a red 25 m ahead: the stop binds the second line."""
+    from ecoacc.models.signals import Phase
+
+    sc = _road(signals=(_sig(110.0), _sig(125.0)))
+    spat = [_spat(0, 110.0, Phase.GREEN, 30.0), _spat(1, 125.0, Phase.RED, 30.0)]
+    return sc, spat
+
+
+def test_the_braking_fallback_stops_for_the_line_the_stop_binds_not_the_nearest():
+    """At 10 m/s the second line (24.5 - 1 = 23.5 m > 14.5 m, 110 / 47 < 4) needs no braking
+    yet; the nearest (8.5 m) would need 6.5 m/s^2."""
+    sc, spat = _close_signals()
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    res = ctrl.step(_at(0.0, 100.0, 10.0, spat=spat), np.full(N + 1, 10.0))
+    assert (res.decision, res.source, res.torque_nm) == ("stop", "braking", 0.0)
+
+
+def test_the_shifted_plan_is_matched_on_the_binding_signal():
+    """A plan made for the red behind the green is used after a failure one step later."""
+    sc, spat = _close_signals()
+    ctrl = AccController(sc, mpc=FailAfter(sc, ok=1), realtime=False)
+    first = ctrl.step(_at(0.0, 100.0, 10.0, spat=spat), np.full(N + 1, 10.0))
+    v0, v1 = first.predicted_v_mps[:2]
+    s1 = 100.0 + 0.5 * DT * (v0 + v1)
+    res = ctrl.step(_at(DT, s1, float(v1), spat=spat), np.full(N + 1, 10.0))
+    assert first.source == "mpc" and res.source == "shifted"
+    assert res.torque_nm == pytest.approx(first.predicted_torque_nm[1], abs=1e-9)
+
+
+def test_the_shifted_plan_is_refused_when_the_lead_gap_is_not_the_predicted_one():
+    sc = _road()
+    for gap_error, source in ((0.0, "shifted"), (-2.5, "braking")):
+        ctrl = AccController(sc, mpc=FailAfter(sc, ok=1), realtime=False)
+        first = ctrl.step(_at(0.0, 100.0, 10.0, gap=30.0, v_lead=10.0), np.full(N + 1, 10.0))
+        v0, v1 = first.predicted_v_mps[:2]
+        s1 = 100.0 + 0.5 * DT * (v0 + v1)
+        gap1 = 30.0 + 10.0 * DT - (s1 - 100.0) + gap_error
+        res = ctrl.step(_at(DT, s1, float(v1), gap=gap1, v_lead=10.0), np.full(N + 1, 10.0))
+        assert res.source == source, gap_error
+
+
+def test_standing_still_the_fallback_predicts_standing_still():
+    sc = _road()
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    ctrl.step(_at(0.0, 100.0, 10.0), np.full(N + 1, 10.0))
+    res = ctrl.step(_at(0.2, 102.0, 0.0), np.full(N + 1, 10.0))
+    assert res.torque_nm == 0.0 and np.all(res.predicted_v_mps == 0.0)
+
+
+def test_a_negative_speed_is_replaced_by_the_last_valid_one():
+    sc = _road()
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    ctrl.step(_at(0.0, 100.0, 10.0), np.full(N + 1, 10.0))
+    res = ctrl.step(_at(0.2, 102.0, -1.0), np.full(N + 1, 10.0))
+    assert res.status == "invalid_input"
+    assert res.predicted_v_mps[:2] == pytest.approx([10.0, 10.0 - ACC.brake_decel_mps2 * DT], abs=1e-12)
+
+
+def test_a_failed_solve_on_a_grade_brakes_with_the_grade_there():
+    from ecoacc.config.scenario import GradeProfile
+
+    sc = _road(grade=GradeProfile(positions_m=(0.0, 300.0), grade_percent=(-6.0, -6.0)))
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    res = ctrl.step(_at(0.0, 100.0, 10.0, gap=15.0, v_lead=0.0), np.full(N + 1, 10.0))
+    assert res.status == "infeasible" and res.source == "braking"
+    g = sc.road.grade_rad_at(100.0)
+    assert g == pytest.approx(math.atan(-0.06), abs=1e-12)
+    assert res.torque_nm == pytest.approx(float(ctrl.vehicle.torque_for_accel_nm(-5.0, 10.0, g)), rel=1e-9)
+
+
+def test_the_braking_fallback_counts_on_the_lead_moving_on():
+    """A lead at 10 m/s 15 m ahead: its stopping point 15 - 3 + 100 / 12 - 1 = 19.3 m away at
+    10 m/s needs 2.8 m/s^2 < 4 from beyond 14.5 m: coast (a standing lead would need 5)."""
+    sc = _road()
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    assert ctrl.step(_at(0.0, 100.0, 10.0, gap=15.0, v_lead=10.0), np.full(N + 1, 10.0)).torque_nm == 0.0
+
+
+def test_above_the_limit_here_the_fallback_brakes_the_excess_off_in_a_second():
+    sc = _road()
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    res = ctrl.step(_at(0.0, 100.0, 17.0), np.full(N + 1, 15.0))
+    assert res.torque_nm == pytest.approx(float(ctrl.vehicle.torque_for_accel_nm(-2.0, 17.0, 0.0)), rel=1e-9)
+
+
+def test_the_limit_here_is_the_zones_also_in_the_first_metre():
+    sc = _road(speed_zones=(SpeedZone(start_m=0.0, end_m=0.8, limit_mps=5.0),))
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    res = ctrl.step(_at(0.0, 0.2, 10.0), np.full(N + 1, 5.0))
+    assert res.torque_nm == pytest.approx(float(ctrl.vehicle.torque_for_accel_nm(-5.0, 10.0, 0.0)), rel=1e-9)
+
+
+def test_blind_on_a_hilly_road_the_firm_stop_takes_the_steepest_downhill_torque():
+    """Invalid input: the position is unknown, so the brake torque is the one 4 m/s^2 takes on
+    the steepest descent of the road (-6 %), not on its steepest climb (+2 %)."""
+    from ecoacc.config.scenario import GradeProfile
+
+    sc = _road(grade=GradeProfile(positions_m=(0.0, 100.0, 200.0), grade_percent=(2.0, -6.0, 0.0)))
+    ctrl = AccController(sc)
+    lo, hi = ctrl.mpc.grade_range_rad
+    assert lo == pytest.approx(math.atan(-0.06), abs=1e-9) and hi == pytest.approx(math.atan(0.02), abs=1e-9)
+    res = ctrl.step(_at(0.0, math.nan, 10.0), np.full(N + 1, 10.0))
+    assert res.status == "invalid_input"
+    expected = float(ctrl.vehicle.torque_for_accel_nm(-ACC.brake_decel_mps2, 10.0, lo))
+    assert res.torque_nm == pytest.approx(expected, rel=1e-9)
+
+
+def test_each_fallback_status_is_logged_with_what_happened(caplog):
+    import logging
+
+    sc = _road()
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    with caplog.at_level(logging.WARNING, logger="ecoacc.control.controller"):
+        ctrl.step(_at(0.0, 100.0, 10.0), np.full(N + 1, 10.0))  # infeasible
+        ctrl.step(_at(0.2, 102.0, 10.0), np.full(N, 10.0))  # invalid reference: another status
+        ctrl.step(_at(0.4, 104.0, 10.0), np.full(N + 1, 10.0))  # infeasible again, within 5 s: not logged
+    lines = [r.getMessage() for r in caplog.records]
+    assert lines[0] == "ACC fallback at t=0.0 s: infeasible (forced) -> braking"
+    assert lines[1].startswith("ACC fallback at t=0.2 s: invalid_input (v_ref_mps must be") and len(lines) == 2

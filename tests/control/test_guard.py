@@ -461,3 +461,14 @@ def test_stale_spat_is_red_exactly_within_stopping_reach(s, v, red):
     o = g.filter(obs(1.5, s, v))
     assert o.spat == ((synthetic_red(0, 1.5),) if red else (msg(0, 0.0),))
     assert g.counts == ({"stale_spat_red": 1} if red else {"stale_spat_committed": 1})
+
+
+def test_an_accelerating_lead_lost_is_coasted_at_its_last_speed_not_faster():
+    """Fixes at 10 then 12 m/s (estimate 0.3 x 2 / 0.4 > 0): lost, it is coasted at 12 m/s (a
+    lead that sped up is not assumed to go on speeding up: that would open the gap)."""
+    g = _guard3()
+    g.filter(obs(0.0, 0.0, 10.0, radar=RadarTrack(gap_m=40.0, rel_speed_mps=0.0)))
+    g.filter(obs(0.4, 4.0, 10.0, radar=RadarTrack(gap_m=40.0 + 4.4 - 4.0, rel_speed_mps=2.0)))
+    r = g.filter(obs(0.8, 8.0, 10.0)).radar
+    assert r.rel_speed_mps == pytest.approx(2.0, abs=1e-12)
+    assert r.gap_m == pytest.approx(44.4 + 12.0 * 0.4 - 8.0, abs=1e-12)
