@@ -400,3 +400,61 @@ def test_each_fallback_status_is_logged_with_what_happened(caplog):
     lines = [r.getMessage() for r in caplog.records]
     assert lines[0] == "ACC fallback at t=0.0 s: infeasible (forced) -> braking"
     assert lines[1].startswith("ACC fallback at t=0.2 s: invalid_input (v_ref_mps must be") and len(lines) == 2
+
+
+def test_blind_and_standing_the_firm_stop_predicts_standing():
+    """Position unknown, speed 0 (valid): the speed of the firm stop is 0, not the last one."""
+    sc = _road()
+    ctrl = AccController(sc)
+    ctrl.step(_at(0.0, 100.0, 10.0), np.full(N + 1, 10.0))
+    res = ctrl.step(_at(0.2, math.nan, 0.0), np.full(N + 1, 10.0))
+    assert res.status == "invalid_input" and np.all(res.predicted_v_mps == 0.0)
+
+
+def test_a_solved_step_reports_what_the_mpc_did():
+    from ecoacc.models.signals import Phase
+
+    sc = _road(signals=(_sig(160.0),))
+    ctrl = AccController(sc, realtime=False)
+    res = ctrl.step(_at(0.0, 100.0, 10.0, spat=[_spat(0, 160.0, Phase.RED)]), np.full(N + 1, 10.0))
+    assert (res.success, res.status, res.source, res.decision, res.emergency) == (True, "solved", "mpc", "stop",
+                                                                                  False)
+    assert res.message == "OSQP: solved" and len(res.predicted_v_mps) == N + 1 and len(res.predicted_torque_nm) == N
+    assert res.torque_nm == pytest.approx(res.predicted_torque_nm[0], abs=1e-6)
+    # a lead 2 m/s slower 3.5 m ahead: an emergency (4 m/s^2 needed), comfort off
+    emerg = AccController(_road(), realtime=False).step(_at(0.0, 100.0, 15.0, gap=3.5, v_lead=13.0),
+                                                         np.full(N + 1, 15.0))
+    assert emerg.success and emerg.emergency is True
+
+
+def test_the_mpc_inputs_the_controller_builds():
+    """Stop 26 m ahead at 10 m/s (1.9 m/s^2: comfort): the reference starts at
+    sqrt(2 x 2 x (26 - stop margin 1)) = 10 m/s; no lead: gap state 0 and no lead speeds; the
+    stop's terminal set and the comfort rows on."""
+    stop = StopLinePlan(signal_index=0, distance_m=26.0, decision=DECISION_STOP,
+                        tl_mode=np.full(N + 1, TL_HARD), terminal_tl=True, red_start_s=0.0, red_end_s=30.0)
+    sc = _road(signals=(_sig(126.0),))
+    ctrl = AccController(sc, realtime=False)
+    inp = ctrl._inputs(_at(0.0, 100.0, 10.0), np.full(N + 1, 15.0), stop)
+    assert inp.v_ref_mps[0] == 10.0 and inp.x0.tolist() == [26.0, 0.0, 10.0]
+    assert inp.v_ref_mps[1] == 10.0 and inp.v_ref_mps[2] < 10.0
+    assert inp.lead_speed_mps is None and inp.terminal_tl is True and inp.comfort is True
+    assert inp.v_max_mps == 15.0 and inp.s0_m == 100.0
+
+
+def test_the_mpc_inputs_open_a_short_gap_at_the_configured_rate():
+    """A lead at 10 m/s 12 m ahead, desired 3 + 1 + 1 x 10 = 14 m: short by 2 m, the reference
+    runs min(gap_open_speed, 2 / gap_open_time) below the lead."""
+    ctrl = AccController(_road(), realtime=False)
+    inp = ctrl._inputs(_at(0.0, 100.0, 10.0, gap=12.0, v_lead=10.0), np.full(N + 1, 15.0), _stop())
+    desired = ACC.d_min_m + ACC.stop_margin_m + ACC.time_gap_s * 10.0
+    expected = 10.0 - min(ACC.gap_open_speed_mps, (desired - 12.0) / ACC.gap_open_time_s)
+    assert desired == 14.0 and inp.v_ref_mps[0] == pytest.approx(expected, abs=1e-12)
+    assert inp.x0.tolist() == [40.0, 12.0, 10.0] and inp.lead_speed_mps.tolist() == [10.0] * (N + 1)
+
+
+def test_by_default_the_shaped_reference_closes_no_gap_below_the_lead():
+    out = shape_reference(np.array([15.0]), v0_mps=10.0, dt_s=DT, comfort_decel_mps2=2.0, accel_mps2=2.0,
+                          stop_distance_m=None, stop_until_s=0.0, gap_m=12.0, lead_speed_mps=10.0,
+                          desired_gap_m=14.0)
+    assert out[0] == 10.0  # open_speed_mps 0 by default: at the lead's speed

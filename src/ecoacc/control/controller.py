@@ -161,7 +161,7 @@ class AccController:
         try:
             problem = self._check(obs, v_ref_mps)
             if problem:
-                return self._fallback(obs, "invalid_input", problem, 0.0, None, valid=False)
+                return self._fallback(obs, "invalid_input", problem, 0.0, None)
             stop = self.signal_logic.plan(obs)
             inputs = self._inputs(obs, np.asarray(v_ref_mps, dtype=float), stop)
             res = self.mpc.solve(inputs)
@@ -172,7 +172,7 @@ class AccController:
         except Exception as exc:  # noqa: BLE001 - the loop must keep running
             self.mpc.reset()
             try:
-                return self._fallback(obs, "error", f"{type(exc).__name__}: {exc}", 0.0, None, valid=False)
+                return self._fallback(obs, "error", f"{type(exc).__name__}: {exc}", 0.0, None)
             except Exception as exc2:  # noqa: BLE001
                 t = self.vehicle.config.wheel_torque_min_nm * 0.5
                 return ControlResult(torque_nm=t, success=False, status="error", source=SOURCE_BRAKING,
@@ -289,18 +289,17 @@ class AccController:
             tl_mode=stop.tl_mode, terminal_tl=stop.terminal_tl, comfort=comfort, s0_m=float(obs.s_m),
         )
 
-    def _context(self, obs: Observation, stop: StopLinePlan | None) -> tuple:
-        if stop is None:
-            msg = obs.next_signal()
-            return (msg.signal_index if msg else None, self.signal_logic_decision(), obs.radar is not None)
+    @staticmethod
+    def _context(obs: Observation, stop: StopLinePlan) -> tuple:
+        """What a stored plan was made for: (binding signal, decision, lead present)."""
         return (stop.signal_index, stop.decision, obs.radar is not None)
 
     @staticmethod
-    def _binding_signal(obs: Observation, stop: StopLinePlan | None):
+    def _binding_signal(obs: Observation, stop: StopLinePlan):
         """The SPaT message of the stop line the plan binds (close signals: not always the
         nearest), else the nearest."""
-        if stop is not None and stop.signal_index is not None:
-            for m in obs.spat or ():
+        if stop.signal_index is not None:
+            for m in obs.spat:
                 if m.signal_index == stop.signal_index:
                     return m
         return obs.next_signal()
@@ -308,7 +307,7 @@ class AccController:
     def signal_logic_decision(self) -> str:
         return self.signal_logic.current_decision
 
-    def _accept(self, obs: Observation, stop: StopLinePlan, res: MpcResult, emergency: bool = False) -> ControlResult:
+    def _accept(self, obs: Observation, stop: StopLinePlan, res: MpcResult, *, emergency: bool) -> ControlResult:
         self._plan = StoredPlan(obs.t_s, res.torque_nm, res.v_mps, res.d_tl_m, res.d_f_m, self._context(obs, stop))
         # the QP meets its bounds only to the solver's tolerance (up to ~20 N*m): the command is
         # clamped to the tractive and comfort-acceleration bound at the measured speed and grade
@@ -323,15 +322,18 @@ class AccController:
         )
 
     def _fallback(self, obs, status: str, message: str, solve_time_s: float,
-                  stop: StopLinePlan | None, valid: bool = True) -> ControlResult:
+                  stop: StopLinePlan | None) -> ControlResult:
+        """The fallback chain's command. ``stop`` is ``None`` when the observation itself is
+        unusable (invalid input, an exception): then the car is blind and stops firmly."""
+        valid = stop is not None
         t_s = float(obs.t_s) if finite_value(obs.t_s) else math.nan
         v = float(obs.v_mps) if finite_value(obs.v_mps) and obs.v_mps >= 0 else self._v_last_mps
-        decision = stop.decision if stop is not None else self.signal_logic_decision()
-        msg = self._binding_signal(obs, stop) if valid else None
-        d_tl = (msg.position_m - obs.s_m) if msg is not None else 0.0
-        gap, vl = self._lead(obs) if valid else (None, 0.0)
+        decision = stop.decision if valid else self.signal_logic_decision()
         shifted = None
-        if valid and math.isfinite(t_s):
+        if valid:  # the observation passed _check: time, position and speed are finite
+            msg = self._binding_signal(obs, stop)
+            d_tl = (msg.position_m - obs.s_m) if msg is not None else 0.0  # (no signal: not compared)
+            gap, vl = self._lead(obs)
             shifted = shifted_plan_torque(
                 self._plan, t_s=t_s, dt_s=self.acc.dt_s, v_mps=v, d_tl_m=d_tl, gap_m=gap,
                 context=self._context(obs, stop), acc=self.acc,
