@@ -458,3 +458,116 @@ def test_by_default_the_shaped_reference_closes_no_gap_below_the_lead():
                           stop_distance_m=None, stop_until_s=0.0, gap_m=12.0, lead_speed_mps=10.0,
                           desired_gap_m=14.0)
     assert out[0] == 10.0  # open_speed_mps 0 by default: at the lead's speed
+
+
+# ---- the lead's deceleration from the radar track (window 0.6 s, new lead beyond 2 m) ----------
+
+def _feed_lead(ctrl, times, ego_v, lead_v, gap):
+    """Fixes at ``times`` of a lead with speed ``lead_v(t)`` and gap ``gap(t)``; the ego at
+    ``ego_v`` (the controller's last speed set as the loop would); the estimates returned."""
+    out = []
+    for t in times:
+        out.append(ctrl._track_lead(_obs(ego_v, gap=gap(t), v_lead=lead_v(t), t=t)))
+        ctrl._v_last_mps = ego_v
+    return out
+
+
+def _braking_lead(a, v0=15.0, ego=15.0, g0=30.0):
+    """A lead braking at ``a`` from ``v0`` behind which the ego holds ``ego``: the trapezoid
+    travel of both is exact for linear speeds."""
+    return (lambda t: v0 - a * t), (lambda t: g0 + (v0 - ego) * t - 0.5 * a * t * t)
+
+
+def test_the_estimate_needs_half_the_window_of_history_two_fixes_suffice():
+    vl, gap = _braking_lead(5.0)
+    assert _feed_lead(AccController(SC), [0.0, 0.15], 15.0, vl, gap) == [0.0, 0.0]  # 0.15 s < 0.3 s
+    est = _feed_lead(AccController(SC), [0.0, 0.3], 15.0, vl, gap)  # exactly half the window
+    assert est[0] == 0.0 and est[1] == pytest.approx(5.0, abs=1e-9)
+
+
+def test_fixes_further_apart_than_the_window_give_no_estimate():
+    vl, gap = _braking_lead(1.0)
+    assert _feed_lead(AccController(SC), [0.0, 0.8], 15.0, vl, gap) == [0.0, 0.0]
+
+
+def test_the_estimate_is_over_the_last_window_only():
+    """2 m/s^2 until t = 1 s, then 6 m/s^2; at t = 1.4 s the window [0.8, 1.4] saw
+    2 x 0.2 + 6 x 0.4 = 2.8 m/s of speed lost: 2.8 / 0.6."""
+    def vl(t):
+        return 15.0 - 2.0 * min(t, 1.0) - 6.0 * max(t - 1.0, 0.0)
+
+    def gap(t):  # the ego at 15 m/s: the gap loses the lead's lost travel
+        lost = 1.0 * min(t, 1.0) ** 2 + (2.0 * 1.0 * max(t - 1.0, 0.0) + 3.0 * max(t - 1.0, 0.0) ** 2)
+        return 30.0 - lost
+
+    est = _feed_lead(AccController(SC), [0.2 * k for k in range(8)], 15.0, vl, gap)
+    assert est[-1] == pytest.approx(2.8 / 0.6, abs=1e-6)
+
+
+def test_a_lead_closing_fast_is_the_same_lead():
+    """Ego 25 m/s behind a lead braking at 5 m/s^2 from 12 m/s: the gap closes 2.7 m in the
+    first step, as both trapezoids predict: one lead, estimate 5."""
+    vl, gap = _braking_lead(5.0, v0=12.0, ego=25.0, g0=40.0)
+    est = _feed_lead(AccController(SC), [0.0, 0.2, 0.4, 0.6], 25.0, vl, gap)
+    assert est[-1] == pytest.approx(5.0, abs=1e-9)
+
+
+@pytest.mark.parametrize(("jump", "same"), [(2.0, True), (2.25, False), (-2.25, False)])
+def test_a_gap_jump_beyond_2_m_is_a_new_lead(jump, same):
+    vl, gap = _braking_lead(5.0)
+    ctrl = AccController(SC)
+    _feed_lead(ctrl, [0.0, 0.2, 0.4], 15.0, vl, gap)
+    est = _feed_lead(ctrl, [0.6], 15.0, vl, lambda t: gap(t) + jump)[0]
+    assert (est > 0.0) is same
+
+
+def test_a_repeated_radar_time_restarts_the_estimate():
+    vl, gap = _braking_lead(5.0)
+    ctrl = AccController(SC)
+    assert _feed_lead(ctrl, [0.0, 0.2, 0.4], 15.0, vl, gap)[-1] == pytest.approx(5.0, abs=1e-9)
+    assert _feed_lead(ctrl, [0.4], 15.0, vl, gap) == [0.0]
+
+
+def test_an_accelerating_lead_has_no_deceleration():
+    vl, gap = _braking_lead(-2.0)
+    assert _feed_lead(AccController(SC), [0.0, 0.2, 0.4], 15.0, vl, gap)[-1] == 0.0
+
+
+def test_a_braking_lead_far_ahead_is_an_emergency_through_its_estimate_alone():
+    """Ego 20 m/s; lead from 20 m/s braking at 5 m/s^2 for 0.6 s, 29.1 m ahead at 17 m/s: the
+    constant-speed rule needs 9 / 52.2 = 0.17 m/s^2, the braking-lead rule
+    400 / (2 (26.1 + 28.9)) = 3.64 m/s^2, above the comfort limit: comfort off."""
+    from ecoacc.models.comfort import decel_limit_mps2
+
+    vl, gap = _braking_lead(5.0, v0=20.0, ego=20.0)
+    ctrl = AccController(SC)
+    _feed_lead(ctrl, [0.0, 0.2, 0.4], 20.0, vl, gap)
+    limit = ACC.comfort_fraction * float(decel_limit_mps2(20.0))
+    assert 0.2 < limit < 3.6
+    assert not ctrl._comfort_applies(_obs(20.0, gap=gap(0.6), v_lead=vl(0.6), t=0.6), _stop())
+
+
+def test_the_constant_speed_lead_rule_is_quadratic_in_the_closing_speed():
+    ctrl = AccController(SC)
+    assert ctrl.emergency_decel_mps2(_obs(16.0, gap=7.5, v_lead=13.0), _stop()) == pytest.approx(9.0 / 9.0, abs=1e-12)
+
+
+def test_a_hard_row_at_the_first_predicted_step_counts():
+    ctrl = AccController(SC)
+    assert ctrl.emergency_decel_mps2(_obs(15.0), _stop(DECISION_STOP, modes=(1,))) == pytest.approx(225.0 / 80.0,
+                                                                                                     abs=1e-6)
+
+
+def test_the_gap_opens_at_short_over_open_time():
+    out = _shape([15.0], gap_m=18.5, lead_speed_mps=10.0, desired_gap_m=20.0, open_time_s=2.0)
+    assert out[0] == pytest.approx(10.0 - 0.75, abs=1e-12)
+
+
+def test_an_integer_reference_is_shaped_in_floats():
+    out = _shape([15, 15, 15], stop_distance_m=9.0)
+    assert out[2] == pytest.approx(math.sqrt(4.0 * (9.0 - 1.2)), abs=1e-12)
+
+
+def test_an_invalid_input_took_no_solve_time():
+    res = AccController(SC.replace(signals=())).step(_at(0.0, math.nan, 10.0), np.full(N + 1, 10.0))
+    assert res.status == "invalid_input" and res.solve_time_s == 0.0
