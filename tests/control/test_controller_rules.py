@@ -571,3 +571,10 @@ def test_an_integer_reference_is_shaped_in_floats():
 def test_an_invalid_input_took_no_solve_time():
     res = AccController(SC.replace(signals=())).step(_at(0.0, math.nan, 10.0), np.full(N + 1, 10.0))
     assert res.status == "invalid_input" and res.solve_time_s == 0.0
+
+
+def test_the_mpc_reference_slows_for_a_lower_limit_ahead():
+    """An 8 m/s zone 30 m ahead at 15 m/s: the reference starts at sqrt(64 + 4 x 30)."""
+    sc = _road(speed_zones=(SpeedZone(start_m=130.0, end_m=200.0, limit_mps=8.0),))
+    inp = AccController(sc, realtime=False)._inputs(_at(0.0, 100.0, 15.0), np.full(N + 1, 15.0), _stop())
+    assert inp.v_ref_mps[0] == pytest.approx(math.sqrt(64.0 + 4.0 * 30.0), abs=1e-12)
