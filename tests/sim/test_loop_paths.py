@@ -171,3 +171,101 @@ def test_progress_reaches_the_caller_with_the_road_length(road):
                       progress=lambda s, n: calls.append((s, n)))
     assert calls and calls[0][1] == 120.0 and all(n == 120.0 for _, n in calls)
     assert len(calls) == 1 + int(res.summary.travel_time_s // PROGRESS_PERIOD_S)
+
+
+class ResultRecordingAcc(RecordingAcc):
+    def __init__(self, scenario):
+        super().__init__(scenario)
+        self.results = []
+
+    def step(self, obs, v_ref_mps):
+        res = super().step(obs, v_ref_mps)
+        self.results.append(res)
+        return res
+
+
+@pytest.mark.parametrize("controller", ["acc-only", "eco-acc"])
+def test_the_trace_records_what_each_step_was_handed_and_did(controller):
+    """Row k of the trace: the reference's next speed the ACC was handed, the SPaT message it
+    acted on, its source and status, the planner's version; the MPC's solve times reach the
+    summary."""
+    sc = load_scenario("arcadia").replace(
+        road=RoadConfig(length_m=300.0, speed_limit_mps=15.0),
+        signals=(SignalConfig(position_m=200.0, cycle_s=60.0, red_s=30.0, yellow_s=3.0, offset_s=-40.0),))
+    acc = ResultRecordingAcc(sc)
+    res = run_episode(sc, _env(sc), seed=0, acc=acc, options=LoopOptions(controller=controller))
+    cols = res.trace.columns
+    assert len(acc.seen) == len(res.trace) == len(cols["v_ref_mps"])
+    for k, ((o, ref), r) in enumerate(zip(acc.seen, acc.results, strict=True)):
+        assert cols["v_ref_mps"][k] == ref[1]
+        m = o.spat[0] if o.spat else None
+        assert cols["next_signal_m"][k] == (m.position_m if m else None) or (m is None and math.isnan(
+            cols["next_signal_m"][k]))
+        assert cols["next_signal_state"][k] == (int(m.phase) if m else -1)
+        assert (cols["source"][k], cols["mpc_status"][k]) == (r.source, r.status)
+    assert any(o.spat for o, _ in acc.seen) and any(not o.spat for o, _ in acc.seen)
+    if controller == "eco-acc":
+        assert len(set(np.round(cols["v_ref_mps"], 9))) > 10  # a reference that changes along the trip
+    versions = cols["planner_version"]
+    assert versions[0] == (1 if controller == "eco-acc" else 0) and versions == sorted(versions)
+    times_ms = [1000.0 * r.solve_time_s for r in acc.results if r.solve_time_s > 0]
+    assert times_ms and res.summary.mpc_solve_ms.max == pytest.approx(max(times_ms), rel=1e-12)
+    assert res.summary.mpc_solve_ms.median == pytest.approx(float(np.median(times_ms)), rel=1e-12)
+
+
+class MidwayBadEnv(BadStartEnv):
+    """Steps 5, 6 and 7 report a NaN speed (the guard is off: the loop sees them)."""
+
+    def _spoil(self, obs):
+        return dataclasses.replace(obs, v_mps=math.nan) if 5 <= self._n <= 7 else obs
+
+
+def test_an_invalid_state_midway_keeps_the_last_reference(road):
+    acc = RecordingAcc(road)
+    env = MidwayBadEnv(road, traffic="none", options=EnvOptions(initial_v_mps=10.0))
+    res = run_episode(road, env, seed=0, acc=acc, options=LoopOptions(controller="eco-acc", guard=False))
+    assert res.summary.completed
+    assert all(math.isnan(acc.seen[k][0].v_mps) for k in (5, 6, 7))
+    for k in (5, 6, 7):
+        assert np.array_equal(acc.seen[k][1], acc.seen[4][1])
+    assert not np.array_equal(acc.seen[8][1], acc.seen[4][1])  # re-planned once valid again
+
+
+def test_the_deterministic_loop_never_enforces_a_wall_clock_deadline(road, monkeypatch):
+    """The ACC and the eco-driving task are built without a deadline unless realtime: a slow
+    host must not change an outcome."""
+    import ecoacc.sim.loop as loop
+
+    built = {}
+
+    class Acc(AccController):
+        def __init__(self, scenario, **kw):
+            built["acc_realtime"] = kw.get("realtime", "default")
+            super().__init__(scenario, **kw)
+
+    real_make = loop.make_controller
+
+    def make(name, scenario, settings):
+        built["task_realtime"] = settings.realtime
+        return real_make(name, scenario, settings)
+
+    monkeypatch.setattr(loop, "AccController", Acc)
+    monkeypatch.setattr(loop, "make_controller", make)
+    run_episode(road, _env(road), seed=0, options=LoopOptions(controller="acc-only"))
+    assert built == {"acc_realtime": False, "task_realtime": False}
+
+
+class SlowAcc(AccController):
+    """Takes 10 ms of wall clock per step (the realtime period at time_scale 50 is 4 ms)."""
+
+    def step(self, obs, v_ref_mps):
+        import time
+
+        time.sleep(0.010)
+        return super().step(obs, v_ref_mps)
+
+
+def test_realtime_counts_every_missed_step(road):
+    res = run_episode(road, _env(road), seed=0, acc=SlowAcc(road, realtime=False),
+                      options=LoopOptions(controller="acc-only", realtime=True, time_scale=50.0))
+    assert res.summary.completed and res.summary.deadline_misses == len(res.trace)

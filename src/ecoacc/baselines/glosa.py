@@ -201,9 +201,8 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
     while not clock.over(obs):
         t = obs.t_s
         nxt = obs.next_signal()
-        s_prev, v_prev = obs.s_m, obs.v_mps
         obs_new, info = env.advance()
-        recorder.step(s_prev, v_prev, obs_new, info, t_s=t, v_ref_mps=math.nan, next_signal=nxt,
+        recorder.step(obs_new, info, t_s=t, v_ref_mps=math.nan, next_signal=nxt,
                       source=SOURCE, mpc_status=None, planner_version=0)
         obs = obs_new
         clock.stepped(t, obs)

@@ -173,10 +173,9 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
             last_v_ref = v_ref
             res = acc.step(obs, v_ref)
             nxt = obs.next_signal()
-            s_prev, v_prev = obs.s_m, obs.v_mps
             raw, info = env.step(res.torque_nm)
             obs_new = see(raw)
-            recorder.step(s_prev, v_prev, obs_new, info, t_s=t, v_ref_mps=float(v_ref[1]), next_signal=nxt,
+            recorder.step(obs_new, info, t_s=t, v_ref_mps=float(v_ref[1]), next_signal=nxt,
                           source=res.source, mpc_status=res.status, planner_version=controller.planner_version,
                           solve_time_s=res.solve_time_s)
             obs = obs_new

@@ -310,13 +310,13 @@ class EpisodeRecorder:
         # provisional: the first step's StepInfo gives the true start where the environment reports it
         self.truth.start(obs0.t_s, obs0.s_m, obs0.v_mps)
 
-    def step(self, s_prev: float, v_prev: float, obs_new: Observation, info, *, t_s: float,
-             v_ref_mps: float, next_signal, source: str, mpc_status: str | None,
-             planner_version: int, solve_time_s: float = 0.0) -> None:
-        """Record one step: from ``(s_prev, v_prev)`` at ``t_s`` to ``obs_new``, ground truth ``info``.
+    def step(self, obs_new: Observation, info, *, t_s: float, v_ref_mps: float, next_signal, source: str,
+             mpc_status: str | None, planner_version: int, solve_time_s: float = 0.0) -> None:
+        """Record the step that began at ``t_s`` and ended at ``obs_new``, ground truth ``info``.
 
-        ``s_prev``, ``v_prev`` are what the controller saw; the trace and the metrics use the
-        environment's true state (``info`` and its ``*_start`` fields).
+        The trace and the metrics use the environment's true state (``info`` and its
+        ``*_start`` fields), never what the controller saw; ``next_signal`` is the SPaT message
+        the controller acted on.
         """
         log = self.truth
         if log.steps == 0 and math.isfinite(info.s_start_m):
