@@ -1,0 +1,247 @@
+"""The ground-truth metrics' rules at their boundaries (``ecoacc.evaluation.metrics``), with
+numbers exact in binary: speeding (above the limit by more than 0.5 m/s, zones from the first
+metre, samples without a position left out), the lead's deceleration (window 0.6 s; a gap step
+of exactly 2 m is the same lead), the moving averages of the comfort check, the swept contacts
+between samples (a lead gains at most 4 m/s^2 x dt^2 / 2; a sample within 2 m of the swept
+position is the same car) and the d_min stretches (a contact is not a breach).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ecoacc.config.scenario import RoadConfig, SpeedZone, load_scenario
+from ecoacc.evaluation.metrics import (
+    LEAD_ACCEL_BOUND_MPS2,
+    SPEEDING_TOL_MPS,
+    _moving_average,
+    d_min_breaches,
+    lead_decel_mps2,
+    speeding,
+    swept_gaps,
+)
+from ecoacc.models.kinematics import NEW_LEAD_JUMP_M
+
+SC = load_scenario("arcadia").replace(road=RoadConfig(length_m=500.0, speed_limit_mps=15.0), signals=())
+
+
+# ---- speeding ---------------------------------------------------------------------------------
+
+def test_an_excess_of_exactly_the_tolerance_is_not_speeding():
+    assert SPEEDING_TOL_MPS == 0.5
+    r = speeding(SC, [10.0, 20.0, 30.0], [15.5, 15.5, 15.5])
+    assert (r["speed_limit_violations"], r["speeding_steps"], r["max_speed_excess_mps"]) == (0, 0, 0.5)
+
+
+def test_a_speeding_stretch_is_one_event_with_its_start():
+    r = speeding(SC, [10.0, 20.0, 30.0, 40.0], [15.0, 16.0, 16.25, 15.0], t_s=[0.0, 0.5, 1.0, 1.5])
+    assert r == {"speed_limit_violations": 1, "speeding_steps": 2, "max_speed_excess_mps": 1.25,
+                 "speed_limit_violation_events": [{"t_s": 0.5, "s_m": 20.0, "v_mps": 16.0, "limit_mps": 15.0}]}
+    assert speeding(SC, [10.0, 20.0], [16.0, 16.0])["speed_limit_violation_events"][0]["t_s"] is None
+
+
+def test_samples_without_a_position_or_speed_are_left_out():
+    r = speeding(SC, [math.nan, 20.0, 30.0], [25.0, math.nan, 15.0])
+    assert (r["speed_limit_violations"], r["speeding_steps"], r["max_speed_excess_mps"]) == (0, 0, 0.0)
+
+
+def test_a_zone_in_the_first_metre_is_the_limit_there():
+    sc = SC.replace(road=RoadConfig(length_m=500.0, speed_limit_mps=15.0,
+                                    speed_zones=(SpeedZone(start_m=0.0, end_m=0.75, limit_mps=5.0),)))
+    r = speeding(sc, [0.5, 2.0], [6.0, 6.0])
+    assert r["speed_limit_violations"] == 1 and r["speed_limit_violation_events"][0]["limit_mps"] == 5.0
+
+
+def test_no_samples_no_excess():
+    assert speeding(SC, [], [])["max_speed_excess_mps"] == 0.0
+
+
+# ---- the lead's deceleration ------------------------------------------------------------------
+
+def test_with_steps_longer_than_the_window_the_estimate_is_over_one_step():
+    out = lead_decel_mps2(np.array([30.0, 29.0, 28.0]), np.array([10.0, 8.0, 6.0]), 1.0)
+    assert out.tolist() == [0.0, 2.0, 2.0]
+
+
+def test_a_gap_step_of_exactly_2_m_is_the_same_lead():
+    assert NEW_LEAD_JUMP_M == 2.0
+    gaps = np.array([30.0, 28.0, 26.0, 24.0, 22.0])
+    vl = np.array([10.0, 9.0, 8.0, 7.0, 6.0])  # -1 m/s per 0.2 s: 5 m/s^2
+    out = lead_decel_mps2(gaps, vl, 0.2)
+    assert out[3] == pytest.approx(5.0, abs=1e-9) and out[4] == pytest.approx(5.0, abs=1e-9)
+    jumped = lead_decel_mps2(np.array([30.0, 28.0, 25.75, 23.75, 21.75]), vl, 0.2)
+    assert jumped[3] == 0.0 and jumped[4] == 0.0  # 2.25 m at step 2: a new lead within the window
+
+
+# ---- moving averages --------------------------------------------------------------------------
+
+def test_the_moving_average_warms_up_over_the_first_samples():
+    x = np.array([2.0, 4.0, 6.0, 8.0])
+    assert _moving_average(x, 1).tolist() == [2.0, 4.0, 6.0, 8.0]
+    assert _moving_average(x, 2).tolist() == [2.0, 3.0, 5.0, 7.0]
+    assert _moving_average(x, 3).tolist() == [2.0, 3.0, 4.0, 6.0]
+    assert _moving_average(x, 10).tolist() == [2.0, 3.0, 4.0, 5.0]
+
+
+# ---- swept contacts ---------------------------------------------------------------------------
+# dt 0.5 s: a lead 1 m ahead at 2 m/s reaches at most 1 + 1 + 4 x 0.25 / 2 = 2.5 m further.
+DT = 0.5
+
+
+def test_the_swept_reach_by_hand():
+    assert LEAD_ACCEL_BOUND_MPS2 == 4.0
+    gap, vl = swept_gaps(DT, [0.0, 3.0], [1.0, 30.0], [2.0, 12.0])
+    assert gap.tolist() == [1.0, -0.5] and vl.tolist() == [2.0, 2.0]  # passed through it 0.5 m
+
+
+def test_a_lead_of_unknown_speed_is_taken_standing():
+    gap, _ = swept_gaps(DT, [0.0, 3.0], [1.0, 30.0], [math.nan, 12.0])
+    assert gap[1] == pytest.approx(1.0 + 0.5 - 3.0, abs=1e-12)
+
+
+def test_travel_of_exactly_the_reach_is_no_contact():
+    gap, _ = swept_gaps(DT, [0.0, 2.5], [1.0, math.nan], [2.0, math.nan])
+    assert math.isnan(gap[1])
+
+
+def test_a_sample_within_2_m_of_the_swept_position_is_the_same_car():
+    """Travel 4.5 m: swept -2 m; a sample at 0 m (= -2 + 2) is that car, seen again."""
+    gap, _ = swept_gaps(DT, [0.0, 4.5], [1.0, 0.0], [2.0, 2.0])
+    assert gap[1] == 0.0
+    gap, _ = swept_gaps(DT, [0.0, 4.5], [1.0, 0.25], [2.0, 2.0])
+    assert gap[1] == -2.0
+
+
+def test_a_contact_row_is_not_swept_again():
+    gap, _ = swept_gaps(DT, [0.0, 3.0], [0.0, 20.0], [0.0, 0.0])
+    assert gap.tolist() == [0.0, 20.0]
+
+
+def test_rows_without_a_lead_do_not_stop_the_sweep():
+    gap, _ = swept_gaps(DT, [0.0, 1.0, 4.0], [math.nan, 1.0, 30.0], [math.nan, 2.0, 12.0])
+    assert gap[1] == 1.0 and gap[2] == pytest.approx(-0.5, abs=1e-12)
+
+
+# ---- d_min stretches --------------------------------------------------------------------------
+
+def _breaches(gaps):
+    n = len(gaps)
+    t = [0.2 * k for k in range(n)]
+    s = [10.0 + 2.0 * k for k in range(n)]
+    return d_min_breaches(SC, t, s, [10.0] * n, gaps, [10.0] * n)
+
+
+def test_a_breach_in_the_first_sample_counts():
+    assert len(_breaches([2.0, 10.0, 10.0])) == 1
+
+
+def test_a_contact_is_not_a_d_min_breach():
+    assert _breaches([10.0, 0.0, 10.0]) == []
+
+
+def test_each_stretch_below_the_floor_counts_once():
+    out = _breaches([10.0, 2.5, 2.0, 10.0, 2.0, 10.0])
+    assert [b["t_s"] for b in out] == pytest.approx([0.2, 0.8]) and out[0]["floor_m"] == pytest.approx(2.7)
+    assert out[0]["gap_m"] == 2.5
+
+
+# ---- collision_avoidable: where the lead was acquired, and the braking oracle ------------------
+from ecoacc.evaluation.metrics import brake_limit_mps2, collision_avoidable, lead_profile_avoidable  # noqa: E402
+
+B = brake_limit_mps2(SC)  # 4500 / (1950.37 x 0.336) = 6.87 m/s^2
+STOP_10_M = 10.0 * 0.2 + 100.0 / (2.0 * B)  # 10 m/s: one step of reaction, then the brake limit
+
+
+def _log(gaps, *, v=10.0, vl=0.0):
+    """Ego at constant ``v`` (s = v t, dt 0.2 s); the lead's speed ``vl`` (a number or a list)."""
+    n = len(gaps)
+    t = [0.2 * k for k in range(n)]
+    s = [v * 0.2 * k for k in range(n)]
+    vls = list(vl) if isinstance(vl, list | tuple) else [vl] * n
+    return t, s, [v] * n, list(gaps), vls
+
+
+def _hit(gaps, **kw):
+    t, s, v, g, vl = _log(gaps, **kw)
+    k_hit = next(k for k, x in enumerate(g) if x <= 0.0)
+    return collision_avoidable(SC, t, s, v, g, vl, k_hit)
+
+
+def _standing(x_lead, n, v=10.0, extra=()):
+    return [x_lead - v * 0.2 * k for k in range(n)] + list(extra)
+
+
+def test_a_standing_car_seen_from_the_first_row_by_hand():
+    """Seen 25 m ahead at 10 m/s: braking after one step stops 2 + 100 / (2 B) short of it."""
+    r = _hit(_standing(25.0, 14, extra=(25.0,)))  # a new car 25 m ahead after the contact
+    assert (r["acquired_t_s"], r["gap_at_acquisition_m"]) == (0.0, 25.0)
+    assert r["min_gap_max_braking_m"] == pytest.approx(25.0 - STOP_10_M, abs=1e-9) and r["avoidable"]
+
+
+def test_by_default_avoidable_means_stopping_short_of_contact():
+    r = _hit(_standing(STOP_10_M + 0.5, 8))
+    assert r["min_gap_max_braking_m"] == pytest.approx(0.5, abs=1e-9) and r["avoidable"] is True
+    r = _hit(_standing(STOP_10_M - 0.5, 8))
+    assert r["min_gap_max_braking_m"] == pytest.approx(-0.5, abs=1e-9) and r["avoidable"] is False
+
+
+@pytest.mark.parametrize(("first_gap", "vl", "acquired_s"), [
+    (30.0, 0.0, 0.0),    # a drop of 4 m = 2 m + the closing 10 m/s x 0.2 s: the same car
+    (30.5, 0.0, 0.2),    # 4.5 m: a car that cut in at row 1
+    (29.0, 5.0, 0.0),    # lead at 5 m/s: 2 + 5 x 0.2 = 3 m, the boundary
+    (29.5, 5.0, 0.2),    # 3.5 m > 3 m: a new car
+    (24.0, 0.0, 0.0),    # the gap grew by exactly 2 m: the same car
+    (23.75, 0.0, 0.2),   # by 2.25 m: a new car
+])
+def test_where_the_lead_was_acquired(first_gap, vl, acquired_s):
+    closing = (10.0 - vl) * 0.2
+    gaps = [first_gap] + [26.0 - closing * k for k in range(int(26.0 / closing) + 2)]
+    assert _hit(gaps, vl=vl)["acquired_t_s"] == pytest.approx(acquired_s, abs=1e-12)
+
+
+def test_the_impact_speed_is_the_closing_speed_at_the_contact():
+    gaps = _standing(6.0, 4)
+    t, s, v, g, vl = _log(gaps, v=10.5, vl=10.0)
+    g[-1] = -0.1
+    assert collision_avoidable(SC, t, s, v, g, vl, len(g) - 1)["impact_speed_mps"] == pytest.approx(0.5, abs=1e-12)
+    vl[-1] = math.nan  # the car hit is not tracked at the contact: taken standing
+    assert collision_avoidable(SC, t, s, v, g, vl, len(g) - 1)["impact_speed_mps"] == 10.5
+
+
+# ---- lead_profile_avoidable (reaction 1 s, brake 5 m/s^2: 10 m/s stops in 10 + 10 m) ------------
+
+def _profile(gap, lead_v=0.0, lead_decel=0.0, ego=10.0):
+    return lead_profile_avoidable(ego_v_mps=ego, gap_m=gap, lead_v_mps=lead_v, lead_decel_mps2=lead_decel,
+                                  brake_mps2=5.0, reaction_s=1.0)
+
+
+def test_a_standing_car_at_exactly_the_stopping_distance_is_reached():
+    r = _profile(20.0)
+    assert r["min_gap_m"] == 0.0 and r["avoidable"] is False and r["impact_speed_mps"] == 0.0
+    r = _profile(25.0)
+    assert r["min_gap_m"] == pytest.approx(5.0, abs=1e-9) and r["avoidable"] is True
+
+
+def test_the_impact_speed_when_braking_falls_short():
+    """A standing car 19.95 m ahead: the ego reaches it at sqrt(100 - 10 x 9.95) = 0.71 m/s."""
+    r = _profile(19.95)
+    assert r["avoidable"] is False and r["impact_speed_mps"] == pytest.approx(math.sqrt(0.5), abs=0.06)
+
+
+def test_a_gently_braking_lead_is_a_braking_lead():
+    """A lead at 10 m/s braking at 0.5 m/s^2 stops after 100 m; the ego (same speed, 5 m
+    behind, braking at 5 after 1 s): 0.25 m lost in the reaction, then 0.5^2 / (2 x 4.5) more
+    until the speeds are equal."""
+    r = _profile(5.0, lead_v=10.0, lead_decel=0.5)
+    assert r["avoidable"] is True
+    assert r["min_gap_m"] == pytest.approx(5.0 - 0.25 - 0.25 / 9.0, abs=1e-3)
+
+
+def test_hitting_a_lead_that_has_stopped_reports_the_ego_speed():
+    """Lead 3 m ahead at 2 m/s braking at 8 m/s^2 (stops 0.25 m on after 0.25 s); the ego at
+    10 m/s reaches it at 0.325 s, in its reaction, at 10 m/s."""
+    r = _profile(3.0, lead_v=2.0, lead_decel=8.0)
+    assert r["avoidable"] is False and r["impact_speed_mps"] == pytest.approx(10.0, abs=1e-9)
