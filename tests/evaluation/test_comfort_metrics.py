@@ -162,3 +162,88 @@ def test_accelerating_only_has_no_peak_deceleration(sc):
     t, v, a = profile(5.0, (1.0, 2.0))
     m = metrics(sc, t, v, a)
     assert m["peak_decel_mps2"] == 0.0 and not m["comfort_exceedance"] and m["comfort_exceedance_steps"] == 0
+
+
+# ---- the emergency classification at its thresholds (ISO 3.5 m/s^2, pad 2 s = 10 steps) -------
+
+def _braking_lead_rows(required_mps2):
+    """Four rows 0.2 s apart: ego at 15 m/s, lead from 15 m/s braking at 5 m/s^2, its gap chosen
+    so that at row 3 (the first with 0.6 s of lead history) the braking-lead rule
+    v^2 / (2 (gap - d_min + vl^2 / (2 a))) asks exactly ``required_mps2``."""
+    t = np.array([0.0, 0.2, 0.4, 0.6]) + 10.0
+    vl = 15.0 - 5.0 * (t - 10.0)
+    g3 = 225.0 / (2.0 * required_mps2) + 3.0 - 12.0**2 / 10.0
+    gap = g3 + 0.9 - 2.5 * (t - 10.0) ** 2
+    return t, np.full(4, 15.0), np.zeros(4), gap, vl
+
+
+@pytest.mark.parametrize(("required", "steps"), [(3.6, 4), (3.4, 0)])
+def test_a_braking_lead_is_an_emergency_exactly_above_the_iso_deceleration(sc, required, steps):
+    t, v, a, gap, vl = _braking_lead_rows(required)
+    closing_rule = (15.0 - vl[3]) ** 2 / (2.0 * (gap[3] - 3.0))
+    assert closing_rule < 1.0  # the constant-speed rule alone asks far less
+    assert metrics(sc, t, v, a, gap, vl)["emergency_steps"] == steps
+
+
+@pytest.mark.parametrize(("required", "steps"), [(3.6, 1 + 2 * 10), (3.4, 0)])
+def test_a_closing_lead_is_an_emergency_exactly_above_the_iso_deceleration(sc, required, steps):
+    """One row, mid-episode, where a lead 4 m/s slower asks 16 / (2 room) = ``required``: that
+    row and 10 rows (2 s) either side are emergency."""
+    t, v, a = profile(15.0, (0.0, 6.0))
+    n = len(t)
+    gap, vl = np.full(n, np.nan), np.full(n, np.nan)
+    k = 25
+    gap[k], vl[k] = 3.0 + 16.0 / (2.0 * required), 11.0
+    assert metrics(sc, t, v, a, gap, vl)["emergency_steps"] == steps
+
+
+def test_a_faster_lead_close_ahead_is_no_emergency(sc):
+    t, v, a = profile(15.0, (0.0, 2.0))
+    n = len(t)
+    assert metrics(sc, t, v, a, np.full(n, 3.05), np.full(n, 16.0))["emergency_steps"] == 0
+
+
+@pytest.mark.parametrize(("t_hard", "a_hard", "steps"), [(1.0, -4.0, 5 + 1 + 10), (1.0, -3.5, 0), (2.0, -4.0, 0)])
+def test_hard_braking_is_a_transient_only_strictly_within_the_first_2_s(sc, t_hard, a_hard, steps):
+    """Rows from t0 = 100 s: braking harder than 3.5 m/s^2 at 1 s is the initial transient
+    (emergency: that row dilated 10 rows each side, the first rows cut off); at exactly 3.5 it is
+    not; at exactly 2 s it is past the transient."""
+    t = 100.0 + 0.2 * np.arange(40)
+    a = np.zeros(40)
+    k = int(round(t_hard / 0.2))
+    a[k] = a_hard
+    v = np.full(40, 15.0)
+    assert metrics(sc, t, v, a)["emergency_steps"] == steps
+
+
+def test_a_short_acceleration_burst_is_within_the_2_s_average(sc):
+    """0.4 s at 3 m/s^2 at 25 m/s (limit 2): the 2 s average is 0.6."""
+    t, v, a = profile(25.0, (3.0, 0.4))
+    m = metrics(sc, t, np.full(len(t), 25.0), a)
+    assert "accel" not in m["comfort_detail"]  # (its abrupt end is a jerk exceedance)
+
+
+@pytest.mark.parametrize(("fraction", "flagged"), [(0.99, False), (1.01, False), (1.03, True)])
+def test_the_deceleration_limit_has_a_2_percent_tolerance(sc, fraction, flagged):
+    t, _, a = profile(25.0, (-3.5 * fraction, 4.0))
+    m = metrics(sc, t, np.full(len(t), 25.0), a)
+    assert ("decel" in m["comfort_detail"]) is flagged  # (the step into it is a jerk exceedance)
+
+
+def test_an_acceleration_exceedance_alone_is_an_exceedance(sc):
+    t, _, a = profile(25.0, (2.5, 4.0))
+    m = metrics(sc, t, np.full(len(t), 25.0), a)
+    assert set(m["comfort_detail"]) == {"accel"} and m["comfort_exceedance"] is True
+    assert m["comfort_exceedance_steps"] == m["comfort_detail"]["accel"]["steps"]
+
+
+def test_a_jerk_exceedance_reports_its_magnitude(sc):
+    t, v, a = profile(25.0, (-3.0, 0.2), (0.0, 2.0))  # -3 m/s^2 in one step: -15 m/s^3 for a step
+    m = metrics(sc, t, np.full(len(t), 25.0), a)
+    d = m["comfort_detail"]["jerk"]
+    assert d["value"] == pytest.approx(3.0, abs=1e-9) and d["limit"] == pytest.approx(2.5, abs=1e-12)
+
+
+def test_smooth_driving_has_no_absolute_jerk_exceedance(sc):
+    t, v, a = profile(15.0, (0.5, 2.0), (-0.5, 2.0))
+    assert metrics(sc, t, v, a)["abs_jerk_exceedance_steps"] == 0
