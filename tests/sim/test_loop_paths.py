@@ -253,6 +253,8 @@ def test_the_deterministic_loop_never_enforces_a_wall_clock_deadline(road, monke
     monkeypatch.setattr(loop, "make_controller", make)
     run_episode(road, _env(road), seed=0, options=LoopOptions(controller="acc-only"))
     assert built == {"acc_realtime": False, "task_realtime": False}
+    run_episode(road, _env(road), seed=0, options=LoopOptions(controller="acc-only", realtime=True, time_scale=50.0))
+    assert built == {"acc_realtime": True, "task_realtime": True}
 
 
 class SlowAcc(AccController):
