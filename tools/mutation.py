@@ -92,6 +92,22 @@ NAMED: tuple[Named, ...] = (
           "stop, go, soft = md == TL_HARD, md == TL_GO, md == TL_SOFT",
           "stop, go, soft = md == -1, md == TL_GO, (md == TL_SOFT) | (md == TL_HARD)",
           ("tests/control/test_stop_line_rows.py",)),
+    Named("stale SPaT never treated as red", "src/ecoacc/control/guard.py",
+          "            if expired_red or reach:\n", "            if expired_red:\n",
+          ("tests/control/test_guard.py",)),
+    Named("lost radar track dropped at once", "src/ecoacc/control/guard.py",
+          "        limit = hold + (self.options.radar_phantom_s if phantom else 0.0)\n",
+          "        limit = -1.0\n",
+          ("tests/control/test_guard.py",)),
+    Named("the loop ignores the guard's output", "src/ecoacc/sim/loop.py",
+          "            return guard.filter(obs)\n", "            guard.filter(obs)\n            return obs\n",
+          ("tests/sim/test_loop_paths.py",)),
+    Named("an emergency never lifts comfort", "src/ecoacc/control/controller.py",
+          "        if need > limit:\n", "        if False:\n",
+          ("tests/control/test_controller_rules.py", "tests/control/test_comfort.py")),
+    Named("the MPC's d_min row dropped", "src/ecoacc/control/mpc.py",
+          '            lo[rows("front_gap")] = acc.d_min_m\n', '            lo[rows("front_gap")] = -INF\n',
+          ("tests/control/test_mpc_rows.py",)),
 )
 
 

@@ -1,0 +1,169 @@
+"""Every row of the ACC's QP checked on its solution (``ecoacc.control.mpc``), written from the
+model of the module docstring, not from the QP's matrices:
+
+- the initial state is the measurement; the dynamics hold with the drag linearised about the
+  first solve's speeds ``vbar = v0`` (exact value at ``vbar``, tangent slope):
+  ``v_k+1 = v_k + t_s (T_k / (m R) - g (cos C_r + sin theta) - k_d/m (vbar^2 + 2 vbar (v_k - vbar)))``,
+  ``d_TL,k+1 = d_TL,k - t_s (v_k + v_k+1) / 2``, ``d_f,k+1 = d_f,k + t_s (vL_k + vL_k+1) / 2 - t_s (v_k + v_k+1) / 2``;
+- the speed, torque, ``d_min``, hard-red and terminal-set bounds hold, and in a case built to
+  make each one bind, it binds (so a dropped or loosened row shows).
+
+Solved with OSQP at eps 1e-7 and polishing: rows hold to ``ROW_TOL`` (1e-4 in the row's unit,
+far below anything the plant notices, far above the solver's 1e-7).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ecoacc.config.scenario import GradeProfile, RoadConfig, SpeedZone, load_scenario
+from ecoacc.control.mpc import RED_LINE_MARGIN_M, TL_GO, TL_HARD, TL_SOFT, AccMpc, MpcInputs
+from ecoacc.units import GRAVITY_MPS2
+
+SC = load_scenario("arcadia").replace(road=RoadConfig(length_m=2000.0, speed_limit_mps=15.0), signals=())
+ACC, VEH = SC.acc, SC.vehicle
+N, TS = ACC.horizon_steps, ACC.dt_s
+ROW_TOL = 1e-4
+
+
+def _solve(x0, *, sc=SC, v_ref=15.0, v_max=15.0, lead=None, modes=None, terminal=False, comfort=True, s0=None):
+    mpc = AccMpc(sc, eps=1e-7, polish=True, enforce_deadline=False)
+    mode = np.zeros(N + 1, dtype=int)
+    if modes is not None:
+        mode[1:] = modes
+    inp = MpcInputs(x0=np.array(x0, dtype=float), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, v_ref),
+                    v_max_mps=v_max, lead_speed_mps=None if lead is None else np.full(N + 1, lead),
+                    tl_mode=mode, terminal_tl=terminal, comfort=comfort, s0_m=s0)
+    res = mpc.solve(inp)
+    assert res.success, res.status
+    return mpc, inp, res
+
+
+def _check_dynamics(mpc, inp, res, grade_rad=None):
+    v, d_tl, d_f, T = res.v_mps, res.d_tl_m, res.d_f_m, res.torque_nm
+    x0 = inp.x0
+    assert (d_tl[0], d_f[0], v[0]) == pytest.approx(tuple(x0), abs=ROW_TOL)
+    vbar = x0[2]
+    kd = 0.5 * VEH.air_density_kgpm3 * VEH.frontal_area_m2 * VEH.drag_coef / VEH.mass_kg
+    g = np.zeros(N) if grade_rad is None else grade_rad
+    resist = GRAVITY_MPS2 * (np.cos(g) * VEH.rolling_coef + np.sin(g))
+    a = T / (VEH.mass_kg * VEH.wheel_radius_m) - resist - kd * (vbar**2 + 2.0 * vbar * (v[:-1] - vbar))
+    np.testing.assert_allclose(v[1:], v[:-1] + TS * a, atol=ROW_TOL)
+    np.testing.assert_allclose(d_tl[1:], d_tl[:-1] - 0.5 * TS * (v[:-1] + v[1:]), atol=ROW_TOL)
+    if inp.lead_speed_mps is not None:
+        vl = inp.lead_speed_mps
+        np.testing.assert_allclose(d_f[1:], d_f[:-1] + 0.5 * TS * (vl[:-1] + vl[1:]) - 0.5 * TS * (v[:-1] + v[1:]),
+                                   atol=ROW_TOL)
+
+
+def _torque_upper(vbar, grade=0.0):
+    from ecoacc.models.vehicle import VehicleModel
+
+    veh = VehicleModel(VEH)
+    return float(min(veh.torque_max_nm(vbar), veh.torque_for_accel_nm(VEH.accel_max_mps2, vbar, grade)))
+
+
+def test_free_road_accelerating_to_the_limit():
+    """From 8 m/s with a reference of 20: the torque is at its upper bound first, the speed
+    reaches the 15 m/s cap and stays on it."""
+    mpc, inp, res = _solve([0.0, 0.0, 8.0], v_ref=20.0)
+    _check_dynamics(mpc, inp, res)
+    assert res.torque_nm[0] == pytest.approx(_torque_upper(8.0), abs=1e-2)
+    assert np.all(res.torque_nm <= _torque_upper(8.0) + 1e-2)
+    assert np.max(res.v_mps) == pytest.approx(15.0, abs=ROW_TOL) and np.all(res.v_mps <= 15.0 + ROW_TOL)
+
+
+def test_braking_from_above_the_limit_in_an_emergency_uses_the_brake_limit():
+    """At 15 m/s with a hard red 18 m ahead and comfort off (6.4 m/s^2 needed): full brake
+    torque, and the line held."""
+    mpc, inp, res = _solve([18.0, 0.0, 15.0], modes=np.full(N, TL_HARD), terminal=True, comfort=False)
+    _check_dynamics(mpc, inp, res)
+    assert res.torque_nm[0] == pytest.approx(VEH.wheel_torque_min_nm, abs=1.0)
+    assert np.all(res.torque_nm >= VEH.wheel_torque_min_nm - 1.0)
+    assert np.min(res.d_tl_m) == pytest.approx(RED_LINE_MARGIN_M, abs=1e-3)
+
+
+def test_a_hard_red_keeps_the_bumper_the_margin_behind_the_line_and_binds():
+    """Red 40 m ahead at 10 m/s with a reference of 15: the car stops RED_LINE_MARGIN_M short."""
+    mpc, inp, res = _solve([40.0, 0.0, 10.0], modes=np.full(N, TL_HARD), terminal=True)
+    _check_dynamics(mpc, inp, res)
+    assert np.all(res.d_tl_m[1:] >= RED_LINE_MARGIN_M - ROW_TOL)
+    assert np.min(res.d_tl_m) == pytest.approx(RED_LINE_MARGIN_M, abs=1e-3)  # it binds
+
+
+def test_the_terminal_stopping_set_holds_where_the_red_starts_at_the_horizon_end():
+    """No red rows, only x_N in C_TL, 60 m ahead at 15 m/s: d_TL,N >= alpha_i v_N + beta_i."""
+    mpc, inp, res = _solve([60.0, 0.0, 15.0], terminal=True)
+    _check_dynamics(mpc, inp, res)
+    s = mpc.stop_set
+    margin = res.d_tl_m[-1] - (s.slopes_spm * res.v_mps[-1] + s.intercepts_m)
+    assert np.all(margin >= -ROW_TOL) and np.min(margin) == pytest.approx(0.0, abs=1e-3)
+
+
+def test_without_the_terminal_set_the_horizon_ends_past_where_it_would_stop():
+    _, _, res = _solve([60.0, 0.0, 15.0])
+    assert res.d_tl_m[-1] < 0.0  # the line is not a constraint: the car drives on
+
+
+def test_a_go_plan_is_past_the_line_by_the_clear_margin():
+    """GO rows from step 20 on, 20 m ahead at 12 m/s: past the line by clear_margin_m there
+    (soft, but without a reason to stay behind it the slack is 0)."""
+    modes = np.zeros(N, dtype=int)
+    modes[19:] = TL_GO
+    mpc, inp, res = _solve([20.0, 0.0, 12.0], modes=modes)
+    _check_dynamics(mpc, inp, res)
+    assert np.all(res.d_tl_m[20:] <= -ACC.clear_margin_m + ROW_TOL)
+
+
+def test_a_soft_yellow_row_allows_crossing_at_a_price():
+    """SOFT rows 5 m ahead at 15 m/s (stopping would need 22 m/s^2): it crosses, slack > 0."""
+    mpc, inp, res = _solve([5.0, 0.0, 15.0], modes=np.full(N, TL_SOFT))
+    _check_dynamics(mpc, inp, res)
+    assert res.d_tl_m[-1] < 0.0 and res.slack_max_m > 0.0
+
+
+def test_behind_a_lead_the_gap_never_falls_below_d_min_and_ends_in_the_front_set():
+    """A lead at 10 m/s 12 m ahead, the ego at 12 m/s pulled by a reference of 15 (the
+    controller shapes it; here it is not): the gap goes down to d_min and no further, and x_N is
+    in C_f(v_L)."""
+    mpc, inp, res = _solve([0.0, 12.0, 12.0], lead=10.0)
+    _check_dynamics(mpc, inp, res)
+    assert np.all(res.d_f_m[1:] >= ACC.d_min_m - ROW_TOL)
+    assert np.min(res.d_f_m[1:]) == pytest.approx(ACC.d_min_m, abs=0.5)
+    fs = mpc.front_set
+    terminal = res.d_f_m[-1] - fs.offset_m(10.0) - (mpc.stop_set.slopes_spm * res.v_mps[-1]
+                                                      + mpc.stop_set.intercepts_m)
+    assert np.all(terminal >= -ROW_TOL)  # x_N in C_f(v_L)
+
+
+def test_the_d_min_row_binds_behind_a_slow_lead():
+    """A lead at 4 m/s 4 m ahead, the ego at 6 m/s, comfort off: the gap is driven down to d_min
+    and held there (the time gap is soft, d_min is not)."""
+    mpc, inp, res = _solve([0.0, 4.0, 6.0], lead=4.0, v_ref=15.0, comfort=False)
+    _check_dynamics(mpc, inp, res)
+    assert np.all(res.d_f_m[1:] >= ACC.d_min_m - ROW_TOL)
+    assert np.min(res.d_f_m[1:]) == pytest.approx(ACC.d_min_m, abs=0.05)
+
+
+def test_on_a_grade_the_dynamics_carry_the_grade_along_the_path():
+    sc = SC.replace(road=RoadConfig(length_m=2000.0, speed_limit_mps=15.0,
+                                    grade=GradeProfile(positions_m=(0.0, 2000.0), grade_percent=(5.0, 5.0))))
+    mpc, inp, res = _solve([0.0, 0.0, 10.0], sc=sc, v_ref=10.0, s0=100.0)
+    _check_dynamics(mpc, inp, res, grade_rad=np.full(N, math.atan(0.05)))
+    assert res.torque_nm[1] > 250.0  # up 5 %: m g sin(theta) R = 0.32 kN m more than on the flat
+
+
+def test_a_lower_zone_ahead_caps_the_speed_where_the_path_enters_it():
+    """A 10 m/s zone from 130 m, the ego at 100 m at 10 m/s (reference 15): each step's bound
+    is the limit at its predicted position (the linearisation speeds rolled out)."""
+    sc = SC.replace(road=RoadConfig(length_m=2000.0, speed_limit_mps=15.0,
+                                    speed_zones=(SpeedZone(start_m=130.0, end_m=400.0, limit_mps=10.0),)))
+    mpc, inp, res = _solve([0.0, 0.0, 10.0], sc=sc, s0=100.0)
+    _check_dynamics(mpc, inp, res)
+    s_pred = 100.0 + 10.0 * TS * np.arange(1, N + 1)  # vbar = 10 m/s rolled out
+    cap = np.where(s_pred >= 130.0, 10.0, 15.0)
+    assert np.all(res.v_mps[1:] <= cap + ROW_TOL)
+    assert np.max(res.v_mps[1:][s_pred < 130.0]) > 10.2  # faster before the zone
