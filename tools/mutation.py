@@ -205,7 +205,8 @@ GROUPS: dict[str, dict[str, list[str]]] = {
     },
     "mpc": {
         "mutate": ["src/ecoacc/control/mpc.py"],
-        "tests": ["tests/control/test_reference.py", "tests/control/test_qp_layout.py",
+        "tests": ["tests/control/test_mpc_rows.py", "tests/control/test_reference.py",
+                  "tests/control/test_qp_layout.py",
                   "tests/control/test_stop_line_rows.py", "tests/control/test_comfort.py",
                   "tests/control/test_closed_loop.py", "tests/control/test_road_limits.py",
                   "tests/control/test_invariant_sets.py"],
