@@ -271,3 +271,50 @@ def test_realtime_counts_every_missed_step(road):
     res = run_episode(road, _env(road), seed=0, acc=SlowAcc(road, realtime=False),
                       options=LoopOptions(controller="acc-only", realtime=True, time_scale=50.0))
     assert res.summary.completed and res.summary.deadline_misses == len(res.trace)
+
+
+# ---- options and results ----------------------------------------------------------------------
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"controller": "cruise"}, "controller: got 'cruise'; allowed: one of eco-acc, acc-only, eco-offline"),
+    ({"lam": -0.5}, "lambda: got -0.5; allowed: a number in [0, 1000]"),
+    ({"lam": 1000.5}, "lambda: got 1000.5; allowed: a number in [0, 1000]"),
+    ({"reliability": 1.5}, "reliability: got 1.5; allowed: a number in [0, 1]"),
+    ({"reliability": -0.25}, "reliability: got -0.25; allowed: a number in [0, 1]"),
+])
+def test_a_bad_loop_option_names_the_field_the_value_and_what_is_allowed(kwargs, message):
+    from ecoacc.choices import CONTROLLERS
+    from ecoacc.errors import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        LoopOptions(**kwargs)
+    expected = message.replace("eco-acc, acc-only, eco-offline", ", ".join(CONTROLLERS))
+    assert str(err.value) == expected
+
+
+@pytest.mark.parametrize("kwargs", [{"lam": 0.0}, {"lam": 1000.0}, {"reliability": 0.0}, {"reliability": 1.0}])
+def test_the_loop_option_bounds_are_allowed(kwargs):
+    LoopOptions(**kwargs)
+
+
+class ReportingEnv(BuiltinCorridorEnv):
+    """Reports one contact of its own (as a simulator such as SUMO does)."""
+
+    def collision_reports(self):
+        return [{"t_s": 1.0, "other": "veh7"}]
+
+
+def test_the_result_carries_the_true_red_windows_the_truth_and_the_simulators_reports(road):
+    import time
+
+    sc = road.replace(signals=(SignalConfig(position_m=60.0, cycle_s=30.0, red_s=10.0, yellow_s=3.0),))
+    env = ReportingEnv(sc, traffic="none", options=EnvOptions(initial_v_mps=10.0))
+    w0 = time.perf_counter()
+    res = run_episode(sc, env, seed=0, options=LoopOptions(controller="acc-only"))
+    elapsed = time.perf_counter() - w0
+    t_end = res.truth.t_s[-1]
+    assert res.truth is not None and len(res.truth.t_s) == len(res.trace) + 1
+    expected = env.red_windows(0, 0.0, t_end + 1.0)
+    assert len(res.red_windows) == 1 and np.array_equal(res.red_windows[0], expected)
+    assert res.summary.collisions == 1  # the simulator's report, counted by the evaluator
+    assert 0.0 < res.summary.wall_time_s <= elapsed

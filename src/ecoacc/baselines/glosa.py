@@ -208,7 +208,7 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
         clock.stepped(t, obs)
     wall_s = time.perf_counter() - wall0
     reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))
-    summary = recorder.summary(obs, t0_s=t0, completed=clock.completed, wall_time_s=wall_s, red_windows=reds,
+    summary = recorder.summary(t0_s=t0, completed=clock.completed, wall_time_s=wall_s, red_windows=reds,
                                env_collisions=env.collision_reports())
     return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=None, truth=recorder.truth,
                          evaluation=recorder.evaluation,

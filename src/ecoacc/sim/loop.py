@@ -192,7 +192,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
         controller.close()
     wall_s = time.perf_counter() - wall0
     reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))
-    summary = recorder.summary(obs, t0_s=t0, completed=clock.completed, wall_time_s=wall_s,
+    summary = recorder.summary(t0_s=t0, completed=clock.completed, wall_time_s=wall_s,
                                red_windows=reds, env_collisions=env.collision_reports(),
                                planner=controller.planner_stats(), realtime=options.realtime,
                                deadline_misses=deadline_misses)

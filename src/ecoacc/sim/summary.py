@@ -341,11 +341,11 @@ class EpisodeRecorder:
             source=source, mpc_status=mpc_status, planner_version=planner_version,
         )
 
-    def summary(self, obs_final: Observation, *, t0_s: float, completed: bool, wall_time_s: float,
+    def summary(self, *, t0_s: float, completed: bool, wall_time_s: float,
                 red_windows: Sequence[np.ndarray], env_collisions: Sequence[dict] = (),
                 planner: PlannerStats | None = None, realtime: bool = False,
                 deadline_misses: int | None = None) -> EpisodeSummary:
-        """The :class:`EpisodeSummary` of the episode that ended at ``obs_final``.
+        """The :class:`EpisodeSummary` of the recorded episode.
 
         Every ground-truth figure is the evaluator's (:func:`~ecoacc.evaluation.truth.evaluate_truth`
         on :attr:`truth`, with the true ``red_windows`` of each signal and the simulator's
