@@ -578,3 +578,27 @@ def test_the_mpc_reference_slows_for_a_lower_limit_ahead():
     sc = _road(speed_zones=(SpeedZone(start_m=130.0, end_m=200.0, limit_mps=8.0),))
     inp = AccController(sc, realtime=False)._inputs(_at(0.0, 100.0, 15.0), np.full(N + 1, 15.0), _stop())
     assert inp.v_ref_mps[0] == pytest.approx(math.sqrt(64.0 + 4.0 * 30.0), abs=1e-12)
+
+
+def test_a_shifted_plan_that_would_cross_while_the_red_runs_late_is_refused():
+    """Pinned campaign fix, in the controller: standing 1 m before the line, a red ending in
+    0.2 s; the MPC plans to go once the green (plus its margin) comes, then fails at every later
+    step while the red runs on (an actuated extension). The stored plan is followed while it
+    stays behind the line; the step it would cross in, the braking profile takes over."""
+    from ecoacc.models.signals import Phase
+
+    sc = _road(signals=(_sig(110.0),))
+    ctrl = AccController(sc, mpc=FailAfter(sc, ok=1), realtime=False)
+    first = ctrl.step(_at(0.0, 109.0, 0.0, spat=[_spat(0, 110.0, Phase.RED, 0.2)]), np.full(N + 1, 10.0))
+    assert first.source == "mpc" and first.decision == "stop"
+    v = first.predicted_v_mps
+    d_tl = 1.0 - np.concatenate([[0.0], np.cumsum(0.5 * DT * (v[:-1] + v[1:]))])
+    cross = int(np.flatnonzero(d_tl < 0.0)[0])  # the plan's first step past the line
+    assert 2 <= cross < N
+    sources = []
+    for k in range(1, cross):
+        t = DT * k
+        res = ctrl.step(_at(t, 110.0 - d_tl[k], max(float(v[k]), 0.0), spat=[_spat(0, 110.0, Phase.RED, 30.0, t)]),
+                        np.full(N + 1, 10.0))
+        sources.append(res.source)
+    assert sources[:-1] == ["shifted"] * (cross - 2) and sources[-1] == "braking"
