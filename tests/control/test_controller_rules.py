@@ -31,7 +31,7 @@ DT = 0.2
 
 
 def _shape(v_ref, **kw):
-    args = dict(v0_mps=10.0, dt_s=DT, comfort_decel_mps2=2.0, accel_mps2=2.0, stop_distance_m=None,
+    args = dict(dt_s=DT, comfort_decel_mps2=2.0, accel_mps2=2.0, stop_distance_m=None,
                 stop_until_s=math.inf, gap_m=None, lead_speed_mps=0.0, desired_gap_m=0.0,
                 open_speed_mps=2.0, open_time_s=1.0)
     args.update(kw)
@@ -68,7 +68,7 @@ def test_the_travel_uses_the_acceleration_limit():
     """From 0 m/s (the reference at step 0), 2 m/s^2: 0.4, 0.8 m/s at steps 1, 2; the travel to
     step 3 is 0.1 (0 + 0.4) + 0.1 (0.4 + 0.8) = 0.16 m, so step 3's stop envelope at d = 1 m is
     sqrt(4 x 0.84)."""
-    out = _shape([0.0, 15.0, 15.0, 15.0], v0_mps=0.0, stop_distance_m=1.0)
+    out = _shape([0.0, 15.0, 15.0, 15.0], stop_distance_m=1.0)
     assert out[0] == 0.0 and out[1] == 2.0
     assert out[2] == pytest.approx(math.sqrt(4.0 * (1.0 - 0.04)), abs=1e-12)
     assert out[3] == pytest.approx(math.sqrt(4.0 * (1.0 - 0.16)), abs=1e-12)
@@ -454,7 +454,7 @@ def test_the_mpc_inputs_open_a_short_gap_at_the_configured_rate():
 
 
 def test_by_default_the_shaped_reference_closes_no_gap_below_the_lead():
-    out = shape_reference(np.array([15.0]), v0_mps=10.0, dt_s=DT, comfort_decel_mps2=2.0, accel_mps2=2.0,
+    out = shape_reference(np.array([15.0]), dt_s=DT, comfort_decel_mps2=2.0, accel_mps2=2.0,
                           stop_distance_m=None, stop_until_s=0.0, gap_m=12.0, lead_speed_mps=10.0,
                           desired_gap_m=14.0)
     assert out[0] == 10.0  # open_speed_mps 0 by default: at the lead's speed
@@ -564,7 +564,8 @@ def test_the_gap_opens_at_short_over_open_time():
 
 
 def test_an_integer_reference_is_shaped_in_floats():
-    out = _shape([15, 15, 15], stop_distance_m=9.0)
+    out = shape_reference([15, 15, 15], dt_s=DT, comfort_decel_mps2=2.0, accel_mps2=2.0, stop_distance_m=9.0,
+                          stop_until_s=math.inf, gap_m=None, lead_speed_mps=0.0, desired_gap_m=0.0)
     assert out[2] == pytest.approx(math.sqrt(4.0 * (9.0 - 1.2)), abs=1e-12)
 
 
@@ -602,3 +603,61 @@ def test_a_shifted_plan_that_would_cross_while_the_red_runs_late_is_refused():
                         np.full(N + 1, 10.0))
         sources.append(res.source)
     assert sources[:-1] == ["shifted"] * (cross - 2) and sources[-1] == "braking"
+
+
+class RaisingMpc(AccMpc):
+    def solve(self, inp):
+        raise RuntimeError("boom")
+
+
+def test_an_exception_in_the_solve_is_a_blind_firm_stop_with_the_error():
+    sc = _road()
+    ctrl = AccController(sc, mpc=RaisingMpc(sc))
+    res = ctrl.step(_at(0.0, 100.0, 10.0), np.full(N + 1, 10.0))
+    assert (res.success, res.status, res.source, res.message, res.solve_time_s) == (
+        False, "error", "braking", "RuntimeError: boom", 0.0)
+    expected = float(ctrl.vehicle.torque_for_accel_nm(-ACC.brake_decel_mps2, 10.0, 0.0))
+    assert res.torque_nm == pytest.approx(expected, rel=1e-9)
+
+
+def test_when_the_fallback_itself_fails_half_the_brake_torque_is_commanded(monkeypatch):
+    sc = _road()
+    ctrl = AccController(sc, mpc=RaisingMpc(sc))
+
+    def broken(*args, **kwargs):
+        raise ValueError("fallback down")
+
+    monkeypatch.setattr(ctrl, "_fallback", broken)
+    res = ctrl.step(_at(0.0, 100.0, 10.0), np.full(N + 1, 10.0))
+    assert (res.success, res.status, res.source) == (False, "error", "braking")
+    assert res.torque_nm == 0.5 * sc.vehicle.wheel_torque_min_nm
+    assert "boom" in res.message and "fallback down" in res.message
+
+
+def test_the_estimate_window_is_measured_from_the_first_fix_not_from_time_zero():
+    vl, gap = _braking_lead(5.0)
+    t0 = 10.0
+    est = _feed_lead(AccController(SC), [t0, t0 + 0.15, t0 + 0.3], 15.0, lambda t: vl(t - t0), lambda t: gap(t - t0))
+    assert est[:2] == [0.0, 0.0] and est[2] == pytest.approx(5.0, abs=1e-6)
+
+
+def test_the_fallback_brakes_with_the_grade_also_in_the_first_metre():
+    """Grade 0 % at 0 m rising to 10 % at 2 m: at 0.5 m it is 2.5 %."""
+    from ecoacc.config.scenario import GradeProfile
+
+    sc = _road(grade=GradeProfile(positions_m=(0.0, 2.0), grade_percent=(0.0, 10.0)))
+    ctrl = AccController(sc, mpc=FailAfter(sc))
+    res = ctrl.step(_at(0.0, 0.5, 10.0, gap=15.0, v_lead=0.0), np.full(N + 1, 10.0))
+    g = sc.road.grade_rad_at(0.5)
+    assert g == pytest.approx(math.atan(0.025), abs=1e-12)
+    assert res.torque_nm == pytest.approx(float(ctrl.vehicle.torque_for_accel_nm(-5.0, 10.0, g)), rel=1e-9)
+
+
+def test_the_gap_opening_settings_reach_the_reference():
+    import dataclasses
+
+    sc = _road()
+    sc = sc.replace(acc=dataclasses.replace(sc.acc, gap_open_speed_mps=3.0, gap_open_time_s=4.0))
+    inp = AccController(sc, realtime=False)._inputs(_at(0.0, 100.0, 10.0, gap=12.0, v_lead=10.0),
+                                                    np.full(N + 1, 15.0), _stop())
+    assert inp.v_ref_mps[0] == pytest.approx(10.0 - min(3.0, 2.0 / 4.0), abs=1e-12)

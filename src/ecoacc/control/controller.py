@@ -77,7 +77,6 @@ class ControlResult:
 def shape_reference(
     v_ref_mps: np.ndarray,
     *,
-    v0_mps: float,
     dt_s: float,
     comfort_decel_mps2: float,
     accel_mps2: float,
@@ -96,7 +95,7 @@ def shape_reference(
     reaches each at its start, ``sqrt(v_c^2 + 2 b_c (d_c - s))``, and keeps it beyond.
     """
     out = np.array(v_ref_mps, dtype=float)
-    s, v = 0.0, v0_mps
+    s, v = 0.0, 0.0  # the travel to the step before k, and the speed there (step 0: the reference's own)
     two_b = 2.0 * comfort_decel_mps2
     for k in range(len(out)):
         cap = out[k]
@@ -274,7 +273,7 @@ class AccController:
         gap, vl = self._lead(obs)
         v_max = self.scenario.road.speed_limit_at(obs.s_m)
         ref = shape_reference(
-            np.minimum(v_ref, v_max), v0_mps=obs.v_mps, dt_s=acc.dt_s,
+            np.minimum(v_ref, v_max), dt_s=acc.dt_s,
             comfort_decel_mps2=acc.comfort_decel_mps2, accel_mps2=self.vehicle.config.accel_max_mps2,
             stop_distance_m=(stop.distance_m - acc.stop_margin_m) if stop.decision == DECISION_STOP else None,
             stop_until_s=stop.red_end_s, gap_m=gap, lead_speed_mps=vl,
