@@ -179,7 +179,8 @@ GROUPS: dict[str, dict[str, list[str]]] = {
         "mutate": ["src/ecoacc/control/signal_logic.py"],
         "tests": ["tests/control/test_signal_logic.py", "tests/control/test_fallback.py",
                   "tests/control/test_close_signals.py::test_a_red_is_held_until_green_margin_s_after_the_broadcast_green"],
-    },    "guard": {
+    },
+    "guard": {
         "mutate": ["src/ecoacc/control/guard.py"],
         "tests": ["tests/control/test_guard.py", "tests/reliability/test_faults.py",
                   "tests/reliability/test_fallback_chain.py"],
