@@ -22,7 +22,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("ecoacc", "ecoacc.errors", "ecoacc.units", "ecoacc.choices", "ecoacc.io"),
     ("ecoacc.config",),
     ("ecoacc.models",),
-    ("ecoacc.fuel", "ecoacc.plotting", "ecoacc.evaluation"),
+    ("ecoacc.fuel", "ecoacc.plotting", "ecoacc.evaluation", "ecoacc.v2i"),
     ("ecoacc.planning", "ecoacc.control"),
     ("ecoacc.envs",),
     ("ecoacc.history",),

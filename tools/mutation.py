@@ -172,7 +172,8 @@ GROUPS: dict[str, dict[str, list[str]]] = {
     },
     "fallback": {
         "mutate": ["src/ecoacc/control/fallback.py"],
-        "tests": ["tests/control/test_braking_profile.py", "tests/control/test_fallback.py",
+        "tests": ["tests/control/test_fallback_boundaries.py", "tests/control/test_braking_profile.py",
+                  "tests/control/test_fallback.py",
                   "tests/reliability/test_fallback_chain.py"],
     },
     "signal-logic": {

@@ -195,6 +195,7 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
                                lam=scenario.eco.lam, reliability=scenario.eco.reliability)
     obs = env.reset(seed)
     recorder.begin(obs)
+    spat_log = [(obs.t_s, obs.spat)]
     t0 = obs.t_s
     clock = EpisodeClock(t0, max_t, length, progress)
     wall0 = time.perf_counter()
@@ -202,6 +203,7 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
         t = obs.t_s
         nxt = obs.next_signal()
         obs_new, info = env.advance()
+        spat_log.append((obs_new.t_s, obs_new.spat))
         recorder.step(obs_new, info, t_s=t, v_ref_mps=math.nan, next_signal=nxt,
                       source=SOURCE, mpc_status=None, planner_version=0)
         obs = obs_new
@@ -212,4 +214,4 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
                                env_collisions=env.collision_reports())
     return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=None, truth=recorder.truth,
                          evaluation=recorder.evaluation,
-                         red_windows=tuple(np.asarray(r) for r in reds))
+                         red_windows=tuple(np.asarray(r) for r in reds), spat=tuple(spat_log))

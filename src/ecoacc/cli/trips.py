@@ -48,7 +48,8 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
         "run", help="drive one closed-loop trip",
         description="Drive the corridor once in closed loop (eco planner + ACC MPC + environment). "
         "Without --out, print a summary; with --out DIR, write DIR/summary.json, DIR/trace.csv, "
-        "DIR/scenario.toml and the figures DIR/speed_time.png (Fig. 8) and DIR/torque.png (Fig. 7, top).",
+        "DIR/scenario.toml, DIR/spat.jsonl (the SPaT received, J2735 JSON form) and the figures "
+        "DIR/speed_time.png (Fig. 8) and DIR/torque.png (Fig. 7, top).",
     )
     _add_common(p)
     p.add_argument("--controller", default="eco-acc", choices=CONTROLLER_CHOICES,

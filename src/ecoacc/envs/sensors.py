@@ -4,7 +4,8 @@ Radar: the closest vehicle ahead in the lane, bumper-to-bumper gap and relative 
 minus ego), with optional zero-mean Gaussian noise of stated standard deviation, and nothing
 (``None``) beyond ``range_m``. SPaT: every signal whose stop line lies ahead of the ego's
 front bumper (nearest first), optionally only those within ``range_m``; phase and time to
-change are the true ones (V2I is exact).
+change are the true ones (V2I is exact), with the J2735 timing details of an exact broadcast
+(min = max = likely end, confidence 1) or of an actuated one (earliest and latest end).
 """
 
 from __future__ import annotations
@@ -54,11 +55,14 @@ class SpatReceiver:
         time_to_change_s: Sequence[float],
         s_m: float,
         t_s: float,
+        max_time_to_change_s: Sequence[float] | None = None,
     ) -> tuple[SpatMessage, ...]:
         """Messages for the stop lines strictly ahead of the front bumper ``s_m`` at time ``t_s``.
 
         ``positions_m`` (increasing), ``phases`` and ``time_to_change_s`` describe every signal
-        at ``t_s``.
+        at ``t_s``. Without ``max_time_to_change_s`` the timing is exact (J2735: min = max =
+        likely end, confidence 1); with it (an actuated controller) ``time_to_change_s`` is the
+        earliest change, ``max_time_to_change_s`` the latest, and no likely time is broadcast.
         """
         out = []
         for i, pos in enumerate(positions_m):
@@ -73,6 +77,11 @@ class SpatReceiver:
                     phase=phases[i],
                     time_to_change_s=float(time_to_change_s[i]),
                     timestamp_s=t_s,
+                    min_time_to_change_s=float(time_to_change_s[i]),
+                    max_time_to_change_s=float(time_to_change_s[i] if max_time_to_change_s is None
+                                               else max_time_to_change_s[i]),
+                    likely_time_to_change_s=None if max_time_to_change_s is not None else float(time_to_change_s[i]),
+                    likely_confidence=None if max_time_to_change_s is not None else 1.0,
                 )
             )
         return tuple(out)

@@ -26,6 +26,7 @@ from ecoacc.errors import ConfigError
 from ecoacc.io import atomic_write_files, atomic_write_text, to_json
 from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
 from ecoacc.sim.summary import TRACE_COLUMNS, FuelSummary
+from ecoacc.v2i.spat_log import spat_log_text
 
 BASELINE = "acc-only"
 
@@ -83,11 +84,13 @@ def trace_csv(result: EpisodeResult) -> str:
     return buf.getvalue()
 
 
-RUN_OUTPUTS = ("trace.csv", "scenario.toml", "soc.csv", "speed_time.png", "torque.png", "summary.json")
+RUN_OUTPUTS = ("trace.csv", "scenario.toml", "soc.csv", "spat.jsonl", "speed_time.png", "torque.png",
+               "summary.json")
 
 
 def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figures: bool = True) -> list[Path]:
-    """``summary.json``, ``trace.csv``, ``scenario.toml`` and the figures in ``out_dir``.
+    """``summary.json``, ``trace.csv``, ``scenario.toml``, ``spat.jsonl`` (the SPaT the ego
+    received, J2735 JSON form: :mod:`ecoacc.v2i.spat_log`) and the figures in ``out_dir``.
 
     Everything is staged first and moved into place together (:func:`ecoacc.io.atomic_write_files`),
     ``summary.json`` last: a failure while producing any file leaves the folder as it was, and a
@@ -96,7 +99,8 @@ def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figur
     """
     from ecoacc.fuel import fuel_for_trace_of_run
 
-    texts = {"trace.csv": trace_csv(result), "scenario.toml": scenario_to_toml(scenario)}
+    texts = {"trace.csv": trace_csv(result), "scenario.toml": scenario_to_toml(scenario),
+             "spat.jsonl": spat_log_text(result.spat)}
     fuel = fuel_for_trace_of_run(result.trace, scenario)
     if fuel.soc_trace is not None:  # SOC at FASTSim's 1 s steps (paper Fig. 7, bottom)
         texts["soc.csv"] = "t_s,soc\n" + "".join(f"{t:.6g},{x:.6g}\n" for t, x in zip(*fuel.soc_trace, strict=True))

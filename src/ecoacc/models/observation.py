@@ -24,6 +24,15 @@ class SpatMessage:
     # made up by an observation guard (stale or expired SPaT: "treat as red"), not broadcast:
     # the ACC obeys it, the planner's SPaT tracker learns nothing from it
     synthetic: bool = False
+    # J2735 TimeChangeDetails, as times from timestamp_s [s] (None: not broadcast). An exact
+    # broadcast (fixed-time, or a controller that knows its decision) has min = max = likely =
+    # time_to_change_s; an actuated one min = time_to_change_s (the earliest change) <= likely
+    # <= max. likely_confidence: the probability that the change comes at likely (0-1).
+    min_time_to_change_s: float | None = None
+    max_time_to_change_s: float | None = None
+    likely_time_to_change_s: float | None = None
+    likely_confidence: float | None = None
+    phase_elapsed_s: float | None = None  # time since the current phase began [s]
 
 
 @dataclass(frozen=True, kw_only=True)

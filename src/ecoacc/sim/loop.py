@@ -37,7 +37,7 @@ from ecoacc.control.guard import ObservationGuard
 from ecoacc.envs.base import Environment
 from ecoacc.errors import ConfigError
 from ecoacc.evaluation.truth import GroundTruth, TruthLog
-from ecoacc.models.observation import Observation, ego_state_problem
+from ecoacc.models.observation import Observation, SpatMessage, ego_state_problem
 from ecoacc.planning.dp import PlanResult
 from ecoacc.sim.controllers import make_controller
 from ecoacc.sim.eco_task import EcoTaskSettings
@@ -80,6 +80,8 @@ class EpisodeResult:
     red_windows: tuple[np.ndarray, ...]  # true red periods per signal over the episode
     truth: TruthLog | None = None  # the environment's true-state log
     evaluation: GroundTruth | None = None  # every ground-truth figure (evaluate_truth on truth)
+    # what the ego's radio received, before the guard: (t_s, messages) per step (spat.jsonl)
+    spat: tuple[tuple[float, tuple[SpatMessage, ...]], ...] = ()
 
 
 class EpisodeClock:
@@ -150,6 +152,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
         reliability=options.reliability if options.reliability is not None else scenario.eco.reliability)
     raw0 = env.reset(seed)
     recorder.begin(raw0)
+    spat_log = [(raw0.t_s, raw0.spat)]
     obs = see(raw0)
     t0 = obs.t_s
     if not ego_state_problem(obs):
@@ -174,6 +177,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
             res = acc.step(obs, v_ref)
             nxt = obs.next_signal()
             raw, info = env.step(res.torque_nm)
+            spat_log.append((raw.t_s, raw.spat))
             obs_new = see(raw)
             recorder.step(obs_new, info, t_s=t, v_ref_mps=float(v_ref[1]), next_signal=nxt,
                           source=res.source, mpc_status=res.status, planner_version=controller.planner_version,
@@ -197,4 +201,5 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                                planner=controller.planner_stats(), realtime=options.realtime,
                                deadline_misses=deadline_misses)
     return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=controller.initial_plan,
-                         red_windows=reds, truth=recorder.truth, evaluation=recorder.evaluation)
+                         red_windows=reds, truth=recorder.truth, evaluation=recorder.evaluation,
+                         spat=tuple(spat_log))

@@ -9,6 +9,7 @@ import pytest
 
 from ecoacc.config.scenario import load_scenario
 from ecoacc.errors import SimulatorError
+from ecoacc.models.signals import Phase
 
 pytest.importorskip("libsumo")
 pytestmark = pytest.mark.sumo
@@ -75,6 +76,37 @@ def test_actuated_reds_vary_with_traffic():
         assert max(durations) > 1.0, "no actuated red was extended"
     finally:
         env.close()
+
+
+def test_actuated_spat_brackets_the_true_end_of_every_red():
+    """J2735 minEndTime / maxEndTime of an actuated program: the true end of each red (SUMO's
+    own state, read step by step) lies within [t + min, t + max] of every message sent during
+    it, to one step; the window is open (max > min) and the red does end after min sometimes
+    (the earliest end alone would mislead)."""
+    env = SumoCorridorEnv(_arcadia(), options=SumoOptions(signals="actuated"))
+    sent = []
+    try:
+        obs = env.reset(3)
+        for _ in range(int(300.0 / env.dt_s)):
+            sent.extend((obs.t_s, m) for m in obs.spat if m.phase == Phase.RED)
+            obs, _ = env.step(env.scenario.vehicle.wheel_torque_min_nm)  # stand still: every signal ahead
+        reds = [env.red_windows(i, 0.0, obs.t_s) for i in range(len(env.scenario.signals))]
+    finally:
+        env.close()
+    checked = late = 0
+    for t, m in sent:
+        w = reds[m.signal_index]
+        (k,) = np.flatnonzero((w[:, 0] <= t + 1e-6) & (w[:, 1] > t))
+        end = w[k, 1]
+        if not np.isfinite(end) or end >= obs.t_s:
+            continue  # still red at the end
+        assert m.likely_time_to_change_s is None and m.likely_confidence is None
+        tol = env.dt_s + 1e-3  # one step (the state is read once a step), SUMO's 1 ms clock
+        assert t + m.min_time_to_change_s - tol <= end <= t + m.max_time_to_change_s + tol, (t, m, end)
+        checked += 1
+        late += end > t + m.min_time_to_change_s + 1.0
+    assert checked > 500 and late > 0
+    assert any(m.max_time_to_change_s > m.min_time_to_change_s + 1.0 for _, m in sent)
 
 
 def test_run_history_writes_readable_logs(tmp_path):

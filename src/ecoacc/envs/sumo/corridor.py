@@ -16,7 +16,9 @@ distance plus the ego's ``minGap``, :meth:`SumoCorridor._ego_min_gap_m`; leader 
 ``vehicle.getSpeed``), nothing beyond ``radar_range_m``; SPaT from the traffic lights: the state
 of the ego's through link, the time to its next change from ``trafficlight.getNextSwitch`` plus
 the durations of the following program phases in which that link keeps its phase (actuated
-phases count with ``minDur``: the earliest change).
+phases count with ``minDur``: the earliest change); with actuated programs also the latest
+change (J2735 ``maxEndTime``): the current phase at its ``maxDur`` (``getSpentDuration``) and the
+following ones at theirs.
 
 Time: SUMO first runs ``warmup_s`` without the ego to fill the corridor; environment time 0 is
 SUMO time ``warmup_s`` (the programs' offsets are shifted accordingly). Crossings are
@@ -126,9 +128,10 @@ class SumoEpisode:
     a_mps2: float
     torque_nm: float
     phases: list[Phase]  # ego-link phase of every signal at the current time
-    ttc_s: list[float]
+    ttc_s: list[float]  # earliest change of each signal's ego-link phase [s from now]
     red_log: list[list[list[float]]]  # per signal: observed [start, end] red intervals
     sensor_rng: np.random.Generator
+    ttc_max_s: list[float] = dataclasses.field(default_factory=list)  # latest change (actuated programs) [s from now]
     lane_index: int = 0  # index into net.route_lanes of the ego's lane
     done: bool = False
 
@@ -164,7 +167,8 @@ class SumoCorridor:
         self._lane_starts = np.array([ls.s_start_m for ls in self.net.route_lanes])
         self._lane_index = {ls.lane_id: i for i, ls in enumerate(self.net.route_lanes)}
         self._tmp = Path(tempfile.mkdtemp(prefix="ecoacc-sumo-"))
-        self._programs: dict[str, list[tuple[str, float]]] = {}
+        # per traffic light: (state, min duration, max duration) of each program phase [s]
+        self._programs: dict[str, list[tuple[str, float, float]]] = {}
         self._ep: SumoEpisode | None = None
         self._closed = False
         self.collisions = 0  # SUMO collisions of the current episode (all vehicles)
@@ -301,8 +305,10 @@ class SumoCorridor:
             sim.call(api.trafficlight.setProgram, links.tls_id, sn.PROGRAM_ID)
             logic = next(lg for lg in sim.call(api.trafficlight.getAllProgramLogics, links.tls_id)
                          if lg.programID == sn.PROGRAM_ID)
+            actuated = self.options.signals == "actuated"
             self._programs[links.tls_id] = [
-                (ph.state, float(ph.minDur if self.options.signals == "actuated" else ph.duration))
+                (ph.state, float(ph.minDur if actuated else ph.duration),
+                 float(ph.maxDur if actuated else ph.duration))
                 for ph in logic.phases
             ]
         if t0 - dt > 0.0:
@@ -327,7 +333,7 @@ class SumoCorridor:
         self.ego_collisions = []
         ep = SumoEpisode(sim=sim, t0_sumo_s=float(sim.call(api.simulation.getTime)), n_steps=0,
                          s_m=0.0, v_mps=0.0, a_mps2=0.0, torque_nm=0.0, phases=[Phase.GREEN] * n,
-                         ttc_s=[math.inf] * n, red_log=[[] for _ in range(n)],
+                         ttc_s=[math.inf] * n, ttc_max_s=[math.inf] * n, red_log=[[] for _ in range(n)],
                          sensor_rng=sensor_rng)
         self._read_signals(ep)
         return ep
@@ -474,11 +480,16 @@ class SumoCorridor:
             remaining = next_switch - t_sumo + self.dt_s
             remaining = round(remaining / SUMO_TIME_RES_S) * SUMO_TIME_RES_S
             prog = self._programs[links.tls_id]
+            # the latest end: the current phase at its maxDur (it began `spent` ago, on the same
+            # dt-ahead clock as next_switch), never before the earliest
+            spent = float(sim.call(api.trafficlight.getSpentDuration, links.tls_id))
+            latest = max(remaining, round((prog[k][2] - spent + self.dt_s) / SUMO_TIME_RES_S) * SUMO_TIME_RES_S)
             for j in range(1, len(prog)):
-                st, dur = prog[(k + j) % len(prog)]
+                st, d_min, d_max = prog[(k + j) % len(prog)]
                 if link_phase(st[links.ego_link]) != ph:
                     break
-                remaining += dur
+                remaining += d_min
+                latest += d_max
             log = ep.red_log[i]
             if ph == Phase.RED and (not log or not math.isnan(log[-1][1])):
                 log.append([now, math.nan])
@@ -486,6 +497,7 @@ class SumoCorridor:
                 log[-1][1] = now
             ep.phases[i] = ph
             ep.ttc_s[i] = remaining
+            ep.ttc_max_s[i] = latest
 
     def _crossings(self, ep: SumoEpisode, phases_before, t0, s0, v0, ds, v1) -> tuple[SignalCrossing, ...]:
         """Stop lines passed in ``(s0, s0 + ds]``; times at constant acceleration."""
@@ -517,7 +529,8 @@ class SumoCorridor:
                                     ep.sensor_rng)
         obs = Observation(
             t_s=t, s_m=ep.s_m, v_mps=ep.v_mps, a_mps2=ep.a_mps2, radar=radar,
-            spat=self._spat.receive(self._stops, ep.phases, ep.ttc_s, ep.s_m, t),
+            spat=self._spat.receive(self._stops, ep.phases, ep.ttc_s, ep.s_m, t,
+                                    ep.ttc_max_s if self.options.signals == "actuated" else None),
             done=ep.done,
         )
         info = StepInfo(t_s=t, s_m=ep.s_m, v_mps=ep.v_mps, applied_torque_nm=ep.torque_nm,

@@ -1,0 +1,1 @@
+"""Vehicle-to-infrastructure messages at the boundary: SAE J2735 SPaT and its logs."""
