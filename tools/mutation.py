@@ -195,7 +195,8 @@ GROUPS: dict[str, dict[str, list[str]]] = {
     },
     "signal-windows": {
         "mutate": ["src/ecoacc/models/signals.py"],
-        "tests": ["tests/models/test_signals.py", "tests/planning/test_dp_reference.py",
+        "tests": ["tests/models/test_signal_rules.py", "tests/models/test_signals.py",
+                  "tests/planning/test_dp_reference.py",
                   "tests/sim/test_yellow_plan.py", "tests/envs/test_builtin.py"],
     },
     "controller": {

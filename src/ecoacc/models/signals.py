@@ -100,7 +100,13 @@ class SignalTimeline:
 
     @classmethod
     def sample(cls, config: SignalConfig, rng: np.random.Generator, horizon_s: float) -> SignalTimeline:
-        """A realisation with red extensions drawn for every cycle up to ``horizon_s``."""
+        """A realisation with red extensions drawn for every cycle up to ``horizon_s``.
+
+        The draws are one ``sample_pmf`` call, assigned in cycle order from the cycle before the
+        one running at time 0 (so a seed gives the same extension to the same cycle whatever
+        the horizon), through the second cycle after the first one starting at or after
+        ``horizon_s``.
+        """
         if not config.adaptive:
             return cls(config)
         n_max = int(math.ceil((horizon_s - config.offset_s) / config.cycle_s)) + 2
@@ -156,13 +162,14 @@ class SignalTimeline:
         """Time from ``t_s`` to the next phase change [s] (> 0)."""
         n = self.cycle_index(t_s)
         g_on, y_on, r_on, next_g = self._boundaries(n)
-        for b in (g_on, y_on, r_on, next_g):
+        for b in (g_on, y_on, r_on):
             if t_s < b:
                 return b - t_s
-        return self.green_onset_s(n + 1) - t_s  # pragma: no cover - unreachable by construction
+        return next_g - t_s  # in the red (cycle_index: t_s < the next cycle's start <= next_g)
 
     def green_windows(self, t0_s: float, t1_s: float) -> np.ndarray:
-        """Green intervals ``[onset, end)`` that overlap ``[t0_s, t1_s]``, as an (n, 2) array."""
+        """Green intervals ``[onset, end)`` that overlap ``[t0_s, t1_s]`` for a positive time (one
+        ending at ``t0_s`` or starting at ``t1_s`` does not), as an (n, 2) array."""
         n0 = self.cycle_index(t0_s) - 1
         n1 = self.cycle_index(t1_s) + 1
         out = []
@@ -173,7 +180,8 @@ class SignalTimeline:
         return np.asarray(out, dtype=float).reshape(-1, 2)
 
     def red_windows(self, t0_s: float, t1_s: float) -> np.ndarray:
-        """Red intervals ``[onset, end)`` overlapping ``[t0_s, t1_s]`` (for plots and checks)."""
+        """Red intervals ``[onset, end)`` overlapping ``[t0_s, t1_s]`` for a positive time (for
+        plots and checks)."""
         n0 = self.cycle_index(t0_s) - 1
         n1 = self.cycle_index(t1_s) + 1
         out = []
@@ -210,7 +218,8 @@ class SignalForecast:
 
     def crossing_windows(self, t0_s: float, t1_s: float, eta: float,
                          yellow_margin_s: float | None = None) -> np.ndarray:
-        """Intervals ``[onset + q_eta, end]`` overlapping ``[t0_s, t1_s]`` (n, 2).
+        """Intervals ``[onset + q_eta, end]`` of positive length overlapping ``[t0_s, t1_s]`` for a
+        positive time (n, 2).
 
         ``end`` is the green end, or with ``yellow_margin_s`` the red onset less that margin
         (crossing on yellow is legal; never earlier than the green end).
