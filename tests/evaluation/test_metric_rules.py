@@ -245,3 +245,126 @@ def test_hitting_a_lead_that_has_stopped_reports_the_ego_speed():
     10 m/s reaches it at 0.325 s, in its reaction, at 10 m/s."""
     r = _profile(3.0, lead_v=2.0, lead_decel=8.0)
     assert r["avoidable"] is False and r["impact_speed_mps"] == pytest.approx(10.0, abs=1e-9)
+
+
+# ---- collision_avoidable: the lead extrapolated beyond the last row at its last deceleration ----
+
+def _braking_lead_log(n_rows, *, x_lead0=5.0, vl0=10.0, a_lead=-8.0, extra_rows=()):
+    """Ego at 10 m/s (s = 2 k); a lead at ``vl0`` changing speed at ``a_lead`` from row 0 (its
+    positions exact: x0 + vl0 t + a t^2 / 2); ``extra_rows``: (gap, lead speed) after them."""
+    t = [0.2 * k for k in range(n_rows)]
+    s = [10.0 * x for x in t]
+    xl = [x_lead0 + vl0 * x + 0.5 * a_lead * x * x for x in t]
+    vl = [vl0 + a_lead * x for x in t]
+    g = [a - b for a, b in zip(xl, s, strict=True)]
+    for gap, v_l in extra_rows:
+        t.append(t[-1] + 0.2)
+        s.append(s[-1] + 2.0)
+        g.append(gap)
+        vl.append(v_l)
+    return t, s, [10.0] * len(t), g, vl
+
+
+def _min_gap_by_hand(x_lead0, vl0, a_known, n_known, a_after, n_total=11):
+    """Lead: the known rows at ``a_known``, then from the last known row on at ``a_after`` (to a
+    stop); ego: 10 m/s for one step, then the brake limit B to a stop; the least gap on the 0.2 s
+    grid of ``n_total`` rows."""
+    gaps = []
+    t_k = 0.2 * (n_known - 1)
+    x_k = x_lead0 + vl0 * t_k + 0.5 * a_known * t_k**2
+    v_k = vl0 + a_known * t_k
+    for k in range(n_total):
+        tau = 0.2 * k
+        if k < n_known:
+            xl = x_lead0 + vl0 * tau + 0.5 * a_known * tau**2
+        else:
+            u = tau - t_k
+            u_stop = v_k / -a_after if a_after < 0.0 else math.inf
+            u = min(u, u_stop)
+            xl = x_k + v_k * u + 0.5 * a_after * u * u
+        tb = min(max(tau - 0.2, 0.0), 10.0 / B)
+        ego = 10.0 * min(tau, 0.2) + 10.0 * tb - 0.5 * B * tb * tb
+        gaps.append(xl - ego)
+    return min(gaps)
+
+
+def test_a_braking_lead_is_extrapolated_at_its_last_deceleration():
+    """A lead braking at 8 m/s^2 (harder than the ego's brake limit) from 10 m/s, 5 m ahead: it
+    stops after 6.25 m, the ego after 2 + 100 / (2 B) = 9.28 m; seen for 0.8 s."""
+    t, s, v, g, vl = _braking_lead_log(5)
+    r = collision_avoidable(SC, t, s, v, g, vl, 4)
+    assert r["acquired_t_s"] == 0.0
+    assert r["min_gap_max_braking_m"] == pytest.approx(_min_gap_by_hand(5.0, 10.0, -8.0, 5, -8.0), abs=1e-9)
+    assert r["min_gap_max_braking_m"] == pytest.approx(5.0 + 6.25 - STOP_10_M, abs=1e-9)
+    at_constant_speed = _min_gap_by_hand(5.0, 10.0, -8.0, 5, 0.0)
+    assert r["min_gap_max_braking_m"] < at_constant_speed - 0.5  # the extrapolation matters here
+
+
+def test_rows_after_the_contact_do_not_enter_the_extrapolation():
+    t, s, v, g, vl = _braking_lead_log(5, extra_rows=((5.0, 12.0), (7.0, 12.0)))
+    r = collision_avoidable(SC, t, s, v, g, vl, 4)
+    assert r["min_gap_max_braking_m"] == pytest.approx(_min_gap_by_hand(5.0, 10.0, -8.0, 5, -8.0), abs=1e-9)
+
+
+def test_a_lead_seen_for_two_rows_is_extrapolated_from_those_two():
+    t, s, v, g, vl = _braking_lead_log(3)
+    g[0] = g[1] + 10.0  # row 0 shows another car: the lead was acquired at row 1
+    r = collision_avoidable(SC, t, s, v, g, vl, 2)
+    assert r["acquired_t_s"] == pytest.approx(0.2, abs=1e-12)
+    # from row 1: the lead 6.84 m along (4.84 m ahead of the ego) at 8.4 m/s, 8 m/s^2 down
+    by_hand = _min_gap_by_hand(5.0 + 10.0 * 0.2 - 4.0 * 0.04 - 2.0, 8.4, -8.0, 2, -8.0)
+    assert r["min_gap_max_braking_m"] == pytest.approx(by_hand, abs=1e-9)
+
+
+def test_an_accelerating_lead_is_extrapolated_at_constant_speed():
+    t, s, v, g, vl = _braking_lead_log(5, x_lead0=5.0, vl0=6.0, a_lead=2.0)
+    r = collision_avoidable(SC, t, s, v, g, vl, 4)
+    assert r["min_gap_max_braking_m"] == pytest.approx(_min_gap_by_hand(5.0, 6.0, 2.0, 5, 0.0), abs=1e-9)
+
+
+def test_a_d_min_breach_is_avoidable_only_if_the_gap_could_stay_above_the_floor():
+    floor = SC.acc.d_min_m * 0.9  # 2.7 m
+    n = 6
+    gaps = _standing(STOP_10_M + 1.0, n)  # braking at the brake limit stops 1 m short: below the floor
+    t = [0.2 * k for k in range(n)]
+    s = [2.0 * k for k in range(n)]
+    (b,) = d_min_breaches(SC, t, s, [10.0] * n, gaps, [0.0] * n)
+    assert b["floor_m"] == pytest.approx(floor) and b["min_gap_max_braking_m"] == pytest.approx(1.0, abs=1e-9)
+    assert b["avoidable"] is False
+    gaps = _standing(STOP_10_M + floor + 0.5, n + 2)
+    (b,) = d_min_breaches(SC, t + [1.2, 1.4], s + [12.0, 14.0], [10.0] * (n + 2), gaps, [0.0] * (n + 2))
+    assert b["avoidable"] is True
+
+
+# ---- the emergency classification of the comfort check at its edges -----------------------------
+from ecoacc.evaluation.metrics import episode_metrics  # noqa: E402
+
+D_MIN = SC.acc.d_min_m  # 3 m
+
+
+def test_a_required_deceleration_of_exactly_3_5_is_no_emergency():
+    """12 m/s behind a 5 m/s lead with 7 m of room beyond d_min: 7^2 / (2 x 7) = 3.5 exactly."""
+    m = episode_metrics(SC, [10.0], [12.0], [0.0], [D_MIN + 7.0], [5.0], ["mpc"])
+    assert m["emergency_steps"] == 0
+    m = episode_metrics(SC, [10.0], [12.0], [0.0], [D_MIN + 6.75], [5.0], ["mpc"])
+    assert m["emergency_steps"] == 1
+
+
+def test_a_gap_without_a_lead_speed_is_no_evidence_of_an_emergency():
+    m = episode_metrics(SC, [10.0], [12.0], [0.0], [D_MIN + 0.05], [math.nan], ["mpc"])
+    assert m["emergency_steps"] == 0
+
+
+def test_closing_on_a_slow_lead_within_the_iso_deceleration_is_no_emergency():
+    """From 20 m/s toward a lead at a constant 2 m/s, braking at 3.45 m/s^2 all the way: the room
+    beyond d_min is kept at (v - 2)^2 / (2 x 3.45) + 0.5 m, so the required deceleration stays
+    below 3.45. The lead is not braking, so its stopping distance does not count."""
+    a_e = 3.45
+    t = np.arange(26) * 0.2
+    v = 20.0 - a_e * t
+    room0 = 18.0**2 / (2.0 * a_e) + 0.5
+    gap = D_MIN + room0 + 2.0 * t - (20.0 * t - 0.5 * a_e * t * t)
+    m = episode_metrics(SC, t, v, np.full(26, -a_e), gap, np.full(26, 2.0), ["mpc"] * 26)
+    required = (v - 2.0) ** 2 / (2.0 * (gap - D_MIN))
+    assert required.max() < 3.45
+    assert m["emergency_steps"] == 0 and m["comfort_exceedance"] is False

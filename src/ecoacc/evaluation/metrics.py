@@ -290,7 +290,9 @@ def collision_avoidable(
     lead_x = list(x_lead)
     for _ in range(n_total - len(x_lead)):
         v_next = max(vlx + a_last * dt, 0.0)
-        xl += 0.5 * (vlx + v_next) * dt
+        # exact at constant deceleration, also in the step it stops in (v^2 / 2|a|, not the
+        # trapezoid, which would let it travel on for the rest of the step)
+        xl += vlx * vlx / (-2.0 * a_last) if v_next == 0.0 and a_last < 0.0 else 0.5 * (vlx + v_next) * dt
         vlx = v_next
         lead_x.append(xl)
     tau = np.arange(n_total) * dt
