@@ -48,3 +48,30 @@ def test_the_python_api_example_runs(capsys: pytest.CaptureFixture[str]):
     assert eco.wheel_energy_kwh_at_equal_final_speed < acc.wheel_energy_kwh_at_equal_final_speed
     assert eco.red_light_violations == acc.red_light_violations == 0
     assert len(namespace["speeds"]) == eco.steps
+
+
+def test_the_spat_log_example_of_docs_v2i_runs(tmp_path, monkeypatch: pytest.MonkeyPatch):
+    from ecoacc.config.scenario import load_scenario
+    from ecoacc.envs.builtin import BuiltinCorridorEnv
+    from ecoacc.v2i.spat_log import spat_log_text
+
+    (block,) = _blocks(ROOT / "docs" / "v2i.md", "python")
+    sc = load_scenario("arcadia")
+    env = BuiltinCorridorEnv(sc, traffic="none")
+    try:
+        obs = env.reset(0)
+        records = [(obs.t_s, obs.spat)]
+        while obs.t_s < 45.0:
+            obs, _ = env.step(0.0)
+            records.append((obs.t_s, obs.spat))
+    finally:
+        env.close()
+    (tmp_path / "trip").mkdir()
+    (tmp_path / "trip" / "spat.jsonl").write_text(spat_log_text(records), "utf-8")
+    monkeypatch.chdir(tmp_path)
+    scope: dict = {}
+    exec(compile(block, "docs/v2i.md", "exec"), scope)  # noqa: S102 - the documented example
+    assert len(scope["records"]) == len(records)
+    msgs = scope["msgs"]
+    assert msgs and all(m.position_m > 310.0 for m in msgs)
+    assert msgs[0].timestamp_s == pytest.approx(42.0, abs=1e-3)
