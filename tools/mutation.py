@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import random
 import re
 import shutil
 import subprocess
@@ -223,7 +224,27 @@ def _equivalent() -> set[str]:
     return set(re.findall(r"^- `([^`]+)`", SURVIVORS_FILE.read_text("utf-8"), flags=re.M))
 
 
-def run_mutmut(workdir: Path, groups: list[str], min_score: float, json_out: Path | None) -> int:
+def _all_mutants(tree: Path) -> list[str]:
+    """Every mutant mutmut generated in ``tree`` (from its ``.meta`` files), in a stable order."""
+    names: list[str] = []
+    for meta in sorted((tree / "mutants").rglob("*.py.meta")):
+        names.extend(json.loads(meta.read_text("utf-8")).get("exit_code_by_key", {}))
+    return sorted(names)
+
+
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The 95 % Wilson interval of a proportion ``k / n``."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    d = 1.0 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * ((p * (1.0 - p) / n + z * z / (4 * n * n)) ** 0.5) / d
+    return max(c - h, 0.0), min(c + h, 1.0)
+
+
+def run_mutmut(workdir: Path, groups: list[str], min_score: float, json_out: Path | None,
+               sample: int | None = None, seed: int = 0) -> int:
     mutmut = shutil.which("mutmut") or str(Path(sys.executable).with_name("mutmut"))
     if not Path(mutmut).exists():
         print("mutation: mutmut is not installed (pip install -e '.[mutation]')", file=sys.stderr)
@@ -245,10 +266,21 @@ def run_mutmut(workdir: Path, groups: list[str], min_score: float, json_out: Pat
                  "timeout_multiplier = 5.0\n")
         cfg.write_text(text, "utf-8")
         t0 = time.perf_counter()
+        chosen: set[str] | None = None
         with open(workdir / f"mutmut-{g}.log", "w") as log:
-            subprocess.run([mutmut, "run"], cwd=tree, stdout=log, stderr=subprocess.STDOUT)
+            if sample is not None:
+                # generate the mutants (a filter that matches none stops mutmut after that), then
+                # run a seeded random sample of them
+                subprocess.run([mutmut, "run", "__no_such_mutant__"], cwd=tree, stdout=log, stderr=subprocess.STDOUT)
+                every = _all_mutants(tree)
+                if len(every) > sample:
+                    chosen = set(random.Random(f"{seed}:{g}").sample(every, sample))
+            names = sorted(chosen) if chosen is not None else []
+            subprocess.run([mutmut, "run", *names], cwd=tree, stdout=log, stderr=subprocess.STDOUT)
         out = subprocess.run([mutmut, "results", "--all", "true"], cwd=tree, capture_output=True, text=True).stdout
         rows = [ln.strip().rsplit(": ", 1) for ln in out.splitlines() if ": " in ln]
+        if chosen is not None:
+            rows = [r for r in rows if r[0] in chosen]
         counts: dict[str, int] = {}
         survivors = []
         for name, status in rows:
@@ -262,10 +294,15 @@ def run_mutmut(workdir: Path, groups: list[str], min_score: float, json_out: Pat
         denom = total - counts.get("equivalent", 0)
         score = killed / denom if denom else 1.0
         ok &= score >= min_score
+        lo, hi = _wilson(killed, denom)
         report[g] = {"modules": spec["mutate"], "counts": counts, "score": score, "survivors": survivors,
-                     "wall_s": time.perf_counter() - t0}
+                     "wall_s": time.perf_counter() - t0,
+                     "sampled": None if chosen is None else {"of": len(_all_mutants(tree)), "seed": seed,
+                                                             "score_95ci": [lo, hi]}}
+        note = "" if chosen is None else (f"  (a random {len(chosen)} of {len(_all_mutants(tree))}: "
+                                          f"95 % {100 * lo:.1f}-{100 * hi:.1f} %)")
         print(f"{g:20s} {total:5d} mutants  " + "  ".join(f"{k} {v}" for k, v in sorted(counts.items()))
-              + f"  score {100 * score:.1f} %  ({time.perf_counter() - t0:.0f} s)", flush=True)
+              + f"  score {100 * score:.1f} %{note}  ({time.perf_counter() - t0:.0f} s)", flush=True)
     if json_out is not None:
         json_out.write_text(json.dumps(report, indent=1), "utf-8")
     return 0 if ok else 1
@@ -279,12 +316,18 @@ def main(argv: list[str] | None = None) -> int:
     mm.add_argument("groups", nargs="*", default=list(GROUPS), help=f"of: {', '.join(GROUPS)} (default: all)")
     mm.add_argument("--min-score", type=float, default=0.0, help="fail below this score (0-1)")
     mm.add_argument("--json", type=Path, default=None, help="write the counts and survivors here")
+    mm.add_argument("--sample", type=int, default=None, metavar="N",
+                    help="in a group of more than N mutants run a random N of them (the score with its 95 %% interval)")
+    mm.add_argument("--seed", type=int, default=0, help="seed of --sample (default 0)")
     p.add_argument("--workdir", type=Path, default=None, help="scratch folder (default: a temporary one)")
     args = p.parse_args(argv)
     if args.what == "mutmut":
         bad = [g for g in args.groups if g not in GROUPS]
         if bad:
             print(f"mutation: group {bad[0]!r}: allowed: {', '.join(GROUPS)}", file=sys.stderr)
+            return 2
+        if args.sample is not None and args.sample < 1:
+            print(f"mutation: --sample {args.sample}: allowed: an integer >= 1", file=sys.stderr)
             return 2
         if not 0.0 <= args.min_score <= 1.0:
             print(f"mutation: --min-score {args.min_score}: allowed: a number in [0, 1]", file=sys.stderr)
@@ -299,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.what == "named":
             return run_named(workdir)
-        return run_mutmut(workdir, args.groups, args.min_score, args.json)
+        return run_mutmut(workdir, args.groups, args.min_score, args.json, args.sample, args.seed)
     finally:
         if tmp is not None:
             tmp.cleanup()
