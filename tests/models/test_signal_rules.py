@@ -133,3 +133,19 @@ def test_the_signature_sees_a_tenth_of_a_second_and_the_yellow_margin_but_not_fl
     noisier = SignalForecast(sig(), ((0, OFF + 4e-7),))
     assert noisy.signature(0.0, 150.0, 1.0) == noisier.signature(0.0, 150.0, 1.0)
     assert base.signature(0.0, 150.0, 1.0, yellow_margin_s=1.0) != base.signature(0.0, 150.0, 1.0)
+
+
+def test_stretch_windows_that_end_by_the_query_start_are_left_out():
+    cfg = stretch()
+    last = 300.0
+    fc = SignalForecast(cfg, ((0, last),))
+    q_unknown = pmf_quantile(cfg.alpha_pmf(), 1.0)  # 7 s
+    first_end = last + C + G  # the first forecast window ends here (k = 1: no extension between)
+    for t0 in (first_end, first_end + 5.0):
+        w = fc.crossing_windows(t0, t0 + 150.0, 1.0)
+        assert np.all(w[:, 1] > t0), (t0, w)
+        np.testing.assert_allclose(w[0], [last + 2 * C + 2.5 + q_unknown, last + 2 * C + 2.5 + G])  # k = 2: + E[X]
+    w = fc.crossing_windows(last + G, last + G + 10.0, 1.0)  # the observed cycle's green ends at t0
+    assert w.shape == (0, 2)
+    w = fc.crossing_windows(last + 2.0 - 10.0, last + 2.0, 1.0)  # its window starts at t1
+    assert w.shape == (0, 2)

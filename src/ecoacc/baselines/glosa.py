@@ -3,7 +3,8 @@
 The ego is a SUMO vehicle (Krauss car following, driver imperfection 0, the scenario's speed
 limit and acceleration limits, ``acc.d_min_m`` as minGap and ``acc.time_gap_s`` as tau)
 equipped with SUMO's GLOSA device (the ego only, ``--device.glosa.explicit``, range
-:attr:`GlosaOptions.range_m`): approaching a red it coasts so as to arrive at the switch to
+:attr:`GlosaCorridor.glosa_range_m`: the scenario's ``v2i.range_m`` unless
+:attr:`GlosaOptions.range_m` sets one): approaching a red it coasts so as to arrive at the switch to
 green (not slower than ``min_speed_mps``), approaching a green that it would miss it may speed
 up to ``max_speedfactor`` times the limit (1: never above it). It drives the same route through
 the same SUMO traffic (same network, demand, ``--seed`` from ``seed``, warm-up and signal
@@ -49,11 +50,17 @@ GLOSA_EMERGENCY_DECEL_MPS2 = 9.0  # [m/s^2] SUMO emergency deceleration of the G
 GLOSA_SIGMA = 0.0  # [-] Krauss driver imperfection of the GLOSA ego (an automated car)
 
 
+GLOSA_DEFAULT_RANGE_M = 300.0  # [m] the GLOSA device's range when neither it nor the scenario sets one
+GLOSA_RANGE_MAX_M = 5000.0  # [m]
+
+
 @dataclass(frozen=True, kw_only=True)
 class GlosaOptions:
     """Settings of SUMO's GLOSA device on the ego (validated on construction)."""
 
-    range_m: float = field(300.0, doc="V2I range of the GLOSA device [m]", gt=0.0, le=5000.0)
+    range_m: float | None = field(
+        None, doc="V2I range of the GLOSA device (default: the scenario's v2i.range_m, or "
+        "GLOSA_DEFAULT_RANGE_M when it sets none) [m]", gt=0.0, le=GLOSA_RANGE_MAX_M)
     min_speed_mps: float = field(5.0, doc="lowest advised speed when coasting to a red "
                                  "(SUMO's default) [m/s]", ge=0.0, le=40.0)
     max_speedfactor: float = field(1.0, doc="highest speed factor advised to catch a green "
@@ -90,12 +97,20 @@ class GlosaCorridor(SumoCorridor):
                 (api.vehicletype.setImperfection, GLOSA_SIGMA),
                 (api.vehicletype.setTau, acc.time_gap_s)]
 
+    @property
+    def glosa_range_m(self) -> float:
+        """The device's range: its own option, else the scenario's V2I range, else 300 m."""
+        if self.glosa.range_m is not None:
+            return self.glosa.range_m
+        v2i = self.scenario.v2i.range_m
+        return min(v2i, GLOSA_RANGE_MAX_M) if v2i is not None else GLOSA_DEFAULT_RANGE_M
+
     def _ego_command_args(self) -> list[str]:
         """The GLOSA device for the ego only (``explicit``: no other vehicle is equipped, and
         the equipment draws use SUMO's own device RNG, so the traffic is the same)."""
         g = self.glosa
         return [
-            "--device.glosa.explicit", EGO_ID, "--device.glosa.range", f"{g.range_m}",
+            "--device.glosa.explicit", EGO_ID, "--device.glosa.range", f"{self.glosa_range_m}",
             "--device.glosa.min-speed", f"{g.min_speed_mps}",
             "--device.glosa.max-speedfactor", f"{g.max_speedfactor}",
         ]

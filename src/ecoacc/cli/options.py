@@ -208,7 +208,22 @@ def load_scenario_arg(args: argparse.Namespace):
 
     scenario = load_scenario(args.scenario)
     changes = {k: getattr(args, k) for k in ("trade_off", "max_delay_pct") if getattr(args, k, None) is not None}
-    return scenario.with_eco(**changes) if changes else scenario
+    if changes:
+        scenario = scenario.with_eco(**changes)
+    if getattr(args, "v2i_range", None) is not None:
+        from ecoacc.config.scenario import V2iConfig
+
+        scenario = scenario.replace(v2i=V2iConfig(range_m=args.v2i_range))
+    return scenario
+
+
+def add_v2i_options(p: argparse.ArgumentParser) -> None:
+    """``--v2i-range`` (default: the scenario's ``v2i.range_m``)."""
+    from ecoacc.config.scenario import V2I_RANGE_MAX_M
+
+    add_number_option(p, "--v2i-range", dest="v2i_range", metavar="M", gt=0.0, le=V2I_RANGE_MAX_M,
+                      help="SPaT only from signals at most M metres ahead (default: the scenario's "
+                      "v2i.range_m; none: every signal ahead)")
 
 
 def add_trade_off_options(p: argparse.ArgumentParser) -> None:

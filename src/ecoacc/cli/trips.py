@@ -17,6 +17,7 @@ from ecoacc.cli.options import (
     add_number_option,
     add_scenario_argument,
     add_trade_off_options,
+    add_v2i_options,
     load_scenario_arg,
     out_dir_arg,
     parse_number,
@@ -41,6 +42,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     add_number_option(p, "--reliability", metavar="ETA", ge=0.0, le=1.0,
                       help="chance-constraint reliability eta (default: the scenario's eco.reliability)")
     add_trade_off_options(p)
+    add_v2i_options(p)
 
 
 def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:

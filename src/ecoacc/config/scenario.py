@@ -455,6 +455,19 @@ class TrafficConfig:
     events: tuple[TrafficEvent, ...] = field((), doc="scripted events (cut-ins, hard braking, slow vehicles)")
 
 
+V2I_RANGE_MAX_M = 10_000.0  # [m] the longest radio range a scenario may state
+
+
+@dataclass(frozen=True, kw_only=True)
+class V2iConfig:
+    """Vehicle-to-infrastructure communication (SPaT)."""
+
+    range_m: float | None = field(
+        None, doc="radio range: SPaT only from signals whose stop line is at most this far ahead; beyond it "
+        "the planner has the timing sheet and the history (default: every signal ahead) [m]",
+        gt=0.0, le=V2I_RANGE_MAX_M)
+
+
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
     """A complete scenario. Construct with :func:`load_scenario` or :func:`scenario_from_mapping`."""
@@ -466,6 +479,7 @@ class Scenario:
     eco: EcoConfig = field(EcoConfig(), doc="eco-driving planner")
     acc: AccConfig = field(AccConfig(), doc="ACC MPC")
     traffic: TrafficConfig = field(TrafficConfig(), doc="built-in traffic")
+    v2i: V2iConfig = field(V2iConfig(), doc="V2I communication (SPaT)")
     description: str = field("", doc="free text")
 
     def __post_init__(self) -> None:

@@ -74,7 +74,7 @@ class EnvOptions(PlantOptions):
         0.0, doc="std of the radar relative-speed noise [m/s]", ge=0.0, le=5.0
     )
     spat_range_m: float | None = field(
-        None, doc="V2I range (default: every signal ahead) [m]", gt=0.0
+        None, doc="V2I range (default: the scenario's v2i.range_m) [m]", gt=0.0
     )
     signal_horizon_s: float | None = field(
         None,
@@ -173,7 +173,7 @@ class BuiltinCorridorEnv:
         self._radar = Radar(
             opt.radar_range_m, opt.radar_gap_noise_std_m, opt.radar_speed_noise_std_mps
         )
-        self._spat = SpatReceiver(opt.spat_range_m)
+        self._spat = SpatReceiver(opt.spat_range_m if opt.spat_range_m is not None else scenario.v2i.range_m)
         self._stops = np.array([sig.position_m for sig in scenario.signals])
         self._events = (*scenario.traffic.events, *opt.events) if traffic == "builtin" else ()
         self._ep: _Episode | None = None

@@ -101,7 +101,7 @@ class SumoOptions(PlantOptions):
     radar_gap_noise_std_m: float = field(0.0, doc="radar gap noise std [m]", ge=0.0, le=10.0)
     radar_speed_noise_std_mps: float = field(0.0, doc="radar speed noise std [m/s]", ge=0.0,
                                              le=5.0)
-    spat_range_m: float | None = field(None, doc="V2I range (default: all ahead) [m]", gt=0.0)
+    spat_range_m: float | None = field(None, doc="V2I range (default: the scenario's v2i.range_m) [m]", gt=0.0)
     net_file: Path | None = field(None, doc="corridor network (default: the shipped one)")
     route_file: Path | None = field(None, doc="traffic demand (default: the shipped one)")
     max_step_wall_s: float = field(30.0, doc="a SUMO step slower than this raises [s]", gt=0.0)
@@ -161,7 +161,7 @@ class SumoCorridor:
         sn.check_scenario_fits(self.net, scenario)
         self._radar = Radar(opt.radar_range_m, opt.radar_gap_noise_std_m,
                             opt.radar_speed_noise_std_mps)
-        self._spat = SpatReceiver(opt.spat_range_m)
+        self._spat = SpatReceiver(opt.spat_range_m if opt.spat_range_m is not None else scenario.v2i.range_m)
         self._stops = np.array([sg.position_m for sg in scenario.signals])
         self._timelines = tuple(SignalTimeline(sg) for sg in scenario.signals)
         self._lane_starts = np.array([ls.s_start_m for ls in self.net.route_lanes])
