@@ -192,7 +192,7 @@ GROUPS: dict[str, dict[str, list[str]]] = {
         "tests": ["tests/sim/test_loop_paths.py", "tests/sim/test_loop.py",
                   "tests/sim/test_counters_count.py", "tests/sim/test_energy_oracles.py",
                   "tests/sim/test_summary.py", "tests/reliability/test_fallback_chain.py",
-                  "tests/reliability/test_faults.py"],
+                  "tests/reliability/test_faults.py", "tests/v2i/test_spat_log.py"],
     },
     "signal-windows": {
         "mutate": ["src/ecoacc/models/signals.py"],
