@@ -368,3 +368,69 @@ def test_closing_on_a_slow_lead_within_the_iso_deceleration_is_no_emergency():
     required = (v - 2.0) ** 2 / (2.0 * (gap - D_MIN))
     assert required.max() < 3.45
     assert m["emergency_steps"] == 0 and m["comfort_exceedance"] is False
+
+
+def test_a_lead_that_appears_after_a_row_without_one_is_measured_from_its_own_rows():
+    """No vehicle ahead at row 0, then a lead braking at 2.5 m/s^2 from row 1 on: measured once it
+    has been the lead for the whole 0.6 s window."""
+    vl = [math.nan] + [15.0 - 0.5 * k for k in range(7)]
+    gap = [math.nan] + [40.0 - 0.1 * k for k in range(7)]
+    a = lead_decel_mps2(gap, vl, 0.2)
+    assert np.all(a[:4] == 0.0) and a[4:] == pytest.approx(2.5, abs=1e-9)
+
+
+def test_a_slowly_accelerating_lead_is_extrapolated_at_its_last_speed():
+    """A lead at 2 m/s gaining 1 m/s^2, 20 m ahead, seen for 0.4 s: the speeds meet around 1.2 s,
+    after the last row, with the lead held at its last speed (2.4 m/s)."""
+    t, s, v, g, vl = _braking_lead_log(3, x_lead0=20.0, vl0=2.0, a_lead=1.0)
+    r = collision_avoidable(SC, t, s, v, g, vl, 2)
+    assert r["min_gap_max_braking_m"] == pytest.approx(_min_gap_by_hand(20.0, 2.0, 1.0, 3, 0.0), abs=1e-9)
+
+
+def test_a_lead_that_stops_after_the_ego_is_extrapolated_step_by_step():
+    """A lead at 6 m/s braking at 3 m/s^2, 3 m ahead, seen for 0.4 s: the ego (10 m/s, braking at
+    B after one step) matches its speed near 1.4 s, while the lead is still rolling."""
+    t, s, v, g, vl = _braking_lead_log(3, x_lead0=3.0, vl0=6.0, a_lead=-3.0)
+    r = collision_avoidable(SC, t, s, v, g, vl, 2)
+    assert r["min_gap_max_braking_m"] == pytest.approx(_min_gap_by_hand(3.0, 6.0, -3.0, 3, -3.0), abs=1e-9)
+
+
+def test_the_a_priori_stop_is_exact_between_samples():
+    """10.005 m/s, 1 s reaction, 5 m/s^2: at rest after 10.005 + 10.005^2 / 10 m, at 3.001 s,
+    between two 0.01 s samples."""
+    stop = 10.005 + 10.005**2 / 10.0
+    r = _profile(stop + 2.0, ego=10.005)
+    assert r["min_gap_m"] == pytest.approx(2.0, abs=1e-9)
+
+
+def test_the_a_priori_impact_speed_is_the_first_sample_in_contact():
+    """A standing car 15 m ahead: the ego (10 m/s, 1 s reaction, 5 m/s^2) reaches it at
+    tau = 1 + (10 - sqrt 50) / 5 = 1.586 s; the first 0.01 s sample in contact is 1.59 s, at
+    10 - 5 x 0.59 = 7.05 m/s (sqrt 50 = 7.07 m/s exactly)."""
+    r = _profile(15.0)
+    assert r["avoidable"] is False
+    assert r["impact_speed_mps"] == pytest.approx(7.05, abs=1e-9)
+    assert abs(r["impact_speed_mps"] - math.sqrt(50.0)) < 0.05
+
+
+def test_a_lead_slowing_at_exactly_0_5_m_s2_is_not_braking():
+    """10 m/s behind a lead slowing from 1.3 to 1.0 m/s over the 0.6 s window (0.5 m/s^2 to the
+    last bit), 12 m of room beyond d_min: the closing alone needs 9^2 / 24 = 3.4 m/s^2; a braking
+    lead would add its stop and need 100 / 26 = 3.8."""
+    gap = [17.0, 16.4, 15.7, D_MIN + 12.0]
+    vl = [1.3, 1.2, 1.1, 1.0]
+    assert lead_decel_mps2(gap, vl, 0.2)[-1] == 0.5
+    m = episode_metrics(SC, [10.0, 10.2, 10.4, 10.6], [10.0] * 4, [0.0] * 4, gap, vl, ["mpc"] * 4)
+    assert m["emergency_steps"] == 0
+    vl_b = [1.4, 1.2, 1.1, 1.0]  # 0.67 m/s^2: braking
+    m = episode_metrics(SC, [10.0, 10.2, 10.4, 10.6], [10.0] * 4, [0.0] * 4, gap, vl_b, ["mpc"] * 4)
+    assert m["emergency_steps"] == 4
+
+
+def test_a_gap_that_only_reaches_the_threshold_is_not_kept_above_it():
+    gaps = _standing(STOP_10_M + 1.0, 6)
+    t, s, v, g, vl = _log(gaps)
+    reached = collision_avoidable(SC, t, s, v, g, vl, 5)["min_gap_max_braking_m"]
+    assert reached == pytest.approx(1.0, abs=1e-9)
+    assert collision_avoidable(SC, t, s, v, g, vl, 5, threshold_m=reached)["avoidable"] is False
+    assert collision_avoidable(SC, t, s, v, g, vl, 5, threshold_m=reached - 1e-6)["avoidable"] is True
