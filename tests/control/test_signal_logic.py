@@ -15,7 +15,7 @@ import pytest
 
 from ecoacc.config.scenario import load_scenario
 from ecoacc.control.mpc import TL_GO, TL_HARD, TL_NONE, TL_SOFT
-from ecoacc.control.signal_logic import DECISION_GO, DECISION_NONE, DECISION_STOP, SignalLogic
+from ecoacc.control.signal_logic import DECISION_GO, DECISION_NONE, DECISION_STOP, SignalLogic, StopLinePlan
 from ecoacc.models.observation import Observation, SpatMessage
 from ecoacc.models.signals import Phase
 
@@ -327,3 +327,76 @@ def test_on_a_downhill_the_decision_counts_on_less_brake(scenario):
         logic._sticky[1] = DECISION_STOP
         decisions.append(logic.plan(obs).decision)
     assert decisions == [DECISION_STOP, DECISION_GO]
+
+
+# ---- edges by hand (mutation testing) ------------------------------------------------------------
+
+def _grade_logic(scenario, positions, percents):
+    from ecoacc.config.scenario import GradeProfile, RoadConfig
+
+    grade = GradeProfile(positions_m=positions, grade_percent=percents)
+    return SignalLogic(scenario.replace(road=RoadConfig(length_m=2600.0, speed_limit_mps=15.0, grade=grade)))
+
+
+def _brake_at(scenario, grade_percent):
+    import math
+
+    veh = scenario.vehicle
+    base = -veh.wheel_torque_min_nm / (veh.mass_kg * veh.wheel_radius_m)
+    th = math.atan(grade_percent / 100.0)
+    return 0.9 * (base + 9.81 * (math.cos(th) * veh.rolling_coef + math.sin(th)))
+
+
+def test_a_downhill_behind_the_ego_does_not_count(scenario):
+    logic = _grade_logic(scenario, (0.0, 100.0, 200.0, 300.0, 2600.0), (0.0, -10.0, -10.0, 0.0, 0.0))
+    assert logic._brake_mps2(400.0, 500.0) == pytest.approx(_brake_at(scenario, 0.0), rel=1e-9)
+    assert logic._brake_mps2(150.0, 500.0) == pytest.approx(_brake_at(scenario, -10.0), rel=1e-9)
+
+
+def test_the_grade_counts_from_the_ego_also_in_the_first_metre(scenario):
+    """-10 % at 0 m rising to 0 % at 2 m: from 0.5 m the steepest is -7.5 %; a line at 0.8 m
+    before a drop to -10 % from 0.85 m to 1 m sees only the flat."""
+    logic = _grade_logic(scenario, (0.0, 2.0, 2600.0), (-10.0, 0.0, 0.0))
+    assert logic._brake_mps2(0.5, 100.0) == pytest.approx(_brake_at(scenario, -7.5), rel=1e-9)
+    logic = _grade_logic(scenario, (0.0, 0.85, 1.0, 2600.0), (0.0, 0.0, -10.0, -10.0))
+    assert logic._brake_mps2(0.2, 0.8) == pytest.approx(_brake_at(scenario, 0.0), rel=1e-9)
+
+
+def _line(distance_m, red_start_s, decision="go"):
+    return StopLinePlan(1, distance_m, decision, np.zeros(41, dtype=int), False, red_start_s, red_start_s + 30.0)
+
+
+def test_clearing_the_first_line_when_braking_for_the_later_one(logic):
+    """Braking evenly to stop 1 m before the later line (room = d - 1), is the ego 1 m past the
+    first line (target = d + 1) when it turns red? 10 m/s with 20 m of room: a = 2.5 m/s^2."""
+    first, later = _line(14.0, 2.0), _line(21.0, 100.0, "stop")
+    assert logic._clears_first(first, later, 10.0) is True  # at 2 s: 20 - 5 = 15 m = target exactly
+    assert logic._clears_first(_line(14.5, 2.0), later, 10.0) is False
+    assert logic._clears_first(_line(19.0, 100.0), later, 10.0) is False  # room = target: never past it
+    assert logic._clears_first(first, later, 0.0) is False  # standing: never
+    assert logic._clears_first(first, _line(1.0, 100.0, "stop"), 10.0) is False  # no room at all
+    assert logic._clears_first(_line(0.2, 100.0), _line(30.0, 100.0, "stop"), 0.5) is True  # slow but early
+
+
+def test_a_required_deceleration_of_exactly_the_brakes_still_stops(logic):
+    """10 m/s, 11 m from the line (10 m after half a step's travel): 100 / 20 = 5.0 m/s^2 with
+    5.0 counted on. Green for 1 s more: it cannot clear, so it stops."""
+    assert logic._decide("none", G, 11.0, 10.0, 1.0, brake_mps2=5.0) == "stop"
+    assert logic._decide("none", G, 11.0, 10.0, 1.0, brake_mps2=4.99) == "go"
+    obs = _obs(300.0, 10.0, _msg(R, 5.0, position_m=311.0))
+    logic.brake_mps2 = 5.0  # arcadia is flat: the counted brake is this number
+    assert logic._plan_for(obs.spat[0], obs, force_stop=True) is not None
+    logic.brake_mps2 = 4.99
+    assert logic._plan_for(obs.spat[0], obs, force_stop=True) is None
+
+
+def test_a_later_line_at_exactly_the_stopping_reach_is_looked_at(logic):
+    """With 5 m/s^2 counted on, 10 m/s reaches 10 x 8 s + 100 / 10 = 90 m: a red line exactly
+    there is considered (and binds), one a metre farther is not."""
+    logic.brake_mps2 = 5.0
+    first = SpatMessage(signal_index=1, position_m=350.0, phase=G, time_to_change_s=60.0, timestamp_s=100.0)
+    for pos, binding in ((390.0, 2), (391.0, 1)):
+        logic.reset()
+        later = SpatMessage(signal_index=2, position_m=pos, phase=R, time_to_change_s=30.0, timestamp_s=100.0)
+        p = logic.plan(_obs(300.0, 10.0, first, later))
+        assert p.signal_index == binding, pos
