@@ -281,6 +281,8 @@ def test_realtime_counts_every_missed_step(road):
     ({"lam": 1000.5}, "lambda: got 1000.5; allowed: a number in [0, 1000]"),
     ({"reliability": 1.5}, "reliability: got 1.5; allowed: a number in [0, 1]"),
     ({"reliability": -0.25}, "reliability: got -0.25; allowed: a number in [0, 1]"),
+    ({"time_scale": 0.0}, "time_scale: got 0.0; allowed: a number > 0"),
+    ({"time_scale": math.inf}, "time_scale: got inf; allowed: a number > 0"),
 ])
 def test_a_bad_loop_option_names_the_field_the_value_and_what_is_allowed(kwargs, message):
     from ecoacc.choices import CONTROLLERS
@@ -318,3 +320,25 @@ def test_the_result_carries_the_true_red_windows_the_truth_and_the_simulators_re
     assert len(res.red_windows) == 1 and np.array_equal(res.red_windows[0], expected)
     assert res.summary.collisions == 1  # the simulator's report, counted by the evaluator
     assert 0.0 < res.summary.wall_time_s <= elapsed
+
+
+def test_a_realtime_loop_fast_enough_misses_no_deadline(road):
+    """At time_scale 1 a step has 200 ms of wall clock; the built-in corridor and the ACC take a
+    few ms: 5 steps, no miss."""
+    res = run_episode(road, _env(road), seed=0,
+                      options=LoopOptions(controller="acc-only", realtime=True, time_scale=1.0, max_time_s=1.0))
+    assert len(res.trace) == 5 and res.summary.deadline_misses == 0
+
+
+def test_the_red_windows_reach_one_second_past_the_end():
+    """The episode ends at 5 s (the time limit, the road far from done): a red that starts at
+    5.5 s is in the result, one that starts at 6.5 s is not (cycle 60 s: green 37, yellow 3, red 20)."""
+    sc = load_scenario("arcadia").replace(
+        road=RoadConfig(length_m=2000.0, speed_limit_mps=15.0),
+        signals=(SignalConfig(position_m=1000.0, cycle_s=60.0, red_s=20.0, yellow_s=3.0, offset_s=-34.5),
+                 SignalConfig(position_m=1100.0, cycle_s=60.0, red_s=20.0, yellow_s=3.0, offset_s=-33.5)))
+    res = run_episode(sc, _env(sc), seed=0, options=LoopOptions(controller="acc-only", max_time_s=5.0))
+    assert res.truth.t_s[-1] == pytest.approx(5.0, abs=1e-9)
+    first, second = res.red_windows
+    np.testing.assert_allclose(first, [[5.5, 25.5]], atol=1e-9)
+    assert second.shape == (0, 2)
