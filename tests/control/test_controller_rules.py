@@ -629,7 +629,7 @@ def test_when_the_fallback_itself_fails_half_the_brake_torque_is_commanded(monke
 
     monkeypatch.setattr(ctrl, "_fallback", broken)
     res = ctrl.step(_at(0.0, 100.0, 10.0), np.full(N + 1, 10.0))
-    assert (res.success, res.status, res.source) == (False, "error", "braking")
+    assert (res.success, res.status, res.source, res.solve_time_s) == (False, "error", "braking", 0.0)
     assert res.torque_nm == 0.5 * sc.vehicle.wheel_torque_min_nm
     assert "boom" in res.message and "fallback down" in res.message
 
@@ -661,3 +661,47 @@ def test_the_gap_opening_settings_reach_the_reference():
     inp = AccController(sc, realtime=False)._inputs(_at(0.0, 100.0, 10.0, gap=12.0, v_lead=10.0),
                                                     np.full(N + 1, 15.0), _stop())
     assert inp.v_ref_mps[0] == pytest.approx(10.0 - min(3.0, 2.0 / 4.0), abs=1e-12)
+
+
+# ---- edges found by mutation testing --------------------------------------------------------------
+
+def test_the_mpc_enforces_its_deadline_only_in_a_realtime_controller():
+    assert AccController(_road(), realtime=True).mpc.enforce_deadline is True
+    assert AccController(_road(), realtime=False).mpc.enforce_deadline is False
+
+
+def test_the_first_solve_starts_from_a_zero_torque():
+    inp = AccController(_road(), realtime=False)._inputs(_at(0.0, 100.0, 10.0), np.full(N + 1, 10.0), _stop())
+    assert inp.torque_prev_nm == 0.0
+
+
+def test_a_first_step_without_a_speed_brakes_as_from_standstill():
+    """Blind from the first step (speed NaN): the firm stop's torque is the one at 0 m/s."""
+    sc = _road()
+    ctrl = AccController(sc, realtime=False)
+    obs = Observation(t_s=0.0, s_m=100.0, v_mps=math.nan, a_mps2=0.0, radar=None, spat=(), done=False)
+    res = ctrl.step(obs, np.full(N + 1, 10.0))
+    assert res.source == "braking" and res.success is False
+    assert res.torque_nm == pytest.approx(float(ctrl.vehicle.torque_for_accel_nm(-ACC.brake_decel_mps2, 0.0, 0.0)),
+                                          rel=1e-9)
+
+
+def test_a_reference_that_is_not_numbers_is_invalid_and_named():
+    ctrl = AccController(_road(), realtime=False)
+    res = ctrl.step(_at(0.0, 100.0, 10.0), ["fast"] * (N + 1))
+    assert res.status == "invalid_input" and res.source == "braking"
+    assert res.message == f"v_ref_mps must be {N + 1} finite speeds >= 0 (got shape ({N + 1},))"
+    res = ctrl.step(_at(0.2, 102.0, 10.0), np.full(5, 10.0))
+    assert res.message == f"v_ref_mps must be {N + 1} finite speeds >= 0 (got shape (5,))"
+
+
+def test_a_required_deceleration_of_exactly_the_comfort_limit_keeps_comfort():
+    """20 m/s toward a red line: the comfort limit there is 0.9 x 3.5 = 3.15 m/s^2, and
+    400 / (2 x 63.492063492063494) is 3.15 to the last bit."""
+    ctrl = AccController(SC, realtime=False)
+    limit = ACC.comfort_fraction * 3.5
+    d = 63.492063492063494
+    assert 400.0 / (2.0 * d) == limit
+    assert ctrl._comfort_applies(_obs(20.0, t=10.0), _stop("stop", modes=(5,), distance=d)) is True
+    ctrl = AccController(SC, realtime=False)
+    assert ctrl._comfort_applies(_obs(20.0, t=10.0), _stop("stop", modes=(5,), distance=d - 0.01)) is False

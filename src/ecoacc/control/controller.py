@@ -139,7 +139,6 @@ class AccController:
         self.vehicle = VehicleModel(scenario.vehicle)
         self.mpc = mpc if mpc is not None else AccMpc(scenario, enforce_deadline=realtime)
         self.signal_logic = SignalLogic(scenario)
-        self.brake_limit_mps2 = -self.vehicle.max_decel_mps2  # on a flat road
         self.log = RateLimitedLog(logger, self.acc.log_period_s)
         self.reset()
 
