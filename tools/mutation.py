@@ -207,6 +207,11 @@ GROUPS: dict[str, dict[str, list[str]]] = {
                   "tests/control/test_closed_loop.py", "tests/control/test_road_limits.py",
                   "tests/control/test_stop_line_rows.py", "tests/reliability/test_fallback_chain.py"],
     },
+    "planner": {  # the DP planner's constraint handling: windows, ranges, the re-simulated check
+        "mutate": ["src/ecoacc/planning/dp.py"],
+        "tests": ["tests/planning/test_dp.py", "tests/planning/test_dp_reference.py",
+                  "tests/planning/test_plan_energy.py", "tests/planning/test_trade_off.py"],
+    },
     "mpc": {
         "mutate": ["src/ecoacc/control/mpc.py"],
         "tests": ["tests/control/test_mpc_rows.py", "tests/control/test_reference.py",
