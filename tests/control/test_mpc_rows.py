@@ -167,3 +167,76 @@ def test_a_lower_zone_ahead_caps_the_speed_where_the_path_enters_it():
     cap = np.where(s_pred >= 130.0, 10.0, 15.0)
     assert np.all(res.v_mps[1:] <= cap + ROW_TOL)
     assert np.max(res.v_mps[1:][s_pred < 130.0]) > 10.2  # faster before the zone
+
+
+# ---- edges found by mutation testing --------------------------------------------------------------
+
+def test_a_solver_that_raises_is_a_failed_result_and_the_next_solve_works(monkeypatch):
+    mpc = AccMpc(SC, enforce_deadline=False)
+    inp = MpcInputs(x0=np.array([0.0, 0.0, 10.0]), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, 10.0),
+                    v_max_mps=15.0, lead_speed_mps=None, tl_mode=np.zeros(N + 1, dtype=int))
+
+    def boom(**kwargs):
+        raise RuntimeError("solver down")
+
+    monkeypatch.setattr(mpc._solver, "solve", boom)
+    res = mpc.solve(inp)
+    assert (res.success, res.status, res.message) == (False, "solver_failed", "OSQP raised RuntimeError('solver down')")
+    assert res.solve_time_s >= 0.0 and res.torque_nm.size == 0
+    monkeypatch.undo()
+    assert mpc.solve(inp).success
+
+
+def test_without_a_stop_line_mode_the_qp_has_no_signal_rows():
+    """MpcInputs' tl_mode defaults to None: the same plan as an all-TL_NONE mode."""
+    base = dict(x0=np.array([50.0, 0.0, 10.0]), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, 15.0), v_max_mps=15.0,
+                lead_speed_mps=None)
+    a = AccMpc(SC, eps=1e-7, polish=True, enforce_deadline=False).solve(MpcInputs(**base))
+    b = AccMpc(SC, eps=1e-7, polish=True, enforce_deadline=False).solve(
+        MpcInputs(**base, tl_mode=np.zeros(N + 1, dtype=int)))
+    assert a.success and b.success
+    np.testing.assert_allclose(a.torque_nm, b.torque_nm, atol=1e-6)
+    assert a.d_tl_m[-1] < 0.0  # the line 50 m ahead is driven through: no row holds it
+
+
+def _comfort_accel(res, vbar):
+    """The acceleration the comfort-deceleration row constrains: T / (m R) - roll - drag(vbar)."""
+    kd = 0.5 * VEH.air_density_kgpm3 * VEH.frontal_area_m2 * VEH.drag_coef / VEH.mass_kg
+    return res.torque_nm / (VEH.mass_kg * VEH.wheel_radius_m) - GRAVITY_MPS2 * VEH.rolling_coef - kd * vbar**2
+
+
+def test_the_comfort_deceleration_row_binds_when_the_reference_asks_for_more():
+    """At 15 m/s with a reference of 0: the ACC brakes as hard as comfort allows, 0.9 x the
+    ISO limit at 15 m/s, once the jerk ramp has reached it."""
+    from ecoacc.models.comfort import decel_limit_mps2
+
+    mpc, inp, res = _solve([0.0, 0.0, 15.0], v_ref=0.0)
+    _check_dynamics(mpc, inp, res)
+    bound = -ACC.comfort_fraction * float(decel_limit_mps2(15.0))
+    a = _comfort_accel(res, 15.0)
+    assert np.all(a >= bound - ROW_TOL)
+    assert np.min(a) == pytest.approx(bound, abs=1e-3)  # it binds
+    _, _, free = _solve([0.0, 0.0, 15.0], v_ref=0.0, comfort=False)
+    assert np.min(_comfort_accel(free, 15.0)) < bound - 0.5  # without the row it brakes harder
+
+
+def test_the_comfort_rows_apply_from_exactly_the_minimum_speed():
+    """Pulling 1.5 kN m at 1 m/s (COMFORT_MIN_SPEED_MPS) when the reference drops to 0: the
+    comfort jerk row keeps the first torque within 0.9 j(1 m/s) t_s m R of the previous one;
+    just below the minimum the rows are off and the torque drops at once."""
+    from ecoacc.control.mpc import COMFORT_MIN_SPEED_MPS
+    from ecoacc.models.comfort import jerk_limit_mps3
+
+    assert COMFORT_MIN_SPEED_MPS == 1.0
+
+    def first_torque(v0):
+        mpc = AccMpc(SC, eps=1e-7, polish=True, enforce_deadline=False)
+        inp = MpcInputs(x0=np.array([0.0, 0.0, v0]), torque_prev_nm=1500.0, v_ref_mps=np.zeros(N + 1),
+                        v_max_mps=15.0, lead_speed_mps=None, tl_mode=np.zeros(N + 1, dtype=int), comfort=True)
+        res = mpc.solve(inp)
+        assert res.success
+        return res.torque_nm[0]
+
+    step = ACC.comfort_fraction * float(jerk_limit_mps3(1.0)) * TS * VEH.mass_kg * VEH.wheel_radius_m
+    assert first_torque(1.0) == pytest.approx(1500.0 - step, abs=1.0)  # the row binds
+    assert first_torque(0.99) < 1500.0 - step - 100.0
