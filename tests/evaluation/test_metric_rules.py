@@ -434,3 +434,38 @@ def test_a_gap_that_only_reaches_the_threshold_is_not_kept_above_it():
     assert reached == pytest.approx(1.0, abs=1e-9)
     assert collision_avoidable(SC, t, s, v, g, vl, 5, threshold_m=reached)["avoidable"] is False
     assert collision_avoidable(SC, t, s, v, g, vl, 5, threshold_m=reached - 1e-6)["avoidable"] is True
+
+
+def test_a_comfort_value_of_exactly_its_limit_is_no_exceedance():
+    """With a 1 s step the 2 s deceleration mean of two equal values, the 1 s jerk and the first
+    row's acceleration are those values to the last bit, so each can sit exactly on its limit
+    (1.02 x the ISO curve at 10 m/s); the rows are past the 2 s initial transient and there is no
+    lead, so nothing is exempt. On the limit: no exceedance; a hair beyond: one."""
+    import dataclasses
+
+    from ecoacc.evaluation.metrics import COMFORT_TOL
+    from ecoacc.models.comfort import accel_limit_mps2, decel_limit_mps2, jerk_limit_mps3
+
+    sc = SC.replace(acc=dataclasses.replace(SC.acc, dt_s=1.0))
+    tol = 1.0 + COMFORT_TOL
+    lim_dec, lim_jerk = tol * float(decel_limit_mps2(10.0)), tol * float(jerk_limit_mps3(10.0))
+    lim_acc = tol * float(accel_limit_mps2(10.0))
+    t, v = [float(k) for k in range(8)], [10.0] * 8
+    nan8 = [math.nan] * 8
+
+    def detail(a):
+        m = episode_metrics(sc, t, v, a, nan8, nan8, ["mpc"] * 8)
+        return m["comfort_detail"], m["abs_jerk_exceedance_steps"]
+
+    d, _ = detail([0.0, 0.0, 0.0, 0.0, -lim_dec, -lim_dec, 0.0, 0.0])  # the mean over rows 4-5
+    assert "decel" not in d
+    d, _ = detail([0.0, 0.0, 0.0, 0.0, -lim_dec * 1.001, -lim_dec * 1.001, 0.0, 0.0])
+    assert d["decel"]["steps"] == 1
+    d, n_abs = detail([0.0, 0.0, 0.0, 0.0, -lim_jerk, -lim_jerk, -lim_jerk, -lim_jerk])  # one jerk step at row 4
+    assert "jerk" not in d and n_abs == 0
+    d, n_abs = detail([0.0, 0.0, 0.0, 0.0, -lim_jerk * 1.001] * 1 + [-lim_jerk * 1.001] * 3)
+    assert d["jerk"]["steps"] == 1 and n_abs == 1
+    d, _ = detail([lim_acc] + [0.0] * 7)  # the first row's mean is its own value
+    assert "accel" not in d
+    d, _ = detail([lim_acc * 1.001] + [0.0] * 7)
+    assert d["accel"]["steps"] == 1
