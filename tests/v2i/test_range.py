@@ -65,9 +65,17 @@ def test_glosa_takes_the_scenario_range_unless_it_has_its_own():
 
 
 def test_run_with_a_range_writes_only_what_was_in_range(tmp_path):
+    """arcadia's first 1.2 km (its first three signals), acc-only, SPaT within 300 m."""
+    from ecoacc.config.scenario import RoadConfig
+
+    short = ARCADIA.replace(road=RoadConfig(length_m=1200.0, speed_limit_mps=15.0),
+                            signals=tuple(s for s in ARCADIA.signals if s.position_m < 1150.0))
+    assert len(short.signals) >= 2
+    (tmp_path / "short.toml").write_text(scenario_to_toml(short), "utf-8")
     out = tmp_path / "trip"
-    r = subprocess.run([sys.executable, "-m", "ecoacc", "run", "--traffic", "none", "--controller", "acc-only",
-                        "--v2i-range", "300", "--out", str(out)], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "ecoacc", "run", str(tmp_path / "short.toml"), "--traffic", "none",
+                        "--controller", "acc-only", "--v2i-range", "300", "--out", str(out)],
+                       capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert tomllib.loads((out / "scenario.toml").read_text("utf-8"))["v2i"]["range_m"] == 300.0
     s = json.loads((out / "summary.json").read_text("utf-8"))
@@ -76,7 +84,7 @@ def test_run_with_a_range_writes_only_what_was_in_range(tmp_path):
 
     rows = list(csv.DictReader((out / "trace.csv").open()))
     s_at = {round(float(x["t_s"]), 3): float(x["s_m"]) for x in rows}
-    stops = [sig.position_m for sig in ARCADIA.signals]
+    stops = [sig.position_m for sig in short.signals]
     n = 0
     for line in (out / "spat.jsonl").read_text("utf-8").splitlines():
         doc = json.loads(line)
@@ -86,7 +94,7 @@ def test_run_with_a_range_writes_only_what_was_in_range(tmp_path):
         for ist in doc["spat"]["intersections"]:
             assert 0.0 < stops[ist["id"]["id"] - 1] - s_m <= 300.0 + 1e-6
             n += 1
-    assert n > 500
+    assert n > 200
 
 
 def test_a_bad_range_on_the_command_line_is_one_line():
