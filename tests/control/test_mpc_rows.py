@@ -240,3 +240,46 @@ def test_the_comfort_rows_apply_from_exactly_the_minimum_speed():
     step = ACC.comfort_fraction * float(jerk_limit_mps3(1.0)) * TS * VEH.mass_kg * VEH.wheel_radius_m
     assert first_torque(1.0) == pytest.approx(1500.0 - step, abs=1.0)  # the row binds
     assert first_torque(0.99) < 1500.0 - step - 100.0
+
+
+def _plain_inputs(v0=10.0):
+    return MpcInputs(x0=np.array([0.0, 0.0, v0]), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, v0),
+                     v_max_mps=15.0, lead_speed_mps=None, tl_mode=np.zeros(N + 1, dtype=int))
+
+
+def test_the_solver_time_limit_is_the_deadline_unless_it_is_off():
+    from ecoacc.control.mpc import NO_TIME_LIMIT_S
+
+    assert AccMpc(SC).enforce_deadline is True  # the default: a realtime solver
+    assert AccMpc(SC)._settings["time_limit"] == pytest.approx(ACC.max_solve_ms / 1000.0, rel=1e-12)
+    assert AccMpc(SC, enforce_deadline=False)._settings["time_limit"] == NO_TIME_LIMIT_S
+
+
+def test_a_solved_result_says_so_with_its_objective():
+    res = AccMpc(SC, enforce_deadline=False).solve(_plain_inputs())
+    assert (res.success, res.status, res.message) == (True, "solved", "OSQP: solved")
+    assert math.isfinite(res.objective) and res.iterations >= 1
+
+
+def test_a_solve_slower_than_the_deadline_is_late_and_failed(monkeypatch):
+    """The wall clock (mocked: 1 s per reading) exceeds max_solve_ms although OSQP solved."""
+    import ecoacc.control.mpc as mpc_mod
+
+    mpc = AccMpc(SC, enforce_deadline=True)
+    clock = iter(float(k) for k in range(1000))
+    monkeypatch.setattr(mpc_mod.time, "perf_counter", lambda: next(clock))
+    res = mpc.solve(_plain_inputs())
+    assert (res.success, res.status, res.message) == (False, "late", "OSQP: solved")
+    assert res.solve_time_s == 1.0 and isinstance(res.iterations, int) and res.iterations >= 1
+    monkeypatch.undo()
+    assert AccMpc(SC, enforce_deadline=False).solve(_plain_inputs()).status == "solved"
+
+
+def test_an_unknown_solver_status_is_a_solver_failure(monkeypatch):
+    from types import SimpleNamespace
+
+    mpc = AccMpc(SC, enforce_deadline=False)
+    info = SimpleNamespace(status_val=-12345, status="unheard of", run_time=0.001, iter=7, obj_val=0.0)
+    monkeypatch.setattr(mpc._solver, "solve", lambda **kw: SimpleNamespace(info=info, x=None))
+    res = mpc.solve(_plain_inputs())
+    assert (res.success, res.status, res.message, res.iterations) == (False, "solver_failed", "OSQP: unheard of", 7)
