@@ -328,6 +328,7 @@ def test_a_realtime_loop_fast_enough_misses_no_deadline(road):
     res = run_episode(road, _env(road), seed=0,
                       options=LoopOptions(controller="acc-only", realtime=True, time_scale=1.0, max_time_s=1.0))
     assert len(res.trace) == 5 and res.summary.deadline_misses == 0
+    assert res.summary.wall_time_s >= 5 * 0.2 - 0.01  # paced: each step waits for its 200 ms
 
 
 def test_the_red_windows_reach_one_second_past_the_end():
