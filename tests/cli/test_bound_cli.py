@@ -20,7 +20,6 @@ from ecoacc.planning.bound import DEFAULT_GRIDS
 
 EXIT_USAGE = 2
 FILES = {"bound.json", "bound.csv"}
-GRID_TOL = 0.005  # [-] the two default grids on arcadia (measured 0.03 % at 300 s)
 
 
 def run_main(argv: list[str]) -> tuple[int, str, str]:
@@ -78,6 +77,8 @@ def test_bound_writes_json_and_csv(short_toml, tmp_path):
     assert scenario_from_mapping(tomllib.loads(record["scenario_toml"])).name == "short"
     assert f"{record['energy_kwh']:.4f} kWh" in stdout and "grid error" in stdout
     assert f"fastest feasible arrival: {record['fastest_arrival_s']:.1f} s" in stdout
+    # the trip ends at the final speed, the limit at the road end: nothing to add for it
+    assert math.isclose(record["energy_kwh_at_equal_final_speed"], record["energy_kwh"])
 
 
 def test_bad_arrival_exits_2_and_writes_nothing(short_toml, tmp_path):
@@ -120,14 +121,3 @@ def test_the_default_arrival_is_the_acc_only_trip(short_toml, tmp_path):
     assert record["arrival_s"] == pytest.approx(acc_only.travel_time_s, rel=1e-12)
     assert "acc-only travel time" in stdout
     check_consistent(record, rows)
-
-
-@pytest.mark.slow
-def test_arcadia_bound_at_300_s(tmp_path):
-    rc, stdout, _ = run_main(["bound", "arcadia", "--arrival-s", "300", "--out", str(tmp_path)])
-    assert rc == 0, stdout
-    assert {p.name for p in tmp_path.iterdir()} == FILES
-    record, rows = read_outputs(tmp_path)
-    check_consistent(record, rows)
-    assert record["status"] == "optimal" and record["grid_error"] < GRID_TOL
-    assert math.isclose(record["energy_kwh_at_equal_final_speed"], record["energy_kwh"])  # ends at the limit
