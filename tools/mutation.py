@@ -272,6 +272,7 @@ def run_mutmut(workdir: Path, groups: list[str], min_score: float, json_out: Pat
         cfg.write_text(text, "utf-8")
         t0 = time.perf_counter()
         chosen: set[str] | None = None
+        every: list[str] = []
         with open(workdir / f"mutmut-{g}.log", "w") as log:
             if sample is not None:
                 # generate the mutants (a filter that matches none stops mutmut after that), then
@@ -302,9 +303,9 @@ def run_mutmut(workdir: Path, groups: list[str], min_score: float, json_out: Pat
         lo, hi = _wilson(killed, denom)
         report[g] = {"modules": spec["mutate"], "counts": counts, "score": score, "survivors": survivors,
                      "wall_s": time.perf_counter() - t0,
-                     "sampled": None if chosen is None else {"of": len(_all_mutants(tree)), "seed": seed,
+                     "sampled": None if chosen is None else {"of": len(every), "seed": seed,
                                                              "score_95ci": [lo, hi]}}
-        note = "" if chosen is None else (f"  (a random {len(chosen)} of {len(_all_mutants(tree))}: "
+        note = "" if chosen is None else (f"  (a random {len(chosen)} of {len(every)}: "
                                           f"95 % {100 * lo:.1f}-{100 * hi:.1f} %)")
         print(f"{g:20s} {total:5d} mutants  " + "  ".join(f"{k} {v}" for k, v in sorted(counts.items()))
               + f"  score {100 * score:.1f} %{note}  ({time.perf_counter() - t0:.0f} s)", flush=True)

@@ -274,7 +274,9 @@ def spat_from_j2735(doc: dict, t_s: float, clock: UtcClock, positions_m: tuple[f
             ew = f"{sw}.state-time-speed[0]"
             if not isinstance(ev, dict):
                 raise ConfigError(ew, ev, "a MovementEvent object")
-            phase = phase_of_event_state(ev.get("eventState"))
+            if ev.get("eventState") not in EVENT_STATES:
+                raise ConfigError(f"{ew}.eventState", ev.get("eventState"), "one of " + ", ".join(EVENT_STATES))
+            phase = phase_of_event_state(ev["eventState"])
             if phase is None:
                 continue
             timing = ev.get("timing")

@@ -480,10 +480,12 @@ class SumoCorridor:
             remaining = next_switch - t_sumo + self.dt_s
             remaining = round(remaining / SUMO_TIME_RES_S) * SUMO_TIME_RES_S
             prog = self._programs[links.tls_id]
-            # the latest end: the current phase at its maxDur (it began `spent` ago, on the same
-            # dt-ahead clock as next_switch), never before the earliest
-            spent = float(sim.call(api.trafficlight.getSpentDuration, links.tls_id))
-            latest = max(remaining, round((prog[k][2] - spent + self.dt_s) / SUMO_TIME_RES_S) * SUMO_TIME_RES_S)
+            latest = remaining  # fixed programs: min = max
+            if self.options.signals == "actuated":
+                # the current phase at its maxDur (it began `spent` ago, on the same dt-ahead
+                # clock as next_switch), never before the earliest
+                spent = float(sim.call(api.trafficlight.getSpentDuration, links.tls_id))
+                latest = max(remaining, round((prog[k][2] - spent + self.dt_s) / SUMO_TIME_RES_S) * SUMO_TIME_RES_S)
             for j in range(1, len(prog)):
                 st, d_min, d_max = prog[(k + j) % len(prog)]
                 if link_phase(st[links.ego_link]) != ph:
