@@ -218,7 +218,7 @@ GROUPS: dict[str, dict[str, list[str]]] = {
                   "tests/control/test_qp_layout.py",
                   "tests/control/test_stop_line_rows.py", "tests/control/test_comfort.py",
                   "tests/control/test_closed_loop.py", "tests/control/test_road_limits.py",
-                  "tests/control/test_invariant_sets.py"],
+                  "tests/control/test_invariant_sets.py", "tests/control/test_mpc_slacks.py"],
     },
 }
 

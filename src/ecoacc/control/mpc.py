@@ -158,7 +158,13 @@ class MpcResult:
     d_tl_m: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N+1,)
     d_f_m: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N+1,)
     slack_max_m: float = 0.0  # largest yellow / go / safety slack
-    objective: float = float("nan")
+    objective: float = float("nan")  # OSQP's 1/2 z'Pz + q'z (eq. 17 less its terms constant in z)
+    # the slacks of the soft rows (what each soft constraint gave up), steps k = 1..N unless said
+    stop_line_slack_m: np.ndarray = field(default_factory=lambda: np.zeros(0))  # phi (N,): > 0 past a soft line, < 0 short of a go line
+    time_gap_slack_m: np.ndarray = field(default_factory=lambda: np.zeros(0))  # psi (N,)
+    safety_slack_m: float = 0.0  # sigma: distance short of C_f at k = 1
+    comfort_decel_slack_mps2: np.ndarray = field(default_factory=lambda: np.zeros(0))  # xi (N,), k = 0..N-1
+    comfort_jerk_slack_mps2: np.ndarray = field(default_factory=lambda: np.zeros(0))  # zeta (N,), k = 0..N-1
 
 
 class AccMpc:
@@ -518,4 +524,7 @@ class AccMpc:
             solver_time_s=info.run_time, iterations=info.iter,
             torque_nm=z[L.var("torque")] * NM_PER_KNM, v_mps=v, d_tl_m=xs[:, 0].copy(),
             d_f_m=xs[:, 1].copy(), slack_max_m=slack, objective=float(info.obj_val),
+            stop_line_slack_m=z[L.var("phi")].copy(), time_gap_slack_m=z[L.var("psi")].copy(),
+            safety_slack_m=float(z[L.v("sigma")]), comfort_decel_slack_mps2=z[L.var("xi")].copy(),
+            comfort_jerk_slack_mps2=z[L.var("zeta")].copy(),
         )
