@@ -78,7 +78,8 @@ CASES = {
     # 15 m/s, 9 m behind a lead at 10 m/s: outside C_f, sigma > 0
     "robust safety": (dict(x0=[0.0, 9.0, 15.0], lead=10.0, comfort=False), "safety_slack_m"),
     # 15 m/s, a hard red 30 m ahead: more than comfort braking, xi > 0
-    "comfort": (dict(x0=[30.0, 0.0, 15.0], modes=np.full(N, TL_HARD), torque_prev_nm=-3000.0), "comfort_decel_slack_mps2"),
+    "comfort": (dict(x0=[30.0, 0.0, 15.0], modes=np.full(N, TL_HARD), torque_prev_nm=-3000.0),
+                "comfort_decel_slack_mps2"),
 }
 
 

@@ -160,7 +160,8 @@ class MpcResult:
     slack_max_m: float = 0.0  # largest yellow / go / safety slack
     objective: float = float("nan")  # OSQP's 1/2 z'Pz + q'z (eq. 17 less its terms constant in z)
     # the slacks of the soft rows (what each soft constraint gave up), steps k = 1..N unless said
-    stop_line_slack_m: np.ndarray = field(default_factory=lambda: np.zeros(0))  # phi (N,): > 0 past a soft line, < 0 short of a go line
+    # phi (N,): > 0 past a soft line, < 0 short of a go line
+    stop_line_slack_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     time_gap_slack_m: np.ndarray = field(default_factory=lambda: np.zeros(0))  # psi (N,)
     safety_slack_m: float = 0.0  # sigma: distance short of C_f at k = 1
     comfort_decel_slack_mps2: np.ndarray = field(default_factory=lambda: np.zeros(0))  # xi (N,), k = 0..N-1
