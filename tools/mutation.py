@@ -210,7 +210,8 @@ GROUPS: dict[str, dict[str, list[str]]] = {
     "planner": {  # the DP planner's constraint handling: windows, ranges, the re-simulated check
         "mutate": ["src/ecoacc/planning/dp.py"],
         "tests": ["tests/planning/test_dp.py", "tests/planning/test_dp_reference.py",
-                  "tests/planning/test_plan_energy.py", "tests/planning/test_trade_off.py"],
+                  "tests/planning/test_plan_energy.py", "tests/planning/test_trade_off.py",
+                  "tests/planning/test_dp_edges.py"],
     },
     "mpc": {
         "mutate": ["src/ecoacc/control/mpc.py"],

@@ -1,0 +1,149 @@
+"""The planner's edges (``ecoacc.planning.dp``), each checked against a value written here from
+the problem, not from the planner's tables:
+
+- the policy short of the road end with no admissible grid move heads for the terminal speed
+  at the constant deceleration that reaches it, clipped to the vehicle's bound, with the torque
+  of eq. 1 at the current speed;
+- a moved deadline invalidates every stored value: the re-solve equals a fresh planner's;
+- an infeasible plan whose crossing windows only the deadline rules out names the deadline, by
+  how much, and the fastest compliant arrival;
+- the reported wheel energy is the sum of the positive wheel work of the plan's stages.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from test_dp import tiny_scenario
+
+from ecoacc.config.scenario import Pmf, SignalConfig, load_scenario
+from ecoacc.planning.dp import EcoPlanner, PlannerState
+
+G_MPS2 = 9.81
+J_PER_KWH = 3.6e6
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    # 60 m, one signal at 30 m green [0, 18) of every 30 s, terminal speed 4 m/s, limit 6 m/s
+    return tiny_scenario(load_scenario("arcadia"), window_s=(30.0, 10.0, 0.0), dt_s=0.25)
+
+
+def _torque_nm(sc, a_mps2, v_mps):
+    """Eq. 1 inverted on a flat road: R_w (m a + m g (C_r1 + C_r2 v) + rho C_d A v^2 / 2)."""
+    veh = sc.vehicle
+    resist = veh.mass_kg * G_MPS2 * (veh.rolling_coef + veh.rolling_coef_speed_spm * v_mps) \
+        + 0.5 * veh.air_density_kgpm3 * veh.drag_coef * veh.frontal_area_m2 * v_mps**2
+    return veh.wheel_radius_m * (veh.mass_kg * a_mps2 + resist)
+
+
+@pytest.mark.parametrize("s_m, v_mps", [(58.0, 6.0), (59.5, 5.0), (58.0, 0.5)])
+def test_short_of_the_end_without_a_grid_move_the_policy_heads_for_the_terminal_speed(tiny, s_m, v_mps):
+    """2 m or 0.5 m from the end at 6 or 5 m/s (terminal 4 m/s: -5 and -9 m/s^2 needed, the
+    bound is -2.5), or at 0.5 m/s (+3.9 needed, the bound +2): the acceleration is the clipped
+    (v_end^2 - v^2) / 2d, the torque that of eq. 1 at v."""
+    pol = EcoPlanner(tiny).solve().policy
+    veh, v_end = tiny.vehicle, tiny.final_speed_mps
+    a = (v_end**2 - v_mps**2) / (2.0 * (tiny.road.length_m - s_m))
+    a = min(max(a, veh.accel_min_mps2), veh.accel_max_mps2)
+    assert a in (veh.accel_min_mps2, veh.accel_max_mps2)  # the case is one without a grid move
+    target, accel, torque = pol.control(s_m, v_mps, 10.0)
+    assert target == pytest.approx(v_end, abs=1e-12)
+    assert accel == pytest.approx(a, abs=1e-12)
+    assert torque == pytest.approx(_torque_nm(tiny, a, v_mps), rel=1e-9)
+
+
+def test_a_moved_deadline_invalidates_every_stored_value(tiny):
+    """Solved with 60 s, then told 12 s (the fastest grid trip arrives at 12.0 s, so it binds)
+    or 11 s (infeasible): the re-solve equals a fresh planner's with that deadline, cost and
+    plan. The time budget moves the deadline this way between re-solves."""
+    for t_f in (12.0, 11.0):
+        moved = EcoPlanner(tiny)
+        first = moved.solve()
+        moved._set_deadline(t_f)
+        again = moved.solve()
+        fresh = EcoPlanner(tiny.with_eco(max_travel_time_s=t_f)).solve()
+        assert again.cost == pytest.approx(fresh.cost, rel=1e-12)
+        assert again.feasible == fresh.feasible
+        np.testing.assert_allclose(again.trajectory.v_mps, fresh.trajectory.v_mps, atol=1e-12)
+        assert again.cost != pytest.approx(first.cost, rel=1e-3)  # the deadline did bind
+
+
+def test_arriving_exactly_at_the_deadline_is_feasible(tiny):
+    """The fastest grid trip arrives at 12.0 s: with the deadline 12.0 s the plan is feasible."""
+    res = EcoPlanner(tiny.with_eco(max_travel_time_s=12.0)).solve()
+    assert res.feasible, res.message
+    assert res.travel_time_s == pytest.approx(12.0, abs=1e-9)
+
+
+def test_a_replan_within_a_metre_of_the_end_still_reaches_it(tiny):
+    """From 0.5 m short of the end at the terminal speed: one move to the end, at the end."""
+    res = EcoPlanner(tiny).solve(PlannerState(s_m=59.5, v_mps=4.0, t_s=20.0))
+    assert res.feasible, res.message
+    assert res.trajectory.s_m[-1] == pytest.approx(60.0, abs=1e-9)
+    assert res.travel_time_s == pytest.approx(0.5 / 4.0, rel=1e-6)
+
+
+def test_no_admissible_control_is_the_only_finding_even_past_the_deadline(tiny):
+    """At 30 m/s on a 6 m/s road at t = 100 s (past the 60 s deadline): no grid speed is
+    reachable within the brake bound, so the plan stops there; it is reported as that alone,
+    not also as a missed deadline (the state, not the plan, is late)."""
+    res = EcoPlanner(tiny).solve(PlannerState(s_m=0.0, v_mps=30.0, t_s=100.0))
+    assert not res.feasible
+    assert [v.constraint for v in res.violations] == ["no_admissible_control"]
+
+
+def test_windows_only_the_deadline_rules_out_are_reported_as_the_deadline(tiny):
+    """The signal at 30 m red over [2, 40) s (green 20 s of a 60 s cycle from 40 s), deadline
+    30 s: no plan crosses on green in time. The result is infeasible, its first violation is the
+    deadline, by the fastest compliant arrival less 30 s; that arrival is at least 40 s (the
+    green) + 30 m / 6 m/s = 45 s, and at most 90 s (across by the green's end at 60 s, then
+    30 m at no less than the 1 m/s minimum speed); the message gives it to 0.1 s."""
+    sig = SignalConfig(position_m=30.0, cycle_s=60.0, red_s=38.0, yellow_s=2.0, offset_s=40.0,
+                       queue_delay_s=Pmf(values=(0.0,), probs=(1.0,)))
+    sc = tiny.replace(signals=(sig,)).with_eco(max_travel_time_s=30.0)
+    res = EcoPlanner(sc).solve()
+    assert not res.feasible
+    first = res.violations[0]
+    assert first.constraint == "deadline"
+    arrival = 30.0 + first.amount
+    assert 45.0 - 1e-6 <= arrival <= 90.0
+    m = re.match(r"infeasible: max_travel_time_s = 30\.0 s is earlier than the fastest arrival that respects "
+                 r"every crossing window \((\d+\.\d) s\); ", res.message)
+    assert m is not None, res.message
+    assert float(m.group(1)) == pytest.approx(arrival, abs=0.05)
+    windows = [v for v in res.violations[1:] if v.constraint == "window"]
+    assert windows  # the original finding is kept, at the stop line, by the time outside the window
+    for v in windows:
+        assert v.position_m == pytest.approx(30.0, abs=1e-9)
+        crossing = next(c for c in res.crossings if c.window is None)
+        # the windows: each green and its yellow up to yellow_margin_s before the red, eta = 0
+        end = 2.0 - sc.eco.yellow_margin_s
+        outside = min(abs(crossing.time_s - w) for w in (end, 40.0, 60.0 + end))  # [-20, end), [40, 60 + end)
+        assert v.amount == pytest.approx(outside, abs=1e-6) and v.amount > 0.0
+
+
+def test_windows_the_deadline_does_not_rule_out_are_not_blamed_on_it(tiny):
+    """The same signal, deadline 55 s (after the fastest compliant arrival): if the plan is
+    feasible nothing is diagnosed; the diagnosis never adds a deadline violation whose arrival
+    is within the deadline."""
+    sig = SignalConfig(position_m=30.0, cycle_s=60.0, red_s=38.0, yellow_s=2.0, offset_s=40.0,
+                       queue_delay_s=Pmf(values=(0.0,), probs=(1.0,)))
+    res = EcoPlanner(tiny.replace(signals=(sig,)).with_eco(max_travel_time_s=55.0)).solve()
+    assert res.feasible, res.message
+    assert res.crossings[0].time_s >= 40.0 - 1e-6
+
+
+@pytest.mark.parametrize("make", ["tiny", "arcadia"])
+def test_reported_energy_is_the_sum_of_the_stages_positive_work(tiny, make):
+    """sum over stages of max(T_k, 0) ds_k / R_w, from the plan's own stage torques, to 1e-9
+    (the same numbers summed in another order): a constant offset or a lost stage shows."""
+    sc = tiny if make == "tiny" else load_scenario("arcadia")
+    plan = EcoPlanner(sc).solve()
+    assert plan.feasible
+    tr = plan.trajectory
+    work_j = np.sum(np.maximum(tr.wheel_torque_nm[:-1], 0.0) * np.diff(tr.s_m)) / sc.vehicle.wheel_radius_m
+    assert work_j > 0.0
+    assert plan.wheel_energy_kwh * J_PER_KWH == pytest.approx(work_j, rel=1e-9)
