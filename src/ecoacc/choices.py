@@ -15,6 +15,7 @@ CAMPAIGN_TRAFFIC_MODES = ("builtin", "none", "sumo")  # the reliability campaign
 PROCESS_EXCLUSIVE_TRAFFIC = ("sumo",)  # a run needs a process of its own (libsumo: one simulation per process)
 TRADE_OFFS = ("time-budget", "lambda")  # how the planner trades travel time for energy (ecoacc.planning.dp)
 RED_EXTENSION_MODELS = ("fixed-cycle", "stretch")  # how an adaptive signal's red extension moves its schedule
+SIGNAL_CONTROLS = ("fixed", "actuated", "coordinated")  # how a signal decides its phases (built-in environment)
 SUMO_SIGNAL_MODES = ("fixed", "actuated")  # SUMO signal programs (ecoacc.envs.sumo.network)
 HISTORY_LANES = ("ego", "all")  # lanes whose queue is measured by ``ecoacc history``
 HISTORY_MAX_HOURS = 24.0 * 31.0  # [h] longest signal history: a month, as in the paper

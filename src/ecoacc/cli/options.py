@@ -214,13 +214,23 @@ def load_scenario_arg(args: argparse.Namespace):
         from ecoacc.config.scenario import V2iConfig
 
         scenario = scenario.replace(v2i=V2iConfig(range_m=args.v2i_range))
+    if getattr(args, "signal_control", None) is not None:
+        import dataclasses
+
+        scenario = scenario.replace(signals=tuple(dataclasses.replace(sg, control=args.signal_control)
+                                                  for sg in scenario.signals))
     return scenario
 
 
 def add_v2i_options(p: argparse.ArgumentParser) -> None:
-    """``--v2i-range`` (default: the scenario's ``v2i.range_m``)."""
+    """``--v2i-range`` (default: the scenario's ``v2i.range_m``) and ``--signal-control``."""
+    from ecoacc.choices import SIGNAL_CONTROLS
     from ecoacc.config.scenario import V2I_RANGE_MAX_M
 
+    p.add_argument("--signal-control", dest="signal_control", default=None, choices=SIGNAL_CONTROLS,
+                   help="run every signal fixed-time (the timing sheet), fully actuated, or coordinated-actuated "
+                   "(the sheet's cycle; built-in environment only); SUMO: fixed or actuated "
+                   "(default: each signal's control in the scenario)")
     add_number_option(p, "--v2i-range", dest="v2i_range", metavar="M", gt=0.0, le=V2I_RANGE_MAX_M,
                       help="SPaT only from signals at most M metres ahead (default: the scenario's "
                       "v2i.range_m; none: every signal ahead)")

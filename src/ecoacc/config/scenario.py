@@ -9,9 +9,15 @@ Signal convention (all signals): cycle time ``c = (t - offset_s) mod cycle_s``; 
 ``red_s``. ``queue_delay_s`` is the empirical PMF of alpha, the delay after green onset before
 the vehicle can cross (paper eq. 10-11). An ``adaptive`` signal additionally extends its red by
 a random ``red_extension_s`` drawn once per cycle (the cycle length stays fixed, so the green
-of that cycle starts later by the same amount).
+of that cycle starts later by the same amount). A signal's ``control`` says how the built-in
+environment runs it: by that sheet (``"fixed"``), or detector-actuated (``"actuated"``,
+``"coordinated"``, with its ``[signals.actuation]`` table; :mod:`ecoacc.models.actuated`).
 
 Load with :func:`load_scenario` (a built-in name such as ``"arcadia"`` or a path).
+
+Size: over 600 lines on purpose: the whole schema of a scenario file in one module, as a user
+reads it (every table, its fields with units and bounds, and the checks across tables); split,
+the cross-table checks would import each other's modules.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from typing import Any
 
 import tomli_w
 
-from ecoacc.choices import RED_EXTENSION_MODELS, TRADE_OFFS
+from ecoacc.choices import RED_EXTENSION_MODELS, SIGNAL_CONTROLS, TRADE_OFFS
 from ecoacc.config.schema import field, from_mapping, to_mapping
 from ecoacc.errors import ConfigError
 
@@ -157,8 +163,36 @@ class RoadConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class ActuationConfig:
+    """The detector-actuated timing of a signal (``control = "actuated"`` or ``"coordinated"``).
+
+    Two phases: the corridor's through movement ("main", the ego's) and one cross street
+    ("side"). The main red is the side green plus ``side_clearance_s``. An unset (``None``) time
+    is taken from the timing sheet: the max-out times are the sheet's green and red, so a
+    saturated actuated signal runs the sheet's cycle. Detector actuations arrive as Poisson
+    streams of ``main_flow_vph`` and ``side_flow_vph`` (seeded; independent of the simulated
+    vehicles, so every controller compared meets the same signal timing).
+    """
+
+    min_green_s: float | None = field(None, doc="main minimum green (default: min(10 s, the sheet's green)) [s]",
+                                      gt=0.0, le=600.0)
+    max_green_s: float | None = field(
+        None, doc="main maximum green after a side call (actuated; default: the sheet's green) [s]", gt=0.0, le=600.0)
+    side_min_green_s: float | None = field(
+        None, doc="side minimum green (default: min(5 s, the side maximum)) [s]", gt=0.0, le=600.0)
+    side_max_green_s: float | None = field(
+        None, doc="side maximum green (default: the sheet's red less side_clearance_s) [s]", gt=0.0, le=600.0)
+    side_clearance_s: float = field(
+        4.0, doc="the part of the main red that is not side green (side yellow and all-reds) [s]", ge=0.0, le=60.0)
+    passage_s: float = field(3.0, doc="passage time (unit extension): a phase gaps out after this long "
+                             "without an actuation [s]", gt=0.0, le=30.0)
+    main_flow_vph: float = field(600.0, doc="actuations of the main detectors [veh/h]", ge=0.0, le=10_000.0)
+    side_flow_vph: float = field(300.0, doc="actuations of the side detectors [veh/h]", ge=0.0, le=10_000.0)
+
+
+@dataclass(frozen=True, kw_only=True)
 class SignalConfig:
-    """A signalised intersection (fixed-time or adaptive)."""
+    """A signalised intersection (fixed-time or adaptive, or actuated in the built-in environment)."""
 
     position_m: float = field(doc="stop line position along the route [m]", gt=0.0)
     cycle_s: float = field(doc="cycle length [s]", gt=0.0, le=600.0)
@@ -177,9 +211,23 @@ class SignalConfig:
             "green keeps its length and every later cycle starts later by the extension)",
         choices=RED_EXTENSION_MODELS,
     )
+    control: str = field(
+        "fixed",
+        doc="how the built-in environment runs the signal: 'fixed' (the timing sheet, with the red extensions "
+            "of an adaptive signal), 'actuated' (fully actuated: gap-out and max-out on both phases, no cycle) "
+            "or 'coordinated' (coordinated-actuated: the sheet's cycle and offset, the main green ends at its "
+            "yield point, the side green gaps out early or is forced off; see ecoacc.models.actuated)",
+        choices=SIGNAL_CONTROLS,
+    )
+    actuation: ActuationConfig = field(ActuationConfig(), doc="detector-actuated timing (control 'actuated' "
+                                       "or 'coordinated')")
     source: str = field("", doc="where the numbers come from")
 
     def __post_init__(self) -> None:
+        if self.control not in SIGNAL_CONTROLS:
+            raise ConfigError("control", self.control, "one of " + ", ".join(map(repr, SIGNAL_CONTROLS)))
+        if self.control != "fixed":
+            self.actuated_times()  # validates the actuation against the sheet
         if self.red_extension_model not in RED_EXTENSION_MODELS:
             raise ConfigError("red_extension_model", self.red_extension_model,
                               "one of " + ", ".join(map(repr, RED_EXTENSION_MODELS)))
@@ -195,6 +243,36 @@ class SignalConfig:
                 "queue_delay_s.values", list(self.queue_delay_s.values),
                 f"delays (plus red extension) shorter than the green duration {green:g} s",
             )
+
+    def actuated_times(self) -> dict[str, float]:
+        """The actuation's times with the sheet's defaults filled in [s] (see :class:`ActuationConfig`).
+
+        Raises
+        ------
+        ConfigError
+            If they are inconsistent (a minimum above its maximum, a clearance that leaves no
+            side green, a coordinated side maximum that overruns the cycle).
+        """
+        a = self.actuation
+        if a.side_clearance_s >= self.red_s:
+            raise ConfigError("actuation.side_clearance_s", a.side_clearance_s,
+                              f"a clearance < red_s ({self.red_s:g} s): the red holds the side green and its clearance")
+        side_max = a.side_max_green_s if a.side_max_green_s is not None else self.red_s - a.side_clearance_s
+        side_min = a.side_min_green_s if a.side_min_green_s is not None else min(5.0, side_max)
+        main_max = a.max_green_s if a.max_green_s is not None else self.green_s
+        main_min = a.min_green_s if a.min_green_s is not None else min(10.0, self.green_s)
+        for name, lo, hi in (("min_green_s", main_min, main_max), ("side_min_green_s", side_min, side_max)):
+            if lo > hi:
+                other = name.replace("min", "max")
+                raise ConfigError(f"actuation.{name}", lo, f"a time <= actuation.{other} ({hi:g} s)")
+        if self.control == "coordinated" and side_max + a.side_clearance_s > self.red_s + 1e-9:
+            raise ConfigError(
+                "actuation.side_max_green_s", side_max,
+                f"a coordinated side maximum <= red_s - side_clearance_s ({self.red_s - a.side_clearance_s:g} s): "
+                "the side is forced off so that the main green starts on the sheet's schedule at the latest")
+        return {"min_green_s": main_min, "max_green_s": main_max, "side_min_green_s": side_min,
+                "side_max_green_s": side_max, "side_clearance_s": a.side_clearance_s, "passage_s": a.passage_s,
+                "main_flow_vph": a.main_flow_vph, "side_flow_vph": a.side_flow_vph}
 
     @property
     def stretches_cycle(self) -> bool:

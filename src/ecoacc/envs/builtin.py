@@ -40,6 +40,7 @@ from ecoacc.envs.plant import EgoPlant, PlantOptions
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.traffic import CorridorTraffic
 from ecoacc.errors import ConfigError, SimulatorError
+from ecoacc.models.actuated import ActuatedTimeline
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalTimeline
 from ecoacc.units import M_PER_KM
@@ -92,7 +93,7 @@ class EnvOptions(PlantOptions):
 class _SignalClock:
     """Phase and time to change of every signal, recomputed only when a phase changes."""
 
-    def __init__(self, timelines: tuple[SignalTimeline, ...]) -> None:
+    def __init__(self, timelines: tuple[SignalTimeline | ActuatedTimeline, ...]) -> None:
         self.timelines = timelines
         n = len(timelines)
         self.phases: list[Phase] = [Phase.GREEN] * n
@@ -114,6 +115,19 @@ class _SignalClock:
     def time_to_change_s(self) -> np.ndarray:
         return self._change_t - self._t
 
+    def spat_timing(self) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """``(min, max, likely)`` times to change that the signals broadcast now; ``max`` and
+        ``likely`` None when every signal is exact (fixed-time, or adaptive with its drawn
+        extensions known to the controller)."""
+        ttc = self.time_to_change_s()
+        actuated = [i for i, tl in enumerate(self.timelines) if isinstance(tl, ActuatedTimeline)]
+        if not actuated:
+            return ttc, None, None
+        lo, hi, likely = ttc.copy(), ttc.copy(), ttc.copy()
+        for i in actuated:
+            lo[i], hi[i], likely[i] = self.timelines[i].spat_timing(self._t)
+        return lo, hi, likely
+
 
 @dataclass
 class _Episode:
@@ -125,7 +139,7 @@ class _Episode:
     v_mps: float
     a_mps2: float
     torque_nm: float
-    timelines: tuple[SignalTimeline, ...]
+    timelines: tuple[SignalTimeline | ActuatedTimeline, ...]
     clock: _SignalClock
     traffic: CorridorTraffic | None
     sensor_rng: np.random.Generator
@@ -191,7 +205,10 @@ class BuiltinCorridorEnv:
         )
         sig_rng = np.random.default_rng(sig_ss)
         t0 = opt.initial_t_s
-        timelines = tuple(SignalTimeline.sample(cfg, sig_rng, t0 + horizon) for cfg in sc.signals)
+        timelines = tuple(
+            ActuatedTimeline.sample(cfg, sig_rng, t0, t0 + horizon) if cfg.control != "fixed"
+            else SignalTimeline.sample(cfg, sig_rng, t0 + horizon)
+            for cfg in sc.signals)
         clock = _SignalClock(timelines)
         traffic = None
         if self.traffic_mode == "builtin":
@@ -248,6 +265,11 @@ class BuiltinCorridorEnv:
         ep.done = ep.s_m >= road.length_m
         obs, info = self._observe(crossings, swept_lead_id=lead0[0] if lead0 is not None else None)
         return obs, dataclasses.replace(info, t_start_s=t0, s_start_m=s0, v_start_mps=v0)
+
+    def _receive_spat(self, clock: _SignalClock, ep: _Episode):
+        lo, hi, likely = clock.spat_timing()
+        return self._spat.receive(self._stops, clock.phases, lo, ep.s_m, ep.t_s,
+                                  max_time_to_change_s=hi, likely_time_to_change_s=likely)
 
     def red_windows(self, signal_index: int, t0_s: float, t1_s: float) -> np.ndarray:
         """True red intervals of signal ``signal_index`` overlapping ``[t0_s, t1_s]``, (n, 2)."""
@@ -374,9 +396,7 @@ class BuiltinCorridorEnv:
             v_mps=ep.v_mps,
             a_mps2=ep.a_mps2,
             radar=radar,
-            spat=self._spat.receive(
-                self._stops, clock.phases, clock.time_to_change_s(), ep.s_m, ep.t_s
-            ),
+            spat=self._receive_spat(clock, ep),
             done=ep.s_m >= self.scenario.road.length_m,
         )
         info = StepInfo(

@@ -10,6 +10,7 @@ change are the true ones (V2I is exact), with the J2735 timing details of an exa
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -56,13 +57,16 @@ class SpatReceiver:
         s_m: float,
         t_s: float,
         max_time_to_change_s: Sequence[float] | None = None,
+        likely_time_to_change_s: Sequence[float] | None = None,
     ) -> tuple[SpatMessage, ...]:
         """Messages for the stop lines strictly ahead of the front bumper ``s_m`` at time ``t_s``.
 
         ``positions_m`` (increasing), ``phases`` and ``time_to_change_s`` describe every signal
         at ``t_s``. Without ``max_time_to_change_s`` the timing is exact (J2735: min = max =
         likely end, confidence 1); with it (an actuated controller) ``time_to_change_s`` is the
-        earliest change, ``max_time_to_change_s`` the latest, and no likely time is broadcast.
+        earliest change, ``max_time_to_change_s`` the latest (NaN: unknown, not broadcast) and
+        ``likely_time_to_change_s`` the controller's estimate (NaN or absent: not broadcast; no
+        confidence is broadcast with it).
         """
         out = []
         for i, pos in enumerate(positions_m):
@@ -70,18 +74,28 @@ class SpatReceiver:
                 continue
             if self.range_m is not None and pos - s_m > self.range_m:
                 break  # signals are in increasing position
+            ttc = float(time_to_change_s[i])
+            if max_time_to_change_s is None:
+                hi, likely, conf = ttc, ttc, 1.0
+            else:
+                hi = float(max_time_to_change_s[i])
+                hi = hi if math.isfinite(hi) else None
+                likely = None if likely_time_to_change_s is None else float(likely_time_to_change_s[i])
+                likely = likely if likely is not None and math.isfinite(likely) else None
+                exact = hi is not None and hi == ttc
+                conf = 1.0 if exact else None
+                likely = ttc if exact else likely
             out.append(
                 SpatMessage(
                     signal_index=i,
                     position_m=float(pos),
                     phase=phases[i],
-                    time_to_change_s=float(time_to_change_s[i]),
+                    time_to_change_s=ttc,
                     timestamp_s=t_s,
-                    min_time_to_change_s=float(time_to_change_s[i]),
-                    max_time_to_change_s=float(time_to_change_s[i] if max_time_to_change_s is None
-                                               else max_time_to_change_s[i]),
-                    likely_time_to_change_s=None if max_time_to_change_s is not None else float(time_to_change_s[i]),
-                    likely_confidence=None if max_time_to_change_s is not None else 1.0,
+                    min_time_to_change_s=ttc,
+                    max_time_to_change_s=hi,
+                    likely_time_to_change_s=likely,
+                    likely_confidence=conf,
                 )
             )
         return tuple(out)

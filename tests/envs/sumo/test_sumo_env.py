@@ -100,7 +100,10 @@ def test_actuated_spat_brackets_the_true_end_of_every_red():
         end = w[k, 1]
         if not np.isfinite(end) or end >= obs.t_s:
             continue  # still red at the end
-        assert m.likely_time_to_change_s is None and m.likely_confidence is None
+        if m.max_time_to_change_s > m.min_time_to_change_s:  # uncertain: SUMO estimates no likely time
+            assert m.likely_time_to_change_s is None and m.likely_confidence is None
+        else:  # min = max: the end is known
+            assert m.likely_time_to_change_s == m.min_time_to_change_s and m.likely_confidence == 1.0
         tol = env.dt_s + 1e-3  # one step (the state is read once a step), SUMO's 1 ms clock
         assert t + m.min_time_to_change_s - tol <= end <= t + m.max_time_to_change_s + tol, (t, m, end)
         checked += 1

@@ -156,6 +156,15 @@ class SumoCorridor:
         self.scenario = scenario
         self.dt_s = scenario.acc.dt_s
         self.options = options if options is not None else SumoOptions()
+        controls = sorted({sg.control for sg in scenario.signals} - {"fixed"})
+        if controls:  # the scenario asks for actuated signals: SUMO's actuated programs
+            if controls != ["actuated"] or any(sg.control != "actuated" for sg in scenario.signals):
+                raise ConfigError(
+                    "signals[].control", sorted({sg.control for sg in scenario.signals}),
+                    "with SUMO every signal 'fixed' (the programs of options.signals) or every signal "
+                    "'actuated' (SUMO's actuated programs); 'coordinated' and mixed corridors run in the "
+                    "built-in environment")
+            self.options = dataclasses.replace(self.options, signals="actuated")
         opt = self.options
         self.net = sn.load_corridor(opt.net_file)
         sn.check_scenario_fits(self.net, scenario)
