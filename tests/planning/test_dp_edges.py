@@ -12,6 +12,7 @@ the problem, not from the planner's tables:
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
@@ -19,6 +20,8 @@ import pytest
 from test_dp import tiny_scenario
 
 from ecoacc.config.scenario import Pmf, SignalConfig, load_scenario
+from ecoacc.errors import ConfigError
+from ecoacc.models.signals import SignalForecast
 from ecoacc.planning.dp import EcoPlanner, PlannerState
 
 G_MPS2 = 9.81
@@ -147,3 +150,126 @@ def test_reported_energy_is_the_sum_of_the_stages_positive_work(tiny, make):
     work_j = np.sum(np.maximum(tr.wheel_torque_nm[:-1], 0.0) * np.diff(tr.s_m)) / sc.vehicle.wheel_radius_m
     assert work_j > 0.0
     assert plan.wheel_energy_kwh * J_PER_KWH == pytest.approx(work_j, rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def arcadia():
+    return load_scenario("arcadia")
+
+
+def _same_plan(a, b, cost_rel=1e-9):
+    assert a.feasible == b.feasible
+    assert a.wheel_energy_kwh == pytest.approx(b.wheel_energy_kwh, rel=1e-12)
+    assert a.cost == pytest.approx(b.cost, rel=cost_rel)
+    np.testing.assert_allclose(a.trajectory.v_mps, b.trajectory.v_mps, atol=1e-9)
+    np.testing.assert_allclose(a.trajectory.t_s, b.trajectory.t_s, atol=1e-6)
+
+
+def test_a_changed_far_signal_is_seen_by_a_resolve_from_the_same_state(arcadia):
+    """Re-solved from the start with the last signal's green onset moved to 5 s after the first
+    plan crossed it (every time range still covered, so only the windows' signatures can tell):
+    the plan equals a fresh planner's with that forecast, and differs from the first plan."""
+    sc = arcadia.with_eco(trade_off="lambda")
+    planner = EcoPlanner(sc)
+    first = planner.solve()
+    last = sc.signals[-1]
+    cross = next(c for c in first.crossings if c.signal_index == len(sc.signals) - 1)
+    n = math.floor((cross.time_s - last.offset_s) / last.cycle_s)
+    fcs = [SignalForecast(s) for s in sc.signals]
+    fcs[-1] = SignalForecast(last, known_onsets_s=((n, cross.time_s + 5.0),))
+    again = planner.solve(None, fcs)
+    fresh = EcoPlanner(sc).solve(None, fcs)
+    _same_plan(again, fresh)
+    assert again.cost != pytest.approx(first.cost, rel=1e-6)
+
+
+def test_a_state_outside_the_stored_time_ranges_is_recomputed(arcadia):
+    """Re-solved from 900 m at 30 s (earlier than any trip from the start can be there, so
+    outside the time ranges the first solve stored and wider than its value rows: the rows are
+    reallocated): the plan equals a fresh planner's from that state, and the reallocated value
+    function is again the float32 array of (n_stages + 1) rows the memory budget counts."""
+    sc = arcadia.with_eco(trade_off="lambda")
+    planner = EcoPlanner(sc)
+    planner.solve()
+    width = planner._V.shape[2]
+    early = PlannerState(900.0, 12.0, 30.0)
+    again = planner.solve(early)
+    _same_plan(again, EcoPlanner(sc).solve(early))
+    V = planner._V
+    assert V.shape[2] > width  # the path that reallocates was taken
+    assert V.dtype == np.float32 and V.shape[:2] == (again.grid_info["n_stages"] + 1, again.grid_info["n_speeds"])
+
+
+def test_an_earlier_state_than_the_stored_ranges_is_recomputed(arcadia):
+    """Solved first from 900 m at 200 s, then from 900 m at 120 s: the second state's time
+    ranges start before the stored ones (no row is reallocated: the rows are as wide as from the
+    start of the road), so the stages must be recomputed; the plan equals a fresh planner's."""
+    sc = arcadia.with_eco(trade_off="lambda")
+    planner = EcoPlanner(sc)
+    width = planner._V.shape[2]
+    planner.solve(PlannerState(900.0, 12.0, 200.0))
+    early = PlannerState(900.0, 12.0, 120.0)
+    again = planner.solve(early)
+    assert planner._V.shape[2] == width and again.computed_stages > 1
+    # the same plan; the value at the start agrees to 1e-5 (measured 2e-6: the branch-and-bound
+    # bound comes from the coarse pre-solve, itself re-solved incrementally, and moves the range
+    # edges a row is interpolated against; unpruned, the fresh value is the same to the digit)
+    _same_plan(again, EcoPlanner(sc).solve(early), cost_rel=1e-5)
+
+
+@pytest.mark.parametrize("lam", [0.01, 50.0])
+def test_the_range_pruning_is_exact(arcadia, lam):
+    """Branch and bound prunes time ranges with a coarse plan's cost: at a small and a large
+    lambda the plan equals the unpruned planner's."""
+    sc = arcadia.with_eco(trade_off="lambda")
+    _same_plan(EcoPlanner(sc, lam=lam).solve(), EcoPlanner(sc, lam=lam, prune=False).solve())
+
+
+def test_the_value_function_is_the_float32_array_the_memory_budget_counts(tiny):
+    """(n_stages + 1) x n_speeds x width float32 cells (``planning.budget``: 4 bytes a cell),
+    as grid_info reports it."""
+    planner = EcoPlanner(tiny)
+    gi = planner.solve().grid_info
+    V = planner._V
+    assert V.dtype == np.float32 and V.shape[:2] == (gi["n_stages"] + 1, gi["n_speeds"])
+    assert gi["value_function_mb"] == pytest.approx(V.size * 4 / 1e6, rel=1e-12)
+
+
+def test_a_policy_of_an_earlier_solve_refuses_to_answer(tiny):
+    planner = EcoPlanner(tiny)
+    old = planner.solve().policy
+    planner.solve(PlannerState(s_m=10.0, v_mps=3.0, t_s=4.0))
+    with pytest.raises(RuntimeError, match="stale Policy"):
+        old.control(20.0, 3.0, 6.0)
+
+
+@pytest.mark.parametrize("state, field, value, allowed", [
+    (PlannerState(0.0, 1.0, math.inf), "state.t_s", math.inf, "a finite number"),
+    (PlannerState(0.0, -1.0, 0.0), "state.v_mps", -1.0, "a speed >= 0"),
+])
+def test_a_bad_state_names_the_field_the_value_and_what_is_allowed(tiny, state, field, value, allowed):
+    with pytest.raises(ConfigError) as e:
+        EcoPlanner(tiny).solve(state)
+    assert (e.value.field, e.value.value, e.value.allowed) == (field, value, allowed)
+
+
+def test_a_wrong_number_of_forecasts_is_named(tiny):
+    with pytest.raises(ConfigError) as e:
+        EcoPlanner(tiny).solve(None, [])
+    assert (e.value.field, e.value.value, e.value.allowed) == ("forecasts", 0, "one forecast per signal (1)")
+
+
+def test_a_bad_trade_off_is_named(tiny):
+    with pytest.raises(ConfigError) as e:
+        EcoPlanner(tiny, trade_off="fastest")
+    assert e.value.field == "trade_off" and e.value.value == "fastest" and "'time-budget'" in e.value.allowed
+
+
+@pytest.mark.parametrize("kwargs, field, value, allowed", [
+    ({"reliability": 1.5}, "reliability", 1.5, "a number in [0, 1]"),
+    ({"dt_s": 0.0}, "dt_s", 0.0, "a number in (0, 10]"),
+])
+def test_a_bad_planner_option_names_the_field_the_value_and_what_is_allowed(tiny, kwargs, field, value, allowed):
+    with pytest.raises(ConfigError) as e:
+        EcoPlanner(tiny, **kwargs)
+    assert (e.value.field, e.value.value, e.value.allowed) == (field, value, allowed)
