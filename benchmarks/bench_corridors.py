@@ -1,7 +1,8 @@
 """Corridor benchmark ([trade-off]): ECO-ACC vs ACC-only on random fixed-time corridors.
 
 Run: ``python benchmarks/bench_corridors.py [--count 50] [--seed 7] [--workers N]
-[--traffic-seeds 1] [--no-bound] [--scheduler ADDRESS]``. Each corridor
+[--traffic-seeds 1] [--no-bound] [--signal-control fixed|actuated|coordinated]
+[--scheduler ADDRESS]``. Each corridor
 (:func:`ecoacc.experiments.corridors.random_fixed_corridor`: 1-4 km, 3-9 signals, limits
 11-20 m/s, random cycles, splits, yellows, offsets and queue-delay PMFs, some grades and lower
 speed zones) is driven by both controllers without traffic and with built-in traffic, and the
@@ -39,12 +40,14 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--traffic-seeds", type=int, default=1, help="built-in traffic seeds per corridor")
     ap.add_argument("--no-bound", action="store_true")
+    ap.add_argument("--signal-control", default="fixed", choices=("fixed", "actuated", "coordinated"),
+                    help="run every signal by its sheet, fully actuated or coordinated-actuated (no bound then)")
     ap.add_argument("--scheduler", default=None, help="a Dask scheduler address")
     ap.add_argument("--out", default=str(RESULTS / "corridors.json"))
     args = ap.parse_args()
     base = load_scenario("arcadia")
-    jobs = [CorridorJob(i, args.seed, base, tuple(range(args.traffic_seeds)), not args.no_bound)
-            for i in range(args.count)]
+    jobs = [CorridorJob(i, args.seed, base, tuple(range(args.traffic_seeds)), not args.no_bound,
+                        args.signal_control) for i in range(args.count)]
     records: list[dict] = []
     t0 = time.perf_counter()
 
@@ -58,7 +61,8 @@ def main() -> None:
     summary = summarise(records)
     out = {"benchmark": "corridors", "ecoacc_version": __version__,
            "options": {"count": args.count, "seed": args.seed, "traffic_seeds": args.traffic_seeds,
-                       "bound": not args.no_bound, "scenario_base": "arcadia"},
+                       "bound": not args.no_bound and args.signal_control == "fixed",
+                       "signal_control": args.signal_control, "scenario_base": "arcadia"},
            "machine": {"platform": platform.platform(), "python": platform.python_version(),
                        "cpus": os.cpu_count(), "workers": args.workers},
            "wall_s": time.perf_counter() - t0, "summary": summary, "rows": records}

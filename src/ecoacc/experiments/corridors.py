@@ -161,6 +161,7 @@ class CorridorJob:
     base: Scenario
     traffic_seeds: tuple[int, ...] = (0,)
     bound: bool = True
+    signal_control: str = "fixed"  # every signal run fixed-time, fully actuated or coordinated-actuated
 
     @property
     def key(self) -> str:
@@ -176,7 +177,12 @@ class CorridorJob:
         sc = random_fixed_corridor(self.base, np.random.default_rng([self.seed, self.index]), self.index)
         t0 = time.perf_counter()
         try:
-            rec = evaluate_corridor(sc, traffic_seeds=self.traffic_seeds, bound=self.bound)
+            if self.signal_control != "fixed":  # the same sheets, run by detector-actuated controllers
+                sc = sc.replace(signals=tuple(dataclasses.replace(s, control=self.signal_control)
+                                              for s in sc.signals))
+            # the clairvoyant bound knows the sheets' programs, not an actuated controller's timing
+            bound = self.bound and self.signal_control == "fixed"
+            rec = evaluate_corridor(sc, traffic_seeds=self.traffic_seeds, bound=bound)
             rec["status"] = "ok"
         except Exception as exc:  # a benchmark row records its failure, the others go on
             rec = {"corridor": corridor_facts(sc), "status": "error", "error": f"{type(exc).__name__}: {exc}"}
