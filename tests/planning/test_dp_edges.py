@@ -203,18 +203,20 @@ def test_a_state_outside_the_stored_time_ranges_is_recomputed(arcadia):
 def test_an_earlier_state_than_the_stored_ranges_is_recomputed(arcadia):
     """Solved first from 900 m at 200 s, then from 900 m at 120 s: the second state's time
     ranges start before the stored ones (no row is reallocated: the rows are as wide as from the
-    start of the road), so the stages must be recomputed; the plan equals a fresh planner's."""
+    start of the road), so the stages must be recomputed; the plan equals a fresh planner's.
+    Without branch and bound (``prune=False``): with it, a stale value also makes the pruned plan
+    miss its bound, and the full re-solve that follows would hide a missed recomputation."""
     sc = arcadia.with_eco(trade_off="lambda")
-    planner = EcoPlanner(sc)
+    planner = EcoPlanner(sc, prune=False)
     width = planner._V.shape[2]
     planner.solve(PlannerState(900.0, 12.0, 200.0))
     early = PlannerState(900.0, 12.0, 120.0)
     again = planner.solve(early)
     assert planner._V.shape[2] == width and again.computed_stages > 1
-    # the same plan; the value at the start agrees to 1e-5 (measured 2e-6: the branch-and-bound
-    # bound comes from the coarse pre-solve, itself re-solved incrementally, and moves the range
-    # edges a row is interpolated against; unpruned, the fresh value is the same to the digit)
-    _same_plan(again, EcoPlanner(sc).solve(early), cost_rel=1e-5)
+    # the same plan; the DP value at the start to 1e-5 (measured 2e-6): the first solve raised
+    # the penalty slope once (kept for re-solves), which enters the value through the
+    # interpolation at window edges, not the plan
+    _same_plan(again, EcoPlanner(sc, prune=False).solve(early), cost_rel=1e-5)
 
 
 @pytest.mark.parametrize("lam", [0.01, 50.0])
