@@ -103,3 +103,15 @@ def test_sumo_refuses_a_coordinated_corridor_by_name():
     with pytest.raises(ConfigError) as e:
         SumoCorridorEnv(_corridor("coordinated"))
     assert e.value.field == "signals[].control" and "built-in environment" in str(e.value)
+
+
+@pytest.mark.parametrize("control", ["actuated", "coordinated"])
+def test_compare_reports_no_clairvoyant_bound_for_actuated_signals(control):
+    """The bound knows the sheets' programs, not an actuated controller's timing: without
+    traffic, compare gives no gap to it and says why."""
+    from ecoacc.experiments.runs import add_bound_gaps
+
+    rows = [{"controller": "acc-only", "gap_to_bound_pct": 1.0, "bound_energy_kwh": 1.0}]
+    note = add_bound_gaps(_corridor(control), [], rows)
+    assert rows[0]["gap_to_bound_pct"] is None and rows[0]["bound_energy_kwh"] is None
+    assert note["note"] == "no clairvoyant bound: the corridor has actuated signals (timing not known in advance)"

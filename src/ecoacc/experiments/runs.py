@@ -201,13 +201,17 @@ def add_bound_gaps(scenario: Scenario, runs: Sequence[dict], rows: list[dict]) -
     than the bound's grid allows is compared with the bound's fastest trip). Adds
     ``bound_energy_kwh`` and ``gap_to_bound_pct`` to every row (the mean over its runs) and
     returns what the bound was computed with. Adaptive signals' realised timing differs from
-    their program, so their corridors get no bound (``note`` says so)."""
+    their program, and so does an actuated signal's: their corridors get no bound (``note`` says
+    so)."""
     from ecoacc.planning.bound import BoundGrid, clairvoyant_curve
 
-    if any(sg.adaptive for sg in scenario.signals):
+    kinds = [k for k, has in (("adaptive", any(sg.adaptive for sg in scenario.signals)),
+                              ("actuated", any(sg.control != "fixed" for sg in scenario.signals))) if has]
+    if kinds:
         for row in rows:
             row["bound_energy_kwh"] = row["gap_to_bound_pct"] = None
-        return {"note": "no clairvoyant bound: the corridor has adaptive signals (timing not known in advance)"}
+        return {"note": f"no clairvoyant bound: the corridor has {' and '.join(kinds)} signals "
+                        "(timing not known in advance)"}
     grid = BoundGrid()
     longest = max([float(r["travel_time_s"]) for r in runs if r["completed"]], default=0.0)
     curve = clairvoyant_curve(scenario, grid=grid, horizon_s=max(longest, scenario.eco.max_travel_time_s) + 10.0)
