@@ -231,19 +231,20 @@ def test_min_and_max_are_the_ends_of_the_quietest_and_the_busiest_future(control
     sig = _signal(control)
     main, side = _streams(seed, 600.0, 300.0)
     tl = ActuatedTimeline(sig, main, side, -600.0, 3000.0)
-    dense = np.arange(0.0, 3000.0, 0.1)
+    dense = np.arange(0.0, 400.0, 1.0)  # an actuation every second: shorter than the passage time
     tight_lo = tight_hi = 0
     for t in np.arange(3.1, 1500.0, 7.3):
         lo, hi, _ = tl.spat_timing(t)
         phase = tl.phase_at(t)
         past_main, past_side = main[main <= t], side[side <= t]
         call_now = np.array([t + 1e-7]) if phase == Phase.GREEN and math.isnan(hi) else np.zeros(0)
-        quiet = ActuatedTimeline(sig, past_main, np.concatenate([past_side, call_now]), -600.0, 3000.0)
+        # the rebuilt controllers run to 400 s past t: every phase running at t ends before that
+        quiet = ActuatedTimeline(sig, past_main, np.concatenate([past_side, call_now]), -600.0, t + 400.0)
         assert quiet.time_to_change_s(t) == pytest.approx(lo, abs=1e-6), (t, phase)
         tight_lo += 1
         if not math.isnan(hi):
             busy = ActuatedTimeline(sig, np.concatenate([past_main, t + 1e-7 + dense]),
-                                    np.concatenate([past_side, t + 1e-7 + dense]), -600.0, 3000.0)
+                                    np.concatenate([past_side, t + 1e-7 + dense]), -600.0, t + 400.0)
             assert busy.time_to_change_s(t) == pytest.approx(hi, abs=1e-6), (t, phase)
             tight_hi += 1
     assert tight_lo > 150 and tight_hi > 50
