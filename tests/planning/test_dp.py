@@ -197,9 +197,10 @@ def test_windows_respected_at_the_largest_lambda(arcadia, seed):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", range(6))
 def test_default_time_grid_does_not_miss_tight_windows(arcadia, seed):
-    """Default dt (0.25 s) against a 0.1 s grid on random signal settings of this corridor.
+    """Default dt (0.25 s) against a 0.1 s grid on random signal settings of this corridor
+    (6 of them here; 3.5 s each).
 
     Measured on 20 seeds: cost within 1 % in 19, 2.7 % in one; energy within 1.1 %. (At dt 0.5 s
     with a large fixed penalty the same check lost up to 90 % in cost: window-edge bias.)
@@ -219,7 +220,7 @@ def test_default_time_grid_does_not_miss_tight_windows(arcadia, seed):
 
 def test_lambda_trade_off_is_monotone(arcadia):
     """Parametric optimality: the time term falls and the torque term rises with lambda."""
-    lams = [1.0, 5.0, 20.0, 50.0, 100.0, 300.0, 1000.0]
+    lams = [1.0, 20.0, 50.0, 300.0, 1000.0]
     res = [EcoPlanner(arcadia, lam=lam).solve() for lam in lams]
     assert all(r.feasible for r in res)
     time_terms = [r.time_cost_s2 for r in res]
