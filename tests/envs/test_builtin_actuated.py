@@ -5,7 +5,6 @@ line off red without a collision (the ground-truth evaluator's counts)."""
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 
 import numpy as np
@@ -21,7 +20,7 @@ from ecoacc.sim.loop import LoopOptions, run_episode
 @functools.cache
 def _corridor(control: str, length_m: float | None = None):
     sc = load_scenario("arcadia")
-    sc = sc.replace(signals=tuple(dataclasses.replace(s, control=control) for s in sc.signals))
+    sc = sc.with_signal_control(control)
     if length_m is not None:  # the first signals of arcadia only
         sc = sc.replace(road=RoadConfig(length_m=length_m, speed_limit_mps=sc.road.speed_limit_mps),
                         signals=tuple(s for s in sc.signals if s.position_m < length_m - 50.0))

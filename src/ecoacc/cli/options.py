@@ -215,10 +215,7 @@ def load_scenario_arg(args: argparse.Namespace):
 
         scenario = scenario.replace(v2i=V2iConfig(range_m=args.v2i_range))
     if getattr(args, "signal_control", None) is not None:
-        import dataclasses
-
-        scenario = scenario.replace(signals=tuple(dataclasses.replace(sg, control=args.signal_control)
-                                                  for sg in scenario.signals))
+        scenario = scenario.with_signal_control(args.signal_control)
     return scenario
 
 

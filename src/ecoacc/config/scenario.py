@@ -617,6 +617,11 @@ class Scenario:
         """A copy with ``[eco]`` fields replaced, e.g. ``with_eco(lam=70.0)``."""
         return dataclasses.replace(self, eco=dataclasses.replace(self.eco, **changes))
 
+    def with_signal_control(self, control: str) -> Scenario:
+        """A copy with every signal's ``control`` set to ``control`` (one of SIGNAL_CONTROLS)."""
+        return dataclasses.replace(self, signals=tuple(dataclasses.replace(sg, control=control)
+                                                       for sg in self.signals))
+
 
 def scenario_from_mapping(data: dict[str, Any]) -> Scenario:
     """Validate a parsed TOML document into a :class:`Scenario`."""

@@ -95,6 +95,7 @@ class _SignalClock:
 
     def __init__(self, timelines: tuple[SignalTimeline | ActuatedTimeline, ...]) -> None:
         self.timelines = timelines
+        self._actuated = [i for i, tl in enumerate(timelines) if isinstance(tl, ActuatedTimeline)]
         n = len(timelines)
         self.phases: list[Phase] = [Phase.GREEN] * n
         self.phase_ints = np.zeros(n, dtype=int)
@@ -120,11 +121,10 @@ class _SignalClock:
         ``likely`` None when every signal is exact (fixed-time, or adaptive with its drawn
         extensions known to the controller)."""
         ttc = self.time_to_change_s()
-        actuated = [i for i, tl in enumerate(self.timelines) if isinstance(tl, ActuatedTimeline)]
-        if not actuated:
+        if not self._actuated:
             return ttc, None, None
         lo, hi, likely = ttc.copy(), ttc.copy(), ttc.copy()
-        for i in actuated:
+        for i in self._actuated:
             lo[i], hi[i], likely[i] = self.timelines[i].spat_timing(self._t)
         return lo, hi, likely
 

@@ -178,8 +178,7 @@ class CorridorJob:
         t0 = time.perf_counter()
         try:
             if self.signal_control != "fixed":  # the same sheets, run by detector-actuated controllers
-                sc = sc.replace(signals=tuple(dataclasses.replace(s, control=self.signal_control)
-                                              for s in sc.signals))
+                sc = sc.with_signal_control(self.signal_control)
             # the clairvoyant bound knows the sheets' programs, not an actuated controller's timing
             bound = self.bound and self.signal_control == "fixed"
             rec = evaluate_corridor(sc, traffic_seeds=self.traffic_seeds, bound=bound)

@@ -156,11 +156,11 @@ class SumoCorridor:
         self.scenario = scenario
         self.dt_s = scenario.acc.dt_s
         self.options = options if options is not None else SumoOptions()
-        controls = sorted({sg.control for sg in scenario.signals} - {"fixed"})
-        if controls:  # the scenario asks for actuated signals: SUMO's actuated programs
-            if controls != ["actuated"] or any(sg.control != "actuated" for sg in scenario.signals):
+        controls = {sg.control for sg in scenario.signals}
+        if controls - {"fixed"}:  # the scenario asks for actuated signals: SUMO's actuated programs
+            if controls != {"actuated"}:
                 raise ConfigError(
-                    "signals[].control", sorted({sg.control for sg in scenario.signals}),
+                    "signals[].control", sorted(controls),
                     "with SUMO every signal 'fixed' (the programs of options.signals) or every signal "
                     "'actuated' (SUMO's actuated programs); 'coordinated' and mixed corridors run in the "
                     "built-in environment")
