@@ -31,7 +31,7 @@ the actuations up to ``t``, never a later one): ``min`` the earliest the current
 end, ``max`` the latest (NaN: unknown, a green resting without a conflicting call), ``likely``
 the expected end of a side green under the Poisson arrivals, clipped to ``[min, max]``:
 from a point ``u`` with ``e`` since the last side actuation, ``c = p - e``, the expected time to
-gap-out is ``(1 - exp(-l c)) / l * (1 + exp(l p) - 1)`` with ``l`` the side rate (the renewal
+gap-out is ``(1 - exp(-l c)) exp(l p) / l`` with ``l`` the side rate (the renewal
 argument for the first gap of length ``p`` in a Poisson stream: ``(exp(l p) - 1) / l`` from a
 fresh timer). Yellow and the clearance after a side green are exact.
 """
