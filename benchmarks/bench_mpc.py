@@ -1,27 +1,58 @@
-"""Benchmark: ACC MPC solve time over closed-loop solves (free driving, red stops, following).
+"""Benchmark: the ACC MPC's solve time, closed loop, and its QP on every solver backend.
 
 Run: ``python benchmarks/bench_mpc.py``. Prints JSON and writes ``benchmarks/results/mpc.json``.
-Times are wall clock of ``AccMpc.solve`` (vector updates + OSQP), measured with
-``time.perf_counter`` on whatever machine runs it (shared CPUs make the tail noisy).
+
+1. ``closed_loop``: wall clock of ``AccMpc.solve`` (vector updates + OSQP) over the closed-loop
+   solves of the ACC maneuvers of ``tests/control/acc_loop.py`` (free road, red stop, red to
+   green, yellow, following, lead braking, stop and go, cut-in), repeated to at least
+   ``MIN_SOLVES``; iterations; every status other than ``solved``, each with its maneuver and
+   state (``not_solved_detail``).
+2. ``backends``: the QPs of those solves are recorded (``q``, ``l``, ``u`` and the matrix values
+   of each) and replayed, in this process, on each backend, timing only the solver calls
+   (update, warm start, solve):
+
+   - ``osqp_shifted``: OSQP warm-started from the previous solution shifted one step (primal
+     and dual), as ``AccMpc`` does;
+   - ``osqp_previous``: OSQP warm-started from the previous solution unshifted (OSQP's own
+     warm start);
+   - ``piqp``: PIQP's sparse interior-point solver (equality, inequality and box rows split from
+     ``l <= Az <= u``; no warm start: an interior-point method has none), if ``piqp`` is
+     installed (``pip install piqp``).
+
+   Each with median / p99 / max, iterations, statuses, its ratio to ``osqp_shifted``, and the
+   differences (median, p99, max) of the first torque (the command applied) from ``osqp_shifted`` on the
+   QPs both solved.
+3. ``calibration``: a fixed numpy + Python workload timed in the same process
+   (``benchmarks/calibration.py``), before and after, and the times divided by it.
+
+Targets ([speed]): closed loop p99 <= 1 ms, max <= 2 ms, no status a fallback had to catch
+except where the state admits no solution.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
-import platform
+import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+import osqp
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "control"))
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "tests" / "control"))
+sys.path.insert(0, str(HERE))
 from acc_loop import Lead, Maneuver, fixed_signal, run  # noqa: E402
+from calibration import calibrate, machine  # noqa: E402
 
 from ecoacc.control import mpc as mpc_module  # noqa: E402
 
-TARGETS_MS = {"median": 0.5, "p99": 2.0, "max": 5.0}
+TARGETS_MS = {"p99": 1.0, "max": 2.0}
+MIN_SOLVES = 3000  # [-] closed-loop solves (the maneuvers are repeated until reached)
+MS_PER_S = 1000.0
 MANEUVERS = [
     Maneuver("free road from 5 m/s", 40.0, 5.0),
     Maneuver("red stop", 40.0, 15.0, signal=fixed_signal(200.0, green_until_s=-2.0, red_s=60.0)),
@@ -34,51 +65,218 @@ MANEUVERS = [
 ]
 
 
-def main() -> dict:
-    logging.disable(logging.WARNING)
-    times, iters, statuses = [], [], []
-    original = mpc_module.AccMpc.solve
+def _stats(ms: np.ndarray) -> dict:
+    return {"median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
+            "p99_ms": float(np.percentile(ms, 99)), "max_ms": float(ms.max())}
 
-    def timed(self, inp):
-        res = original(self, inp)
-        times.append(res.solve_time_s)
-        iters.append(res.iterations)
-        statuses.append(res.status)
+
+def record() -> tuple[dict, list[dict], dict]:
+    """Run the maneuvers; return the closed-loop figures, the QP stream and the problem data."""
+    rec: list[dict] = []
+    problem: dict = {}
+    orig_fill, orig_solve = mpc_module.AccMpc._fill, mpc_module.AccMpc.solve
+    maneuver = {"title": ""}
+
+    def fill(self, inp, vbar):
+        orig_fill(self, inp, vbar)
+        problem.setdefault("mpc", self)
+        rec.append({"q": self._q.copy(), "l": self._l.copy(), "u": self._u.copy(), "Ax": self._Ax.copy(),
+                    "refresh": self._refresh_A, "instance": id(self), "maneuver": maneuver["title"],
+                    "x0": np.asarray(inp.x0, dtype=float).copy()})
+
+    def solve(self, inp):
+        res = orig_solve(self, inp)
+        rec[-1].update(time_s=res.solve_time_s, iterations=res.iterations, status=res.status)
         return res
 
-    mpc_module.AccMpc.solve = timed
-    t0 = time.perf_counter()
+    mpc_module.AccMpc._fill, mpc_module.AccMpc.solve = fill, solve
     try:
         rounds = 0
-        while len(times) < 2000:
+        while len(rec) < MIN_SOLVES:
             for m in MANEUVERS:
+                maneuver["title"] = m.title
                 run(m)
             rounds += 1
     finally:
-        mpc_module.AccMpc.solve = original
-    ms = np.asarray(times) * 1e3
-    out = {
-        "solves": len(ms),
-        "rounds": rounds,
-        "median_ms": float(np.median(ms)),
-        "p90_ms": float(np.percentile(ms, 90)),
-        "p99_ms": float(np.percentile(ms, 99)),
-        "max_ms": float(ms.max()),
-        "mean_iterations": float(np.mean(iters)),
-        "p99_iterations": float(np.percentile(iters, 99)),
+        mpc_module.AccMpc._fill, mpc_module.AccMpc.solve = orig_fill, orig_solve
+    ms = np.array([r["time_s"] for r in rec]) * MS_PER_S
+    iters = np.array([r["iterations"] for r in rec])
+    statuses = [r["status"] for r in rec]
+    d_min = problem["mpc"].acc.d_min_m
+    detail = [{"maneuver": r["maneuver"], "status": r["status"], "iterations": r["iterations"],
+               "gap_m": float(r["x0"][1]), "speed_mps": float(r["x0"][2]), "d_min_m": d_min,
+               "time_ms": r["time_s"] * MS_PER_S} for r in rec if r["status"] != "solved"]
+    closed = {
+        "solves": len(rec), "rounds": rounds, **_stats(ms),
+        "mean_iterations": float(iters.mean()), "p99_iterations": float(np.percentile(iters, 99)),
+        "max_iterations": int(iters.max()),
         "not_solved": {s: statuses.count(s) for s in sorted(set(statuses)) if s != "solved"},
+        "not_solved_detail": detail,
+        "solved_max_ms": float(ms[[s == "solved" for s in statuses]].max()),
+    }
+    return closed, rec, problem
+
+
+def _replay_osqp(mpc, rec: list[dict], shifted: bool) -> dict:
+    """OSQP on the recorded stream, one solver per controller instance (as in the loop)."""
+    settings = dict(mpc._settings, time_limit=mpc_module.NO_TIME_LIMIT_S)
+    iz, iy = mpc.layout.shift_indices()
+    out = {"time_s": [], "iterations": [], "status": [], "torque0": []}
+    solver, instance, prev = None, None, None
+    for r in rec:
+        if r["instance"] != instance:
+            A = mpc._A.copy()
+            A.data = r["Ax"].copy()
+            solver = osqp.OSQP()
+            solver.setup(mpc._P, r["q"], A, r["l"], r["u"], **settings)
+            instance, prev = r["instance"], None
+            t0 = time.perf_counter()
+        else:
+            t0 = time.perf_counter()
+            if r["refresh"]:
+                solver.update(q=r["q"], l=r["l"], u=r["u"], Ax=r["Ax"])
+            else:
+                solver.update(q=r["q"], l=r["l"], u=r["u"])
+            if prev is None:
+                solver.warm_start(x=np.zeros(mpc.n), y=np.zeros(mpc.m))
+            elif shifted:
+                solver.warm_start(x=prev[0][iz], y=prev[1][iy])
+        res = solver.solve(raise_error=False)
+        out["time_s"].append(time.perf_counter() - t0)
+        status = mpc_module._STATUS.get(res.info.status_val, "solver_failed")
+        out["iterations"].append(res.info.iter)
+        out["status"].append(status)
+        ok = status == "solved"
+        prev = (res.x, res.y) if ok else None
+        out["torque0"].append(float(res.x[mpc.layout.v("torque", 0)]) if ok else np.nan)
+    return out
+
+
+@contextlib.contextmanager
+def _quiet_fds():
+    """Silence the C++ warnings PIQP prints on stdout / stderr (rows with two infinite bounds)."""
+    saved = [os.dup(1), os.dup(2)]
+    with open(os.devnull, "wb") as null:
+        sys.stdout.flush()
+        os.dup2(null.fileno(), 1)
+        os.dup2(null.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+
+
+def _replay_piqp(mpc, rec: list[dict]) -> dict | None:
+    try:
+        import piqp
+    except ImportError:
+        return None
+    L, A = mpc.layout, mpc._A.tocsc()
+    m, n = A.shape
+    eq = np.zeros(m, dtype=bool)
+    eq[L.rows("dynamics")] = True
+    eq[L.rows("initial")] = True
+    Ar = A.tocsr()
+    counts = np.diff(Ar.indptr)
+    single = np.array([counts[i] == 1 and Ar.data[Ar.indptr[i]] == 1.0 for i in range(m)])
+    box = single & ~eq
+    ineq = ~eq & ~box
+    box_col = Ar.indices[Ar.indptr[np.flatnonzero(box)]]
+    ids = A.copy()
+    ids.data = np.arange(1, A.nnz + 1, dtype=float)
+
+    def sub(rows):
+        s = ids[np.flatnonzero(rows), :].tocsc()
+        s.sort_indices()
+        return s, s.data.astype(int) - 1
+
+    a_eq, i_eq = sub(eq)
+    g, i_g = sub(ineq)
+    out = {"time_s": [], "iterations": [], "status": [], "torque0": []}
+    status_of = {piqp.PIQP_SOLVED: "solved", piqp.PIQP_MAX_ITER_REACHED: "max_iter",
+                 piqp.PIQP_PRIMAL_INFEASIBLE: "infeasible", piqp.PIQP_DUAL_INFEASIBLE: "solver_failed"}
+    instance = None
+    solver = None
+    with _quiet_fds():
+        for r in rec:
+            xl = np.full(n, -np.inf)
+            xu = np.full(n, np.inf)
+            xl[box_col], xu[box_col] = r["l"][box], r["u"][box]
+            a_eq.data, g.data = r["Ax"][i_eq], r["Ax"][i_g]
+            b, hl, hu = r["l"][eq], r["l"][ineq], r["u"][ineq]
+            if r["instance"] != instance:
+                solver = piqp.SparseSolver()
+                solver.settings.eps_abs = mpc._settings["eps_abs"]
+                solver.settings.eps_rel = mpc._settings["eps_rel"]
+                solver.settings.max_iter = 100
+                solver.setup(mpc._P, r["q"], a_eq, b, g, hl, hu, xl, xu)
+                instance = r["instance"]
+                t0 = time.perf_counter()
+            else:
+                t0 = time.perf_counter()
+                # G again each time: PIQP zeroes the rows whose bounds were both infinite
+                solver.update(c=r["q"], A=a_eq, b=b, G=g, h_l=hl, h_u=hu, x_l=xl, x_u=xu)
+            st = solver.solve()
+            out["time_s"].append(time.perf_counter() - t0)
+            status = status_of.get(st, "solver_failed")
+            out["status"].append(status)
+            out["iterations"].append(int(solver.result.info.iter))
+            out["torque0"].append(float(solver.result.x[L.v("torque", 0)]) if status == "solved" else np.nan)
+    return out
+
+
+def _summary(run_: dict, ref: dict | None) -> dict:
+    ms = np.asarray(run_["time_s"]) * MS_PER_S
+    it = np.asarray(run_["iterations"])
+    st = run_["status"]
+    out = {**_stats(ms), "p99_iterations": float(np.percentile(it, 99)), "max_iterations": int(it.max()),
+           "not_solved": {s: st.count(s) for s in sorted(set(st)) if s != "solved"}}
+    if ref is not None:
+        ref_ms = np.asarray(ref["time_s"]) * MS_PER_S
+        out["ratio_to_osqp_shifted"] = {k: float(np.percentile(ms, q) / np.percentile(ref_ms, q))
+                                        for k, q in (("median", 50), ("p99", 99), ("max", 100))}
+        a, b = np.asarray(run_["torque0"]), np.asarray(ref["torque0"])
+        both = np.isfinite(a) & np.isfinite(b)
+        diff = np.abs(a[both] - b[both]) * 1000.0  # [kN*m] -> [N*m]
+        out["torque0_diff_nm"] = ({"median": float(np.median(diff)), "p99": float(np.percentile(diff, 99)),
+                                   "max": float(diff.max())} if both.any() else None)
+    return out
+
+
+def main() -> dict:
+    logging.disable(logging.WARNING)
+    cal0 = calibrate()
+    t0 = time.perf_counter()
+    closed, rec, problem = record()
+    mpc = problem["mpc"]
+    runs = {"osqp_shifted": _replay_osqp(mpc, rec, shifted=True),
+            "osqp_previous": _replay_osqp(mpc, rec, shifted=False)}
+    piqp_run = _replay_piqp(mpc, rec)
+    if piqp_run is not None:
+        runs["piqp"] = piqp_run
+    ref = runs["osqp_shifted"]
+    backends = {name: _summary(r, None if name == "osqp_shifted" else ref) for name, r in runs.items()}
+    if piqp_run is None:
+        backends["piqp"] = "not installed (pip install piqp)"
+    cal1 = calibrate()
+    cal_ms = 0.5 * (cal0["calibration_ms"] + cal1["calibration_ms"])
+    out = {
+        "closed_loop": closed,
+        "backends": backends,
         "targets_ms": TARGETS_MS,
-        "meets": {
-            "median": bool(np.median(ms) <= TARGETS_MS["median"]),
-            "p99": bool(np.percentile(ms, 99) <= TARGETS_MS["p99"]),
-            "max": bool(ms.max() <= TARGETS_MS["max"]),
-        },
+        "meets": {"p99": closed["p99_ms"] <= TARGETS_MS["p99"], "max": closed["max_ms"] <= TARGETS_MS["max"],
+                  "max_of_solved": closed["solved_max_ms"] <= TARGETS_MS["max"]},
+        "calibration": {"before": cal0, "after": cal1, "calibration_ms": cal_ms,
+                        "closed_loop_per_calibration": {k: closed[k] / cal_ms
+                                                        for k in ("median_ms", "p99_ms", "max_ms")}},
         "wall_s": time.perf_counter() - t0,
-        "python": platform.python_version(),
-        "machine": platform.machine(),
+        "machine": machine(),
         "maneuvers": [m.title for m in MANEUVERS],
     }
-    path = Path(__file__).resolve().parent / "results" / "mpc.json"
+    path = HERE / "results" / "mpc.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))

@@ -52,3 +52,43 @@ def test_acc_qp_blocks_partition_it_and_every_row_constrains_something():
     used = np.zeros(L.n_vars, dtype=bool)
     used[A.indices] = True
     assert used.all()  # every variable appears in some constraint
+
+
+def test_the_receding_horizon_shift_moves_each_per_step_block_one_step():
+    """Oracle: the shift written out by hand for a 3-step layout. Step k of a shifted per-step
+    block holds step k + 1 (states: three entries a step), its last step repeated; a block
+    without a step index (a scalar slack, a terminal-set block) stays."""
+    L = QpLayout()
+    L.add_variables("x", 3 * 4, per_step=3)  # states at k = 0..3
+    L.add_variables("u", 3, per_step=1)
+    L.add_variables("s", 1)
+    L.add_rows("dyn", 3 * 3, per_step=3)
+    L.add_rows("terminal", 2)
+    iz, iy = L.shift_indices()
+    z = np.arange(L.n_vars)
+    assert z[iz].tolist() == [3, 4, 5, 6, 7, 8, 9, 10, 11, 9, 10, 11, 13, 14, 14, 15]
+    y = np.arange(L.n_rows)
+    assert y[iy].tolist() == [3, 4, 5, 6, 7, 8, 6, 7, 8, 9, 10]
+    with pytest.raises(ValueError, match="whole number of steps"):
+        L.add_variables("bad", 4, per_step=3)
+
+
+def test_the_mpc_warm_starts_from_its_last_solution_one_step_ahead():
+    """After a solve the MPC keeps the solution; the next start is its prediction moved one
+    step ahead: states of steps 1..N (N repeated) and torques of steps 1..N-1 (N-1 repeated)."""
+    from ecoacc.control.mpc import MpcInputs
+
+    sc = load_scenario("arcadia")
+    mpc = AccMpc(sc, enforce_deadline=False)
+    n = sc.acc.horizon_steps
+    res = mpc.solve(MpcInputs(x0=np.array([80.0, 0.0, 12.0]), torque_prev_nm=0.0,
+                              v_ref_mps=np.full(n + 1, 15.0), v_max_mps=20.0))
+    assert res.success
+    start = mpc._z_prev[mpc._shift_z]
+    L = mpc.layout
+    v_start = start[L.var("x")].reshape(n + 1, 3)[:, 2]
+    np.testing.assert_array_equal(v_start, np.append(res.v_mps[1:], res.v_mps[-1]))
+    np.testing.assert_array_equal(start[L.var("torque")] * 1000.0,
+                                  np.append(res.torque_nm[1:], res.torque_nm[-1]))
+    mpc.reset()
+    assert mpc._z_prev is None  # a reset starts the next solve from zero

@@ -51,6 +51,13 @@ and solved many times: the sparsity of ``P`` and ``A`` is fixed in the construct
 updates ``q``, ``l``, ``u`` and the drag-dependent values of ``A`` only, and is warm started.
 Adding a constraint is one row block in the declaration, its entries in
 :meth:`AccMpc._constraint_matrix` and its bounds in :meth:`AccMpc._fill`.
+
+Warm start: each solve starts from the previous solution *shifted by one step* (primal and dual:
+step ``k`` of the new problem is step ``k + 1`` of the last one, the last step repeated), which
+is where a receding-horizon solution lies; after a reset (or on the first solve) from zero.
+Against the unshifted previous solution this cut the 99th percentile of OSQP iterations over
+the ACC maneuvers of ``benchmarks/bench_mpc.py`` from 242 to about 40. The iteration cap
+``AccConfig.solver_max_iter`` bounds the solve time; a capped solve is a fallback step.
 """
 
 from __future__ import annotations
@@ -232,33 +239,36 @@ class AccMpc:
         self._solver = osqp.OSQP()
         self._solver.setup(self._P, self._q, self._A, self._l, self._u, **self._settings)
         self._v_prev: np.ndarray | None = None
+        self._z_prev: np.ndarray | None = None  # primal and dual of the last solution
+        self._y_prev: np.ndarray | None = None
+        self._shift_z, self._shift_y = L.shift_indices()
 
     # -- the QP, declared once ---------------------------------------------------------------------
     @staticmethod
     def _declare_layout(N: int, S: int) -> QpLayout:
         """Variables and constraint rows of eq. 17 (see the module docstring), in their order."""
         L = QpLayout()
-        L.add_variables("x", 3 * (N + 1))  # (d_TL, d_f, v) at k = 0..N, interleaved
-        L.add_variables("torque", N)  # T_k [kN*m], k = 0..N-1
-        L.add_variables("phi", N)  # stop-line slack of step k = 1..N
-        L.add_variables("psi", N)  # time-gap slack of step k = 1..N
+        L.add_variables("x", 3 * (N + 1), per_step=3)  # (d_TL, d_f, v) at k = 0..N, interleaved
+        L.add_variables("torque", N, per_step=1)  # T_k [kN*m], k = 0..N-1
+        L.add_variables("phi", N, per_step=1)  # stop-line slack of step k = 1..N
+        L.add_variables("psi", N, per_step=1)  # time-gap slack of step k = 1..N
         L.add_variables("sigma", 1)  # robust lead-safety slack
-        L.add_variables("xi", N)  # comfort slack of the deceleration [m/s^2]
-        L.add_variables("zeta", N)  # comfort slack of the negative jerk [m/s^2]
-        L.add_rows("dynamics", 3 * N)  # (d_TL, d_f, v)_{k+1} from step k
+        L.add_variables("xi", N, per_step=1)  # comfort slack of the deceleration [m/s^2]
+        L.add_variables("zeta", N, per_step=1)  # comfort slack of the negative jerk [m/s^2]
+        L.add_rows("dynamics", 3 * N, per_step=3)  # (d_TL, d_f, v)_{k+1} from step k
         L.add_rows("initial", 3)  # x_0 = the measurement
-        L.add_rows("speed", N)  # v_min <= v_k <= v_max, k = 1..N
-        L.add_rows("torque", N)  # T_min <= T_k <= T_max(vbar_k)
-        L.add_rows("front_gap", N)  # d_f,k >= d_min (eq. 18), k = 1..N
-        L.add_rows("stop_line", N)  # d_TL,k + phi_k: >= 0 (stop) or <= -clear (go)
-        L.add_rows("phi_bounds", N)  # phi_k's sign says soft / hard / go
-        L.add_rows("psi_bounds", N)
+        L.add_rows("speed", N, per_step=1)  # v_min <= v_k <= v_max, k = 1..N
+        L.add_rows("torque", N, per_step=1)  # T_min <= T_k <= T_max(vbar_k)
+        L.add_rows("front_gap", N, per_step=1)  # d_f,k >= d_min (eq. 18), k = 1..N
+        L.add_rows("stop_line", N, per_step=1)  # d_TL,k + phi_k: >= 0 (stop) or <= -clear (go)
+        L.add_rows("phi_bounds", N, per_step=1)  # phi_k's sign says soft / hard / go
+        L.add_rows("psi_bounds", N, per_step=1)
         L.add_rows("sigma_bound", 1)
-        L.add_rows("xi_bounds", N)
-        L.add_rows("zeta_bounds", N)
-        L.add_rows("comfort_decel", N)  # beta T_k + xi_k >= -a_comfort(vbar_k) + roll + drag(vbar_k)
-        L.add_rows("comfort_jerk", N)  # beta (T_k - T_k-1) + zeta_k >= -j_comfort(vbar_k) t_s
-        L.add_rows("time_gap", N)  # d_f,k - t_gap v_k + psi_k >= d_min + stop_margin
+        L.add_rows("xi_bounds", N, per_step=1)
+        L.add_rows("zeta_bounds", N, per_step=1)
+        L.add_rows("comfort_decel", N, per_step=1)  # beta T_k + xi_k >= -a_comfort(vbar_k) + roll + drag(vbar_k)
+        L.add_rows("comfort_jerk", N, per_step=1)  # beta (T_k - T_k-1) + zeta_k >= -j_comfort(vbar_k) t_s
+        L.add_rows("time_gap", N, per_step=1)  # d_f,k - t_gap v_k + psi_k >= d_min + stop_margin
         L.add_rows("robust_front", S)  # (d_f,1, v_1) in C_f of the lead's current speed (+ sigma)
         L.add_rows("terminal_front", S)  # x_N in C_f(vL_N)
         L.add_rows("terminal_stop", S)  # x_N in C_TL
@@ -375,7 +385,8 @@ class AccMpc:
     def reset(self) -> None:
         """Forget the previous solution (linearisation trajectory and warm start)."""
         self._v_prev = None
-        self._solver.warm_start(x=np.zeros(self.n), y=np.zeros(self.m))
+        self._z_prev = None
+        self._y_prev = None
 
     def linearisation_speeds(self, v0_mps: float) -> np.ndarray:
         """``vbar``: the previous solution shifted by one step, starting at ``v0`` (or constant ``v0``)."""
@@ -500,6 +511,10 @@ class AccMpc:
                 self._solver.update(q=self._q, l=self._l, u=self._u, Ax=self._Ax)
             else:
                 self._solver.update(q=self._q, l=self._l, u=self._u)
+            if self._z_prev is not None:
+                self._solver.warm_start(x=self._z_prev[self._shift_z], y=self._y_prev[self._shift_y])
+            else:
+                self._solver.warm_start(x=np.zeros(self.n), y=np.zeros(self.m))
             res = self._solver.solve(raise_error=False)
         except Exception as exc:  # noqa: BLE001 - the solver must never take the loop down
             self.reset()
@@ -515,6 +530,7 @@ class AccMpc:
             return MpcResult(success=False, status=status, message=f"OSQP: {info.status}",
                              solve_time_s=wall, solver_time_s=info.run_time, iterations=info.iter)
         z = res.x
+        self._z_prev, self._y_prev = z, res.y
         N, L = self.N, self.layout
         xs = z[L.var("x")].reshape(N + 1, 3)
         v = xs[:, 2].copy()

@@ -24,21 +24,29 @@ class QpLayout:
     def __init__(self) -> None:
         self._vars: dict[str, slice] = {}
         self._rows: dict[str, slice] = {}
+        self._var_step: dict[str, int] = {}  # entries per prediction step (0: not per step)
+        self._row_step: dict[str, int] = {}
         self.n_vars = 0
         self.n_rows = 0
 
-    def add_variables(self, name: str, size: int) -> slice:
-        """Declare the next ``size`` variables as block ``name``."""
+    def add_variables(self, name: str, size: int, *, per_step: int = 0) -> slice:
+        """Declare the next ``size`` variables as block ``name``; ``per_step``: the block holds
+        ``per_step`` entries for each prediction step, in step order (0: not indexed by step)."""
         if name in self._vars:
             raise ValueError(f"variable block {name!r} declared twice")
+        _check_per_step(name, size, per_step)
+        self._var_step[name] = per_step
         self._vars[name] = slice(self.n_vars, self.n_vars + size)
         self.n_vars += size
         return self._vars[name]
 
-    def add_rows(self, name: str, size: int) -> slice:
-        """Declare the next ``size`` constraint rows as block ``name``."""
+    def add_rows(self, name: str, size: int, *, per_step: int = 0) -> slice:
+        """Declare the next ``size`` constraint rows as block ``name`` (``per_step`` as for
+        :meth:`add_variables`)."""
         if name in self._rows:
             raise ValueError(f"row block {name!r} declared twice")
+        _check_per_step(name, size, per_step)
+        self._row_step[name] = per_step
         self._rows[name] = slice(self.n_rows, self.n_rows + size)
         self.n_rows += size
         return self._rows[name]
@@ -70,6 +78,30 @@ class QpLayout:
 
     def row_blocks(self) -> dict[str, slice]:
         return dict(self._rows)
+
+    def shift_indices(self) -> tuple[np.ndarray, np.ndarray]:
+        """Index arrays ``(iz, iy)`` that move a primal ``z`` / dual ``y`` one prediction step
+        ahead: in ``z[iz]`` step ``k`` holds step ``k + 1`` of ``z`` (the last step repeated) in
+        every per-step block; other blocks stay. The receding-horizon warm start."""
+        return _shifted(self._vars, self._var_step, self.n_vars), _shifted(self._rows, self._row_step, self.n_rows)
+
+
+def _check_per_step(name: str, size: int, per_step: int) -> None:
+    if per_step < 0 or (per_step and size % per_step):
+        raise ValueError(f"block {name!r}: size {size} is not a whole number of steps of {per_step}")
+
+
+def _shifted(blocks: dict[str, slice], steps: dict[str, int], total: int) -> np.ndarray:
+    idx = np.arange(total)
+    for name, sl in blocks.items():
+        stride = steps[name]
+        size = sl.stop - sl.start
+        if stride and size > stride:
+            local = np.arange(size) + stride
+            last = local >= size
+            local[last] -= stride  # the last step stays where it is
+            idx[sl] = sl.start + local
+    return idx
 
 
 class SparseTriplets:
