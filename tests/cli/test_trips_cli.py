@@ -98,3 +98,25 @@ def test_campaign_writes_counts_and_replay_reruns_a_run_exactly(tmp_path, capsys
 def test_glosa_needs_sumo_traffic(capsys):
     assert main(["run", "--controller", "glosa", "--traffic", "builtin"]) == 2
     assert "--traffic sumo" in capsys.readouterr().err
+
+
+def test_run_prints_the_fuel_it_writes_and_skips_figures_when_asked(tmp_path, capsys):
+    """With --out the summary line shows FASTSim's equivalent fuel, the same number as
+    summary.json (to its printed 0.1 g); --no-figures writes everything but the two PNGs."""
+    out = tmp_path / "run"
+    assert main(["run", "--traffic", "none", "--controller", "acc-only", "--no-figures", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["fuel_status"] == "ok" and summary["fuel_equiv_g"] > 0.0
+    assert f"equivalent fuel  {summary['fuel_equiv_g']:.1f} g" in printed
+    assert (out / "trace.csv").exists() and not list(out.glob("*.png"))
+
+
+def test_run_without_out_leaves_fuel_not_computed():
+    from ecoacc.config.scenario import load_scenario
+    from ecoacc.experiments.runs import format_summary, run_one
+
+    res = run_one(load_scenario("arcadia"), controller="acc-only", traffic="none", seed=0, fuel=False)
+    d = res.summary.to_dict()
+    assert d["fuel_status"] == "not computed" and d["fuel_equiv_g"] is None
+    assert "equivalent fuel" not in format_summary(d)

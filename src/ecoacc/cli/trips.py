@@ -66,6 +66,8 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--replay", metavar="FILE", default=None,
                    help="re-run a campaign replay file exactly (its scenario, options, faults and seed)")
     p.add_argument("--out", metavar="DIR", default=None, help="write the outputs into DIR (created if missing)")
+    p.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="with --out: skip the two figures (matplotlib's import and drawing are about a second)")
     p.set_defaults(func=_cmd_run)
 
 
@@ -80,13 +82,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     try:
         result = run_one(scenario, controller=args.controller, traffic=args.traffic, seed=int(args.seed),
                          lam=args.lam, reliability=args.reliability, realtime=args.realtime,
-                         time_scale=float(args.time_scale), progress=show)
+                         time_scale=float(args.time_scale), progress=show, fuel=out is not None)
     finally:
         done()
     print(format_summary(result.summary.to_dict()))
     if out is not None:
         try:
-            paths = write_run(result, scenario, out)
+            paths = write_run(result, scenario, out, figures=args.figures)
         except OSError as exc:
             raise ConfigError("--out", args.out, f"a writable directory ({exc.strerror or exc})") from None
         for path in paths:

@@ -33,8 +33,11 @@ BASELINE = "acc-only"
 
 def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam: float | None = None,
             reliability: float | None = None, realtime: bool = False, time_scale: float = 1.0,
-            progress: Callable[[float, float], None] | None = None) -> EpisodeResult:
+            progress: Callable[[float, float], None] | None = None, fuel: bool = True) -> EpisodeResult:
     """One closed-loop episode (builds the environment, runs, closes it), with its equivalent fuel.
+
+    ``fuel=False`` leaves the summary's fuel ``"not computed"`` (FASTSim's import alone takes
+    about half a second: ``ecoacc run`` without ``--out`` shows no fuel and skips it).
 
     ``controller`` is one of :data:`~ecoacc.choices.CONTROLLERS` (the closed loop with our ACC)
     or an external baseline (:data:`~ecoacc.choices.EXTERNAL_CONTROLLERS`: ``"glosa"``, SUMO's
@@ -47,7 +50,8 @@ def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam
             raise ConfigError("--controller", controller, f"{controller} only with --traffic {need}")
         from ecoacc.baselines.glosa import run_glosa_episode
 
-        return _with_fuel(run_glosa_episode(scenario, seed=seed, progress=progress), scenario)
+        result = run_glosa_episode(scenario, seed=seed, progress=progress)
+        return _with_fuel(result, scenario) if fuel else result
     if controller not in CONTROLLERS:
         raise ConfigError("--controller", controller, "one of " + ", ".join((*CONTROLLERS, *EXTERNAL_CONTROLLERS)))
     options = LoopOptions(controller=controller, lam=lam, reliability=reliability, realtime=realtime,
@@ -57,7 +61,7 @@ def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam
         result = run_episode(scenario, env, seed=seed, options=options, traffic=traffic, progress=progress)
     finally:
         env.close()
-    return _with_fuel(result, scenario)
+    return _with_fuel(result, scenario) if fuel else result
 
 
 def _with_fuel(result: EpisodeResult, scenario: Scenario) -> EpisodeResult:
@@ -142,6 +146,10 @@ def format_summary(summary: dict) -> str:
         f"({s['planner_solves']} solves)",
         f"  wall time        {s['wall_time_s']:.2f} s",
     ]
+    if s.get("fuel_equiv_g") is not None:
+        note = "" if s.get("fuel_status") == "ok" else f", {s.get('fuel_status')}"
+        lines.insert(4, f"  equivalent fuel  {s['fuel_equiv_g']:.1f} g (gasoline {s['fuel_g']:.1f} g, battery "
+                        f"{s['battery_kwh']:+.4f} kWh; FASTSim{note})")
     return "\n".join(lines)
 
 
