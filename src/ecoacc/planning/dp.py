@@ -168,6 +168,15 @@ class Policy:
             )
 
 
+
+def new_value_function(shape: tuple[int, int, int]) -> np.ndarray:
+    """Storage of a value function, uninitialised: the backward pass writes every cell of a row
+    that any later read can reach (its fill range), and nothing reads outside it
+    (``tests/planning/test_value_function_reads.py`` fills the storage with an attractive
+    sentinel and finds the same plans). Skipping the fill saves the write of the whole array,
+    and the pages of the cells never used are never touched."""
+    return np.empty(shape, dtype=np.float32)
+
 @dataclass(frozen=True)
 class PlanResult:
     """Outcome of :meth:`EcoPlanner.solve`. ``feasible`` is False with ``violations`` if not."""
@@ -263,7 +272,7 @@ class EcoPlanner:
         self._base = np.zeros(n + 1, dtype=np.int64)
         _, _, f_lo, f_hi = self._ranges(0, 0.0)
         self._width = int(np.max(f_hi - f_lo)) + 1 + WIDTH_SLACK_CELLS
-        self._V = np.full((n + 1, n_v, self._width), kernel.BIG, dtype=np.float32)
+        self._V = new_value_function((n + 1, n_v, self._width))
         self._lo = np.zeros(n + 1, dtype=np.int64)
         self._hi = np.zeros(n + 1, dtype=np.int64)
         self._fill_lo = np.zeros(n + 1, dtype=np.int64)
@@ -521,7 +530,7 @@ class EcoPlanner:
                     valid_from = max(valid_from, b)  # V[k] for k >= b does not see signal idx
             if int(np.max(fill_hi[k0:] - fill_lo[k0:])) + 1 > self._width:
                 self._width = int(np.max(fill_hi[k0:] - fill_lo[k0:])) + 1 + WIDTH_SLACK_CELLS
-                self._V = np.full((n + 1, len(g.v_mps), self._width), kernel.BIG, dtype=np.float32)
+                self._V = new_value_function((n + 1, len(g.v_mps), self._width))
                 valid_from = n + 2
             for k in range(n, k0 - 1, -1):
                 if k < valid_from:

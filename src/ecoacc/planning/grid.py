@@ -130,6 +130,69 @@ def speed_grid_count(scenario: Scenario) -> int:
     return int(math.floor(v_top / scenario.eco.dv_mps + 1e-9)) + 1
 
 
+STAGE_CHUNK_CELLS = 2_000_000  # [-] (stage, speed, next speed) cells of the tables computed at once
+
+
+class _StageTables:
+    """The one-stage transitions ``i -> j`` of stages ``k0:k1`` at once (``compute``), in
+    chunks of stages that bound the temporaries (``chunks``): admissibility, cost (eq. 4 plus
+    the energy weight), time and torque, each ``(k1 - k0, J, J)``.
+
+    Every element is computed by the same floating-point operations, in the same order, as the
+    scalar formulas in the module docstring applied stage by stage."""
+
+    def __init__(self, s, v, allowed, grade_rad, veh, model, lam, energy_weight):
+        self.n = len(s) - 1
+        self.n_v = len(v)
+        self.ds = (s[1:] - s[:-1])[:, None, None]
+        self.cos = np.array([math.cos(g) for g in grade_rad[: self.n]])[:, None, None]
+        self.sin = np.array([math.sin(g) for g in grade_rad[: self.n]])[:, None, None]
+        self.vi = v[None, :, None]
+        self.vj = v[None, None, :]
+        self.allowed = allowed
+        self.t_max = model.torque_max_nm(np.maximum(v[:, None], v[None, :]))[None]
+        self.veh, self.drag_k, self.lam, self.energy_weight = veh, model.drag_k, lam, energy_weight
+        self._last: tuple[tuple[int, int], tuple] | None = None  # a grid of one chunk is computed once
+
+    def chunks(self):
+        step = max(1, STAGE_CHUNK_CELLS // max(self.n_v * self.n_v, 1))
+        return [(k0, min(k0 + step, self.n)) for k0 in range(0, self.n, step)]
+
+    def compute(self, k0: int, k1: int):
+        if self._last is not None and self._last[0] == (k0, k1):
+            return self._last[1]
+        out = self._compute(k0, k1)
+        self._last = ((k0, k1), out)
+        return out
+
+    def _compute(self, k0: int, k1: int):
+        veh, vi, vj = self.veh, self.vi, self.vj
+        ds = self.ds[k0:k1]
+        a = (vj * vj - vi * vi) / (2.0 * ds)
+        with np.errstate(divide="ignore"):
+            dt = np.where(vi + vj > 0, 2.0 * ds / np.maximum(vi + vj, 1e-12), np.inf)
+        v_mean = 0.5 * (vi + vj)
+        f_res = (
+            veh.mass_kg * GRAVITY_MPS2
+            * (self.cos[k0:k1] * (veh.rolling_coef + veh.rolling_coef_speed_spm * v_mean) + self.sin[k0:k1])
+            + self.drag_k * 0.5 * (vi * vi + vj * vj)
+        )
+        torque = veh.wheel_radius_m * (veh.mass_kg * a + f_res)
+        ok = (
+            self.allowed[k0:k1][:, :, None]
+            & self.allowed[k0 + 1:k1 + 1][:, None, :]
+            & np.isfinite(dt)
+            & (a <= veh.accel_max_mps2 + 1e-9)
+            & (a >= veh.accel_min_mps2 - 1e-9)
+            & (torque <= self.t_max + 1e-6)
+            & (torque >= veh.wheel_torque_min_nm - 1e-6)
+        )
+        with np.errstate(invalid="ignore"):  # 0 * inf for impossible moves at lambda = 0
+            cost = (torque / NM_PER_KNM) ** 2 * ds * ds + self.lam * dt * dt
+            cost = cost + self.energy_weight * np.maximum(torque, 0.0) / veh.wheel_radius_m * ds / J_PER_KJ
+        return ok, cost, dt, torque
+
+
 def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     """Transition tables of the DP for ``scenario`` (``lam`` overrides ``eco.lambda``)."""
     eco, veh, road = scenario.eco, scenario.vehicle, scenario.road
@@ -159,58 +222,30 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     allowed[-1, terminal_j] = True
 
     grade_rad = np.array([road.grade_rad_at(0.5 * (s[k] + s[k + 1])) for k in range(n)] + [0.0])
-    vi = v[:, None]
-    vj = v[None, :]
+    tables = _StageTables(s, v, allowed, grade_rad, veh, model, lam, eco.energy_weight)
     lo = np.zeros((n, n_v), dtype=np.int64)
     hi = np.full((n, n_v), -1, dtype=np.int64)
-    tables = []
-    width = 1
-    for k in range(n):
-        ds = s[k + 1] - s[k]
-        grade = grade_rad[k]
-        a = (vj * vj - vi * vi) / (2.0 * ds)
-        with np.errstate(divide="ignore"):
-            dt = np.where(vi + vj > 0, 2.0 * ds / np.maximum(vi + vj, 1e-12), np.inf)
-        v_mean = 0.5 * (vi + vj)
-        f_res = (
-            veh.mass_kg * GRAVITY_MPS2
-            * (math.cos(grade) * (veh.rolling_coef + veh.rolling_coef_speed_spm * v_mean) + math.sin(grade))
-            + model.drag_k * 0.5 * (vi * vi + vj * vj)
-        )
-        torque = veh.wheel_radius_m * (veh.mass_kg * a + f_res)
-        t_max = model.torque_max_nm(np.maximum(vi, vj))
-        ok = (
-            allowed[k][:, None]
-            & allowed[k + 1][None, :]
-            & np.isfinite(dt)
-            & (a <= veh.accel_max_mps2 + 1e-9)
-            & (a >= veh.accel_min_mps2 - 1e-9)
-            & (torque <= t_max + 1e-6)
-            & (torque >= veh.wheel_torque_min_nm - 1e-6)
-        )
-        with np.errstate(invalid="ignore"):  # 0 * inf for impossible moves at lambda = 0
-            cost = (torque / NM_PER_KNM) ** 2 * ds * ds + lam * dt * dt
-            cost = cost + eco.energy_weight * np.maximum(torque, 0.0) / veh.wheel_radius_m * ds / J_PER_KJ
-        tables.append((ok, cost, dt, torque))
-        rows = ok.any(axis=1)
-        lo[k, rows] = ok[rows].argmax(axis=1)
-        hi[k, rows] = n_v - 1 - ok[rows, ::-1].argmax(axis=1)
-        if rows.any():
-            width = max(width, int((hi[k, rows] - lo[k, rows]).max()) + 1)
-            # the admissible set of next speeds is an interval in j (a, T monotone in v_j)
+    for k0, k1 in tables.chunks():  # pass 1: the admissible interval of next speeds of each row
+        ok = tables.compute(k0, k1)[0]
+        rows = ok.any(axis=2)
+        first = ok.argmax(axis=2)
+        last = n_v - 1 - ok[:, :, ::-1].argmax(axis=2)
+        lo[k0:k1] = np.where(rows, first, 0)
+        hi[k0:k1] = np.where(rows, last, -1)
+        # the admissible set of next speeds is an interval in j (a, T monotone in v_j)
+    width = max(1, int((hi - lo).max()) + 1)
     cost_t = np.full((n, n_v, width), np.inf, dtype=np.float64)
     dt_t = np.full((n, n_v, width), np.inf, dtype=np.float64)
     trq_t = np.zeros((n, n_v, width), dtype=np.float64)
-    for k, (ok, cost, dt, torque) in enumerate(tables):
-        for i in range(n_v):
-            if hi[k, i] < lo[k, i]:
-                continue
-            js = np.arange(lo[k, i], hi[k, i] + 1)
-            w = js - lo[k, i]
-            good = ok[i, js]
-            cost_t[k, i, w[good]] = cost[i, js[good]]
-            dt_t[k, i, w[good]] = dt[i, js[good]]
-            trq_t[k, i, w[good]] = torque[i, js[good]]
+    offsets = np.arange(width)
+    for k0, k1 in tables.chunks():  # pass 2: the transitions i -> j_lo + w, compacted
+        ok, cost, dt, torque = tables.compute(k0, k1)
+        js = lo[k0:k1, :, None] + offsets[None, None, :]
+        jc = np.minimum(js, n_v - 1)
+        good = (js <= hi[k0:k1, :, None]) & np.take_along_axis(ok, jc, axis=2)
+        cost_t[k0:k1] = np.where(good, np.take_along_axis(cost, jc, axis=2), np.inf)
+        dt_t[k0:k1] = np.where(good, np.take_along_axis(dt, jc, axis=2), np.inf)
+        trq_t[k0:k1] = np.where(good, np.take_along_axis(torque, jc, axis=2), 0.0)
     n_multi = eco.move_stages_max - 1
     m_ok = np.zeros((n, n_v, n_multi, 2), dtype=np.bool_)
     m_cost = np.full((n, n_v, n_multi, 2), np.inf)
