@@ -66,6 +66,7 @@ LAMBDA_FLOOR = 10.0  # [-] lambda used for the initial slope when lambda is smal
 PENALTY_ESCALATION = 4.0  # [-] factor applied to the slope when a plan still violates
 MAX_ESCALATIONS = 5  # [-] after this many the plan is reported infeasible
 WINDOW_TOL_S = 1e-6  # [s] tolerance of the exact window check on the re-simulated plan
+WINDOW_MEMO_SIZE = 256  # [-] remembered crossing-window sets per planner (cleared when full)
 RANGE_MARGIN_CELLS = 2  # [-] extra time cells around the forward-reachable range
 WIDTH_SLACK_CELLS = 8  # [-] spare cells per compact value row
 BOUND_SLACK = 1.25  # [-] factor on the cost bound of the time-range pruning (keeps off-plan states)
@@ -279,6 +280,7 @@ class EcoPlanner:
         self._fill_hi = np.zeros(n + 1, dtype=np.int64)
         self._valid_from = n + 2  # stages >= this hold a valid value function
         self._win_sig: list[bytes | None] = [None] * len(scenario.signals)
+        self._window_memo: dict[tuple, tuple] = {}  # (signal, known onsets, t1) -> (config, windows, signature)
         self._windows = self._pack_windows([SignalForecast(sg) for sg in scenario.signals])
         self._params = kernel_params(veh)
         self._grade = g.grade_rad
@@ -289,14 +291,27 @@ class EcoPlanner:
     def _pack_windows(self, forecasts: Sequence[SignalForecast]):
         t1 = self.t_f + WINDOW_HORIZON_PAD_S
         starts, ends, ptr, sigs = [], [], [0], []
-        for fc in forecasts:
-            w = fc.crossing_windows(-WINDOW_HORIZON_PAD_S, t1, self.reliability, self.yellow_margin_s)
+        for idx, fc in enumerate(forecasts):
+            w, sig = self._signal_windows(idx, fc, t1)
             starts.extend(w[:, 0])
             ends.extend(w[:, 1])
             ptr.append(len(starts))
-            sigs.append(np.round(w, 9).tobytes())
+            sigs.append(sig)
         return (np.asarray(starts, dtype=np.float64), np.asarray(ends, dtype=np.float64),
                 np.asarray(ptr, dtype=np.int64), sigs)
+
+    def _signal_windows(self, idx: int, fc: SignalForecast, t1: float) -> tuple[np.ndarray, bytes]:
+        """Crossing windows of signal ``idx`` up to ``t1`` and their signature, remembered: a
+        re-solve asks again for every signal, and most have learnt nothing new since."""
+        key = (idx, fc.known_onsets_s, t1)
+        hit = self._window_memo.get(key)
+        if hit is not None and hit[0] is fc.config:
+            return hit[1], hit[2]
+        w = fc.crossing_windows(-WINDOW_HORIZON_PAD_S, t1, self.reliability, self.yellow_margin_s)
+        if len(self._window_memo) >= WINDOW_MEMO_SIZE:
+            self._window_memo.clear()
+        self._window_memo[key] = (fc.config, w, np.round(w, 9).tobytes())
+        return w, self._window_memo[key][2]
 
     def _look_args(self, k: int, s: float, v: float, t: float):
         g = self.grid
@@ -319,34 +334,20 @@ class EcoPlanner:
         ``t0 + sqrt(bound (k - k0) / lambda)``.
         """
         n = self.grid.n_stages
-        dtg = self.dt_grid
         lo = np.zeros(n + 1, dtype=np.int64)
         hi = np.zeros(n + 1, dtype=np.int64)
-        t_lo = t0
+        fill_lo = np.zeros(n + 1, dtype=np.int64)
+        fill_hi = np.zeros(n + 1, dtype=np.int64)
         # a start at rest (v = 0) may take 2 ds / v_min per stage for the first moves
         t_hi = t0 + 4.0 * float(np.max(np.diff(self.grid.s_m))) / self.scenario.eco.min_speed_mps
         top = self._n_t - self._max_shift - 4
-        for k in range(k0, n + 1):
-            if k > k0:
-                t_lo += self._dt_min[k - 1] if k - 1 > k0 else 0.0
-                t_hi += self._dt_max[k - 1] if k - 1 >= k0 else 0.0
-            cap = self.t_f - self._rem_min[k]
-            if bound is not None and self.lam > 0.0 and k > k0:
-                cap = min(cap, t0 + math.sqrt(bound * (k - k0) / self.lam))
-            hi_t = max(min(t_hi, cap), t_lo)
-            lo[k] = max(int(math.floor(t_lo / dtg)) - RANGE_MARGIN_CELLS, 1)
-            hi[k] = min(max(int(math.ceil(hi_t / dtg)) + RANGE_MARGIN_CELLS, lo[k] + 1), top)
-            lo[k] = min(lo[k], hi[k] - 1)
         # a row is read by every stage that moves into it: the one before, and up to
         # move_stages_max before (moves over several stages take at most the slowest one-stage
         # time, so the same shift bounds them)
-        fill_lo = lo.copy()
-        fill_hi = hi.copy()
-        reach = self.grid.move_stages_max
-        for k in range(k0 + 1, n + 1):
-            src = slice(max(k - reach, k0), k)
-            fill_lo[k] = max(min(lo[k], int(lo[src].min())) - 1, 0)
-            fill_hi[k] = min(max(hi[k], int(hi[src].max()) + self._max_shift + 2), self._n_t - 1)
+        kernel.time_ranges(int(k0), float(t0), t_hi, self._dt_min, self._dt_max, self._rem_min, float(self.t_f),
+                           -1.0 if bound is None else float(bound), float(self.lam), float(self.dt_grid),
+                           RANGE_MARGIN_CELLS, int(top), int(self.grid.move_stages_max), int(self._max_shift),
+                           int(self._n_t), lo, hi, fill_lo, fill_hi)
         return lo, hi, fill_lo, fill_hi
 
     def _set_range(self, k: int, lo, hi, fill_lo, fill_hi) -> None:
@@ -572,70 +573,37 @@ class EcoPlanner:
         ws, we, wp, _ = self._windows
         s, v, t = state.s_m, state.v_mps, state.t_s
         k = g.stage_of(s)
-        s_l, t_l, v_l, T_l = [s], [t], [v], []
-        cost = math.nan
-        energy_j = 0.0
-        torque_cost = 0.0
-        time_sq = 0.0
         violations: list[Violation] = []
         crossings: list[Crossing] = []
         length = g.s_m[-1]
-        stage_torque = np.empty(g.move_stages_max + 1)
+        n_max = g.n_stages + 2
+        out = [np.empty(n_max) for _ in range(4)]
+        n_sig = len(self.scenario.signals) + 1
+        cr = [np.empty(n_sig, dtype=np.int64), np.empty(n_sig), np.empty(n_sig), np.empty(n_sig),
+              np.empty(n_sig, dtype=np.int64), np.empty(n_sig)]
         with self._lock:
-            while s < length - 1e-9:
-                j, val, a, dt, T, tk, tc, dt2, e_j = kernel.lookahead(*self._look_args(k, s, v, t))
-                if j < 0:
-                    violations.append(Violation("no_admissible_control", float(s),
-                                                f"no admissible wheel torque from v = {v:.2f} m/s at s = {s:.1f} m"))
-                    break
-                if math.isnan(cost):
-                    cost = float(val)
-                v_next = float(g.v_mps[j])
-                # crossings of stop lines on the way (boundary k+1 when skipping to k+2)
-                for b in range(k + 1, tk + 1):
-                    sig = g.signal_at[b]
-                    if sig < 0:
-                        continue
-                    d = g.s_m[b] - s
-                    if abs(a) < 1e-12:
-                        t_c = t + d / max(v, 1e-12)
-                        v_c = v
-                    else:
-                        v_c = math.sqrt(max(v * v + 2 * a * d, 0.0))
-                        t_c = t + (v_c - v) / a
-                    win = _containing_window(t_c, ws[wp[sig]:wp[sig + 1]], we[wp[sig]:wp[sig + 1]])
-                    crossings.append(Crossing(int(sig), float(g.s_m[b]), float(t_c), float(v_c), win))
-                    if win is None:
-                        dist = kernel.window_distance(t_c, ws, we, wp[sig], wp[sig + 1])
-                        label = self.scenario.signals[sig].name or f"signal {sig}"
-                        violations.append(Violation(
-                            "window", float(g.s_m[b]),
-                            f"signals[{sig}] ({label}) at {g.s_m[b]:.0f} m crossed at {t_c:.1f} s, "
-                            f"{dist:.1f} s outside every crossing window (eta = {self.reliability})",
-                            float(dist)))
-                energy_j += e_j
-                torque_cost += tc
-                time_sq += dt2
-                T_l.append(T)
-                # the boundaries a move over several stages passes (constant acceleration), with
-                # the torque of each stage as the move was charged
-                if tk > k + 1:
-                    kernel.move_profile(g.s_m, k, s, v, tk, v_next, self._params, self._grade, stage_torque)
-                for b in range(k + 1, tk):
-                    if g.s_m[b] <= s + 1e-9:
-                        continue
-                    d = g.s_m[b] - s
-                    v_b = math.sqrt(max(v * v + 2.0 * a * d, 0.0))
-                    t_b = t + (d / max(v, 1e-12) if abs(a) < 1e-12 else (v_b - v) / a)
-                    s_l.append(float(g.s_m[b]))
-                    t_l.append(float(t_b))
-                    v_l.append(float(v_b))
-                    T_l.append(float(stage_torque[b - k]))
-                s, v, t = float(g.s_m[tk]), v_next, t + dt
-                k = min(tk, g.n_stages - 1)
-                s_l.append(s)
-                t_l.append(t)
-                v_l.append(v)
+            (n_pts, n_trq, n_cr, stuck, cost, energy_j, torque_cost, time_sq, s, v, t) = kernel.evaluate_plan(
+                *self._look_args(k, s, v, t), WINDOW_TOL_S, *out, *cr)
+        for i in range(n_cr):
+            sig, w = int(cr[0][i]), int(cr[4][i])
+            pos, t_c = float(cr[1][i]), float(cr[2][i])
+            win = (float(ws[w]), float(we[w])) if w >= 0 else None
+            crossings.append(Crossing(sig, pos, t_c, float(cr[3][i]), win))
+            if win is None:
+                dist = float(cr[5][i])
+                label = self.scenario.signals[sig].name or f"signal {sig}"
+                violations.append(Violation(
+                    "window", pos,
+                    f"signals[{sig}] ({label}) at {pos:.0f} m crossed at {t_c:.1f} s, "
+                    f"{dist:.1f} s outside every crossing window (eta = {self.reliability})",
+                    dist))
+        if stuck:
+            violations.append(Violation("no_admissible_control", float(s),
+                                        f"no admissible wheel torque from v = {v:.2f} m/s at s = {s:.1f} m"))
+        s_l, t_l, v_l = out[0][:n_pts].tolist(), out[1][:n_pts].tolist(), out[2][:n_pts].tolist()
+        T_l = out[3][:n_trq].tolist()
+        cost, energy_j, torque_cost, time_sq, s, v, t = (float(x) for x in (cost, energy_j, torque_cost, time_sq,
+                                                                            s, v, t))
         T_l.append(T_l[-1] if T_l else 0.0)
         if t > self.t_f + WINDOW_TOL_S and not any(x.constraint == "no_admissible_control" for x in violations):
             violations.append(Violation(
