@@ -39,6 +39,8 @@ Stage cost (eq. 4)
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,18 +132,22 @@ def speed_grid_count(scenario: Scenario) -> int:
     return int(math.floor(v_top / scenario.eco.dv_mps + 1e-9)) + 1
 
 
+GEOMETRY_MEMO_SIZE = 4  # [-] scenarios whose lambda-free tables are remembered (LRU)
+_GEOMETRY_MEMO: OrderedDict[tuple, dict] = OrderedDict()
+_GEOMETRY_LOCK = threading.Lock()
 STAGE_CHUNK_CELLS = 2_000_000  # [-] (stage, speed, next speed) cells of the tables computed at once
 
 
 class _StageTables:
     """The one-stage transitions ``i -> j`` of stages ``k0:k1`` at once (``compute``), in
-    chunks of stages that bound the temporaries (``chunks``): admissibility, cost (eq. 4 plus
-    the energy weight), time and torque, each ``(k1 - k0, J, J)``.
+    chunks of stages that bound the temporaries (``chunks``): admissibility, the torque term of
+    eq. 4, the energy-weight term, time and torque, each ``(k1 - k0, J, J)`` (the time term
+    ``lambda dt^2`` is added per lambda by :func:`build_grid`).
 
     Every element is computed by the same floating-point operations, in the same order, as the
     scalar formulas in the module docstring applied stage by stage."""
 
-    def __init__(self, s, v, allowed, grade_rad, veh, model, lam, energy_weight):
+    def __init__(self, s, v, allowed, grade_rad, veh, model, energy_weight):
         self.n = len(s) - 1
         self.n_v = len(v)
         self.ds = (s[1:] - s[:-1])[:, None, None]
@@ -151,7 +157,7 @@ class _StageTables:
         self.vj = v[None, None, :]
         self.allowed = allowed
         self.t_max = model.torque_max_nm(np.maximum(v[:, None], v[None, :]))[None]
-        self.veh, self.drag_k, self.lam, self.energy_weight = veh, model.drag_k, lam, energy_weight
+        self.veh, self.drag_k, self.energy_weight = veh, model.drag_k, energy_weight
         self._last: tuple[tuple[int, int], tuple] | None = None  # a grid of one chunk is computed once
 
     def chunks(self):
@@ -187,16 +193,39 @@ class _StageTables:
             & (torque <= self.t_max + 1e-6)
             & (torque >= veh.wheel_torque_min_nm - 1e-6)
         )
-        with np.errstate(invalid="ignore"):  # 0 * inf for impossible moves at lambda = 0
-            cost = (torque / NM_PER_KNM) ** 2 * ds * ds + self.lam * dt * dt
-            cost = cost + self.energy_weight * np.maximum(torque, 0.0) / veh.wheel_radius_m * ds / J_PER_KJ
-        return ok, cost, dt, torque
+        torque_part = (torque / NM_PER_KNM) ** 2 * ds * ds  # eq. 4's torque term; its time term is per lambda
+        energy_part = self.energy_weight * np.maximum(torque, 0.0) / veh.wheel_radius_m * ds / J_PER_KJ
+        return ok, torque_part, energy_part, dt, torque
 
 
-def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
-    """Transition tables of the DP for ``scenario`` (``lam`` overrides ``eco.lambda``)."""
+def _geometry_key(scenario: Scenario) -> tuple:
+    """What the lambda-free tables depend on (and nothing else)."""
+    eco = scenario.eco
+    return (scenario.road, scenario.vehicle, tuple(sg.position_m for sg in scenario.signals), eco.ds_m,
+            eco.dv_mps, eco.min_speed_mps, eco.energy_weight, scenario.final_speed_mps)
+
+
+def _stage_geometry(scenario: Scenario) -> dict:
+    """The lambda-free part of the grid, remembered for the last ``GEOMETRY_MEMO_SIZE``
+    scenarios: a planner, the fastest pass of its time budget and their coarse pre-solves
+    differ only in lambda (or in the speed step), and every trip of a campaign on one corridor
+    builds the same stages."""
+    key = _geometry_key(scenario)
+    with _GEOMETRY_LOCK:
+        hit = _GEOMETRY_MEMO.get(key)
+        if hit is not None:
+            _GEOMETRY_MEMO.move_to_end(key)
+            return hit
+    geo = _build_geometry(scenario)
+    with _GEOMETRY_LOCK:
+        _GEOMETRY_MEMO[key] = geo
+        while len(_GEOMETRY_MEMO) > GEOMETRY_MEMO_SIZE:
+            _GEOMETRY_MEMO.popitem(last=False)
+    return geo
+
+
+def _build_geometry(scenario: Scenario) -> dict:
     eco, veh, road = scenario.eco, scenario.vehicle, scenario.road
-    lam = eco.lam if lam is None else lam
     model = VehicleModel(veh)
     s = stage_boundaries(road.length_m, [sg.position_m for sg in scenario.signals], eco.ds_m)
     n = len(s) - 1
@@ -222,7 +251,7 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     allowed[-1, terminal_j] = True
 
     grade_rad = np.array([road.grade_rad_at(0.5 * (s[k] + s[k + 1])) for k in range(n)] + [0.0])
-    tables = _StageTables(s, v, allowed, grade_rad, veh, model, lam, eco.energy_weight)
+    tables = _StageTables(s, v, allowed, grade_rad, veh, model, eco.energy_weight)
     lo = np.zeros((n, n_v), dtype=np.int64)
     hi = np.full((n, n_v), -1, dtype=np.int64)
     for k0, k1 in tables.chunks():  # pass 1: the admissible interval of next speeds of each row
@@ -234,18 +263,40 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
         hi[k0:k1] = np.where(rows, last, -1)
         # the admissible set of next speeds is an interval in j (a, T monotone in v_j)
     width = max(1, int((hi - lo).max()) + 1)
-    cost_t = np.full((n, n_v, width), np.inf, dtype=np.float64)
+    torque_t = np.full((n, n_v, width), np.inf, dtype=np.float64)
+    energy_t = np.full((n, n_v, width), np.inf, dtype=np.float64)
     dt_t = np.full((n, n_v, width), np.inf, dtype=np.float64)
     trq_t = np.zeros((n, n_v, width), dtype=np.float64)
     offsets = np.arange(width)
     for k0, k1 in tables.chunks():  # pass 2: the transitions i -> j_lo + w, compacted
-        ok, cost, dt, torque = tables.compute(k0, k1)
+        ok, torque_part, energy_part, dt, torque = tables.compute(k0, k1)
         js = lo[k0:k1, :, None] + offsets[None, None, :]
         jc = np.minimum(js, n_v - 1)
         good = (js <= hi[k0:k1, :, None]) & np.take_along_axis(ok, jc, axis=2)
-        cost_t[k0:k1] = np.where(good, np.take_along_axis(cost, jc, axis=2), np.inf)
+        torque_t[k0:k1] = np.where(good, np.take_along_axis(torque_part, jc, axis=2), np.inf)
+        energy_t[k0:k1] = np.where(good, np.take_along_axis(energy_part, jc, axis=2), np.inf)
         dt_t[k0:k1] = np.where(good, np.take_along_axis(dt, jc, axis=2), np.inf)
         trq_t[k0:k1] = np.where(good, np.take_along_axis(torque, jc, axis=2), 0.0)
+    return {"s": s, "v": v, "signal_at": signal_at, "v_max": v_max, "terminal_j": terminal_j, "allowed": allowed,
+            "grade_rad": grade_rad, "lo": lo, "hi": hi, "torque_cost": torque_t, "energy_cost": energy_t,
+            "dt": dt_t, "torque": trq_t, "good": np.isfinite(dt_t)}
+
+
+def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
+    """Transition tables of the DP for ``scenario`` (``lam`` overrides ``eco.lambda``)."""
+    eco, veh = scenario.eco, scenario.vehicle
+    lam = eco.lam if lam is None else lam
+    geo = _stage_geometry(scenario)
+    s, v, signal_at, v_max, allowed, grade_rad = (geo[k] for k in ("s", "v", "signal_at", "v_max", "allowed",
+                                                                   "grade_rad"))
+    terminal_j = geo["terminal_j"]
+    n, n_v = len(s) - 1, len(v)
+    lo, hi = geo["lo"].copy(), geo["hi"].copy()
+    dt_t, trq_t, good = geo["dt"].copy(), geo["torque"].copy(), geo["good"]
+    cost_t = np.full(dt_t.shape, np.inf)
+    d = dt_t[good]
+    cost_t[good] = geo["torque_cost"][good] + lam * d * d
+    cost_t[good] = cost_t[good] + geo["energy_cost"][good]
     n_multi = eco.move_stages_max - 1
     m_ok = np.zeros((n, n_v, n_multi, 2), dtype=np.bool_)
     m_cost = np.full((n, n_v, n_multi, 2), np.inf)
