@@ -6,7 +6,8 @@ Run: ``python benchmarks/bench_mpc.py``. Prints JSON and writes ``benchmarks/res
    solves of the ACC maneuvers of ``tests/control/acc_loop.py`` (free road, red stop, red to
    green, yellow, following, lead braking, stop and go, cut-in), repeated to at least
    ``MIN_SOLVES``; iterations; every status other than ``solved``, each with its maneuver and
-   state (``not_solved_detail``).
+   state (``not_solved_detail``), and what the controller commanded on those steps (its
+   fallback's source, first round of the maneuvers).
 2. ``backends``: the QPs of those solves are recorded (``q``, ``l``, ``u`` and the matrix values
    of each) and replayed, in this process, on each backend, timing only the solver calls
    (update, warm start, solve):
@@ -76,6 +77,7 @@ def record() -> tuple[dict, list[dict], dict]:
     problem: dict = {}
     orig_fill, orig_solve = mpc_module.AccMpc._fill, mpc_module.AccMpc.solve
     maneuver = {"title": ""}
+    fallbacks: list[dict] = []
 
     def fill(self, inp, vbar):
         orig_fill(self, inp, vbar)
@@ -95,7 +97,12 @@ def record() -> tuple[dict, list[dict], dict]:
         while len(rec) < MIN_SOLVES:
             for m in MANEUVERS:
                 maneuver["title"] = m.title
-                run(m)
+                trace = run(m)
+                if rounds == 0:  # what the controller did on the steps the MPC did not solve
+                    fallbacks.extend({"maneuver": m.title, "t_s": float(t), "status": st, "source": src,
+                                      "gap_m": float(g)}
+                                     for t, st, src, g in zip(trace.t_s, trace.statuses, trace.sources, trace.gap_m,
+                                                              strict=True) if st != "solved")
             rounds += 1
     finally:
         mpc_module.AccMpc._fill, mpc_module.AccMpc.solve = orig_fill, orig_solve
@@ -113,6 +120,7 @@ def record() -> tuple[dict, list[dict], dict]:
         "not_solved": {s: statuses.count(s) for s in sorted(set(statuses)) if s != "solved"},
         "not_solved_detail": detail,
         "solved_max_ms": float(ms[[s == "solved" for s in statuses]].max()),
+        "fallback_steps_first_round": fallbacks,
     }
     return closed, rec, problem
 

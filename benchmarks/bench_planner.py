@@ -22,7 +22,11 @@ Measured, on arcadia:
   ``SignalForecast`` with ``known_onsets_s``) and re-solve from that state on the same planner;
   only the re-solve is timed, after a fresh full solve each repetition.
 
-Targets (benchmarks/README.md): median full solve <= 60 ms, re-solve <= 5 ms, memory <= 150 MB.
+- cold: constructor + first solve of a new planner, on a corridor new to the process and on a
+  known one (the stage tables are remembered per corridor).
+
+Targets ([speed], benchmarks/README.md): median full solve <= 50 ms, re-solve <= 3 ms, constructor
++ first solve <= 150 ms, memory <= 150 MB.
 Times are wall clock (``time.perf_counter``) on whatever machine runs it; shared CPUs make
 the tail noisy.
 """
@@ -46,10 +50,14 @@ import numpy as np
 
 from ecoacc.config.scenario import Scenario, load_scenario
 from ecoacc.models.signals import SignalForecast
+from ecoacc.planning import grid as grid_module
 from ecoacc.planning.dp import EcoPlanner, PlannerState, PlanResult
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from calibration import calibrate  # noqa: E402
+
 SCENARIO = "arcadia"
-TARGETS = {"full_solve_median_ms": 60.0, "resolve_median_ms": 5.0, "memory_mb": 150.0}
+TARGETS = {"full_solve_median_ms": 50.0, "resolve_median_ms": 3.0, "memory_mb": 150.0, "cold_together_ms": 150.0}
 FULL_SOLVES = 20  # [-] timed full solves (>= 15)
 RESOLVES = 20  # [-] timed mid-route re-solves (>= 15)
 SCALING_SOLVES = 5  # [-] timed solves per scaling point
@@ -140,6 +148,31 @@ def measure_full(sc: Scenario, n_solves: int, n_ctor: int) -> dict:
         "feasible": res.feasible,
         "meets_target": bool(med <= TARGETS["full_solve_median_ms"]),
     }
+
+
+def measure_cold(sc: Scenario, n_reps: int) -> dict:
+    """Constructor + first solve of a new planner (kernels loaded): on a corridor no planner of
+    this process has seen (the stage tables' memo cleared first) and on one it has (the next
+    trip of a campaign, the next seed of a comparison)."""
+    out = {}
+    for name, clear in (("new_corridor", True), ("known_corridor", False)):
+        ctor, first = [], []
+        for _ in range(n_reps):
+            if clear:
+                grid_module._GEOMETRY_MEMO.clear()
+            gc.collect()
+            t0 = time.perf_counter()
+            planner = EcoPlanner(sc)
+            t1 = time.perf_counter()
+            planner.solve()
+            t2 = time.perf_counter()
+            ctor.append(t1 - t0)
+            first.append(t2 - t1)
+            del planner
+        total = [a + b for a, b in zip(ctor, first, strict=True)]
+        out[name] = {"constructor": _stats_ms(ctor), "first_solve": _stats_ms(first), "together": _stats_ms(total)}
+    out["meets_target"] = bool(out["known_corridor"]["together"]["median_ms"] <= TARGETS["cold_together_ms"])
+    return out
 
 
 def measure_scaling(sc: Scenario, n_solves: int) -> dict:
@@ -257,18 +290,22 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     reps = QUICK_REPS if args.quick else None
     sc = load_scenario(SCENARIO).with_eco(trade_off=args.trade_off)
+    cal0 = calibrate()
     t0 = time.perf_counter()
     out: dict = {"scenario": SCENARIO, "trade_off": args.trade_off, "quick": bool(args.quick), "targets": TARGETS}
     out["memory"] = measure_memory(sc)  # first: the RSS peak is process-wide
     out["full_solve"] = measure_full(sc, reps or FULL_SOLVES, reps or CONSTRUCTIONS)
     out["resolve"] = measure_resolve(sc, reps or RESOLVES)
+    out["cold"] = measure_cold(sc, reps or CONSTRUCTIONS)
     out["scaling"] = measure_scaling(sc, reps or SCALING_SOLVES)
     out["meets"] = {
         "full_solve": out["full_solve"]["meets_target"],
         "resolve": out["resolve"]["meets_target"],
         "memory": out["memory"]["meets_target"],
+        "cold": out["cold"]["meets_target"],
     }
     out["machine"] = machine_info()
+    out["calibration"] = {"before": cal0, "after": calibrate()}
     out["wall_s"] = time.perf_counter() - t0
     path = RESULTS if args.trade_off == "time-budget" else RESULTS.with_name("planner_lambda.json")
     path.parent.mkdir(parents=True, exist_ok=True)

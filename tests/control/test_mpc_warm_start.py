@@ -14,8 +14,8 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from acc_loop import Lead, Maneuver, fixed_signal, run, scenario_with_signal
+
 from ecoacc.control.controller import AccController
 from ecoacc.control.mpc import AccMpc
 

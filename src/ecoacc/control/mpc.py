@@ -56,7 +56,12 @@ Warm start: each solve starts from the previous solution *shifted by one step* (
 step ``k`` of the new problem is step ``k + 1`` of the last one, the last step repeated), which
 is where a receding-horizon solution lies; after a reset (or on the first solve) from zero.
 Against the unshifted previous solution this cut the 99th percentile of OSQP iterations over
-the ACC maneuvers of ``benchmarks/bench_mpc.py`` from 242 to about 40. The iteration cap
+the ACC maneuvers of ``benchmarks/bench_mpc.py`` from 242 to about 40. (A start from the
+current speed held cut a first solve from 125-275 to 45-155 iterations, but moved the closed
+loop's accepted solutions within OSQP's tolerance enough to triple the comfort-jerk excess of a
+library cut-in, ``r157_cut_in`` case 29; not used.) A lead inside ``d_min`` that braking cannot
+hold off at step 1 makes the QP infeasible by eq. 18 alone: that is checked before OSQP runs
+(:meth:`AccMpc.gap_short_of_d_min_m`), instead of OSQP's 200-550 iterations to detect it. The iteration cap
 ``AccConfig.solver_max_iter`` bounds the solve time; a capped solve is a fallback step.
 """
 
@@ -388,6 +393,19 @@ class AccMpc:
         self._z_prev = None
         self._y_prev = None
 
+    def gap_short_of_d_min_m(self) -> float:
+        """How far the largest gap to the lead the QP allows at step 1 (its dynamics row with
+        the strongest braking torque) falls short of ``d_min`` [m]; > 0: the QP as filled has
+        no feasible point (eq. 18 at k = 1), a lead cut in closer than braking can keep. Within
+        OSQP's absolute tolerance it counts as met."""
+        L = self.layout
+        r = L.r("dynamics", 1)  # d_f,1 - d_f,0 + c_0 v_0 + (ts^2/2) beta T_0 = rhs
+        c0 = self._Ax[self._pos_travel[0, 1]]
+        half_b = 0.5 * self.ts * self.ts * self.beta
+        x0 = self._l[L.rows("initial")]
+        best = self._l[r] + x0[1] - c0 * x0[2] - half_b * self._l[L.r("torque", 0)]
+        return float(self.acc.d_min_m - best - self._settings["eps_abs"])
+
     def linearisation_speeds(self, v0_mps: float) -> np.ndarray:
         """``vbar``: the previous solution shifted by one step, starting at ``v0`` (or constant ``v0``)."""
         if self._v_prev is None:
@@ -507,6 +525,12 @@ class AccMpc:
         vbar = inp.v_lin_mps if inp.v_lin_mps is not None else self.linearisation_speeds(float(x0[2]))
         try:
             self._fill(inp, np.asarray(vbar, dtype=float))
+            short = self.gap_short_of_d_min_m() if inp.lead_speed_mps is not None else 0.0
+            if short > 0.0:  # no input keeps d_min at step 1: infeasible, known without OSQP
+                self.reset()
+                return MpcResult(success=False, status="infeasible",
+                                 message=f"the lead is {short:.2f} m inside d_min at step 1 even at full braking",
+                                 solve_time_s=time.perf_counter() - t0)
             if self._refresh_A:
                 self._solver.update(q=self._q, l=self._l, u=self._u, Ax=self._Ax)
             else:

@@ -56,7 +56,7 @@ from ecoacc.config.scenario import Scenario
 from ecoacc.errors import ConfigError, InfeasibleError
 from ecoacc.models.signals import SignalForecast
 from ecoacc.models.vehicle import VehicleModel
-from ecoacc.planning import kernel
+from ecoacc.planning import kernel, plan_kernels
 from ecoacc.planning.budget import check_planner_size
 from ecoacc.planning.grid import J_PER_KJ, StageGrid, build_grid, kernel_params
 from ecoacc.units import J_PER_KWH
@@ -344,7 +344,7 @@ class EcoPlanner:
         # a row is read by every stage that moves into it: the one before, and up to
         # move_stages_max before (moves over several stages take at most the slowest one-stage
         # time, so the same shift bounds them)
-        kernel.time_ranges(int(k0), float(t0), t_hi, self._dt_min, self._dt_max, self._rem_min, float(self.t_f),
+        plan_kernels.time_ranges(int(k0), float(t0), t_hi, self._dt_min, self._dt_max, self._rem_min, float(self.t_f),
                            -1.0 if bound is None else float(bound), float(self.lam), float(self.dt_grid),
                            RANGE_MARGIN_CELLS, int(top), int(self.grid.move_stages_max), int(self._max_shift),
                            int(self._n_t), lo, hi, fill_lo, fill_hi)
@@ -582,7 +582,7 @@ class EcoPlanner:
         cr = [np.empty(n_sig, dtype=np.int64), np.empty(n_sig), np.empty(n_sig), np.empty(n_sig),
               np.empty(n_sig, dtype=np.int64), np.empty(n_sig)]
         with self._lock:
-            (n_pts, n_trq, n_cr, stuck, cost, energy_j, torque_cost, time_sq, s, v, t) = kernel.evaluate_plan(
+            (n_pts, n_trq, n_cr, stuck, cost, energy_j, torque_cost, time_sq, s, v, t) = plan_kernels.evaluate_plan(
                 *self._look_args(k, s, v, t), WINDOW_TOL_S, *out, *cr)
         for i in range(n_cr):
             sig, w = int(cr[0][i]), int(cr[4][i])
