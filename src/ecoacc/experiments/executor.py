@@ -9,8 +9,7 @@ submitting process (which writes it).
 - :func:`run_local`: a :class:`concurrent.futures.ProcessPoolExecutor` in the ``spawn`` context
   (safe with numba, threads and libsumo), at most ``workers`` jobs in flight. Processes are
   recycled after every job when any job ``needs_own_process`` (libsumo holds one simulation
-  per process). Each worker's numba kernels use ``cpu_count // workers`` threads
-  (``NUMBA_NUM_THREADS``, unless already set). A job whose worker process dies is run again, in a fresh pool, up to
+  per process). A job whose worker process dies is run again, in a fresh pool, up to
   :data:`MAX_ATTEMPTS` times; then its :meth:`Job.error_record` is reported.
 - :func:`run_dask`: the same on a Dask cluster (``scheduler``: a ``tcp://`` address, a
   :class:`distributed.Client` or a cluster object; ``pip install 'ecoacc[cluster]'``), the
@@ -63,18 +62,6 @@ class Job(Protocol):
 WORKER_STOP_TIMEOUT_S = 5.0  # [s] an interrupted pool's workers get this long to end before SIGKILL
 
 
-def _init_worker(numba_threads: int) -> None:
-    """Each worker's planner kernels get a share of the CPUs, not all of them (``workers``
-    processes with every core each would oversubscribe the machine). Set before the worker
-    imports numba, which reads it then."""
-    os.environ.setdefault("NUMBA_NUM_THREADS", str(numba_threads))
-
-
-def worker_threads(workers: int) -> int:
-    """Threads for the numba kernels of each of ``workers`` local worker processes."""
-    return max(1, (os.cpu_count() or 1) // max(workers, 1))
-
-
 def _execute(job: Job, context: Any) -> Record:
     """Worker entry point (top level, so that it pickles)."""
     return job.run(context)
@@ -91,8 +78,7 @@ def run_local(jobs: Sequence[Job], context: Any, *, workers: int, on_done: OnDon
     while queue:
         before = set(multiprocessing.active_children())
         pool = cf.ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, max_tasks_per_child=1 if recycle else None,
-            initializer=_init_worker, initargs=(worker_threads(workers),),
+            max_workers=workers, mp_context=ctx, max_tasks_per_child=1 if recycle else None
         )
         inflight: dict[cf.Future, tuple[Job, int]] = {}
         broken = False

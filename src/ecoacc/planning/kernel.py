@@ -17,10 +17,9 @@ cannot turn a feasible time into an infeasible one (no window erosion); see
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 BIG = np.float32(1e30)  # value of cells that can never be entered
-ROW_CHUNKS = 8  # [-] a stage's rows (speeds) are dealt out in this many interleaved chunks to the threads
 
 
 @njit(cache=True, nogil=True, fastmath=True, inline="always")
@@ -236,7 +235,7 @@ def _fill_penalty(pbuf, m0, m1, d, dt_grid, w_start, w_end, p0, p1, penalty):
         pbuf[mm] = np.float32(penalty * ((mm * dt_grid + d) - w_end[p1 - 1]))
 
 
-@njit(cache=True, nogil=True, fastmath=True, parallel=True)
+@njit(cache=True, nogil=True, fastmath=True)
 def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost, m_dt, signal_at, w_start,
                   w_end, w_ptr, lo_idx, hi_idx, fill_lo, fill_hi, dt_grid, penalty):
     """Fill ``V[k]`` for k = k_last-1 down to k_first from ``V[k+1]`` (and ``V[k+2..k+M]`` for the
@@ -252,9 +251,13 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost,
     n_v = V.shape[1]
     width = V.shape[2]
     n_t = int(hi_idx.max()) + 4
+    buf = np.empty(n_t, dtype=np.float32)
+    pbuf = np.empty(n_t, dtype=np.float32)
     inv_dt = 1.0 / dt_grid
     n_w = cost.shape[2]
-    n_chunks = min(n_v, ROW_CHUNKS)
+    offs = np.empty(n_w, dtype=np.int64)
+    cfs = np.empty(n_w, dtype=np.float32)
+    fs = np.empty(n_w, dtype=np.float32)
     for k in range(k_last - 1, k_first - 1, -1):
         lo = lo_idx[k]
         hi = hi_idx[k]
@@ -262,78 +265,72 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost,
         b1 = base[k + 1]
         sig = signal_at[k + 1]
         v_next = V[k + 1].reshape(-1)  # one flat view per stage: rows j start at j * width
-        for chunk in prange(n_chunks):  # the rows of a stage are independent: threads share them out
-            buf = np.empty(n_t, dtype=np.float32)
-            pbuf = np.empty(n_t, dtype=np.float32)
-            offs = np.empty(n_w, dtype=np.int64)
-            cfs = np.empty(n_w, dtype=np.float32)
-            fs = np.empty(n_w, dtype=np.float32)
-            for i in range(chunk, n_v, n_chunks):
-                row = V[k, i]
-                jl = j_lo[k, i]
-                jh = j_hi[k, i]
-                if jh < jl:
-                    for m in range(fill_lo[k], fill_hi[k] + 1):
-                        row[m - b0] = BIG
-                    continue
-                for m in range(lo, hi + 1):
-                    buf[m] = BIG
-                if sig >= 0:
-                    for j in range(jl, jh + 1):
-                        w = j - jl
-                        c = cost[k, i, w]
-                        if not np.isfinite(c):
-                            continue
-                        d = dts[k, i, w]
-                        sh = d * inv_dt
-                        q = int(sh)
-                        f = np.float32(sh - q)
-                        _fill_penalty(pbuf, lo, hi + 1, d, dt_grid, w_start, w_end, w_ptr[sig], w_ptr[sig + 1], penalty)
-                        _relax_pen(buf, pbuf, v_next, lo, hi + 1, j * width + q - b1, np.float32(c),
+        for i in range(n_v):
+            row = V[k, i]
+            jl = j_lo[k, i]
+            jh = j_hi[k, i]
+            if jh < jl:
+                for m in range(fill_lo[k], fill_hi[k] + 1):
+                    row[m - b0] = BIG
+                continue
+            for m in range(lo, hi + 1):
+                buf[m] = BIG
+            if sig >= 0:
+                for j in range(jl, jh + 1):
+                    w = j - jl
+                    c = cost[k, i, w]
+                    if not np.isfinite(c):
+                        continue
+                    d = dts[k, i, w]
+                    sh = d * inv_dt
+                    q = int(sh)
+                    f = np.float32(sh - q)
+                    _fill_penalty(pbuf, lo, hi + 1, d, dt_grid, w_start, w_end, w_ptr[sig], w_ptr[sig + 1], penalty)
+                    _relax_pen(buf, pbuf, v_next, lo, hi + 1, j * width + q - b1, np.float32(c),
+                               np.float32(1.0) - f, f)
+            else:
+                nj = 0
+                for j in range(jl, jh + 1):
+                    w = j - jl
+                    c = cost[k, i, w]
+                    if not np.isfinite(c):
+                        continue
+                    sh = dts[k, i, w] * inv_dt
+                    q = int(sh)
+                    offs[nj] = j * width + q - b1
+                    fs[nj] = np.float32(sh - q)
+                    cfs[nj] = np.float32(c)
+                    nj += 1
+                _relax_many(buf, v_next, lo, hi + 1, offs, cfs, fs, nj)
+            for mm in range(n_multi):
+                tk = k + 2 + mm
+                for side in range(2):
+                    if not m_ok[k, i, mm, side]:
+                        continue
+                    c = m_cost[k, i, mm, side]
+                    j = i - 1 if side == 0 else i + 1
+                    d = m_dt[k, i, mm, side]
+                    sh = d * inv_dt
+                    q = int(sh)
+                    f = np.float32(sh - q)
+                    v_far = V[tk].reshape(-1)
+                    sig_far = signal_at[tk]
+                    if sig_far >= 0:
+                        _fill_penalty(pbuf, lo, hi + 1, d, dt_grid, w_start, w_end, w_ptr[sig_far],
+                                      w_ptr[sig_far + 1], penalty)
+                        _relax_pen(buf, pbuf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
                                    np.float32(1.0) - f, f)
-                else:
-                    nj = 0
-                    for j in range(jl, jh + 1):
-                        w = j - jl
-                        c = cost[k, i, w]
-                        if not np.isfinite(c):
-                            continue
-                        sh = dts[k, i, w] * inv_dt
-                        q = int(sh)
-                        offs[nj] = j * width + q - b1
-                        fs[nj] = np.float32(sh - q)
-                        cfs[nj] = np.float32(c)
-                        nj += 1
-                    _relax_many(buf, v_next, lo, hi + 1, offs, cfs, fs, nj)
-                for mm in range(n_multi):
-                    tk = k + 2 + mm
-                    for side in range(2):
-                        if not m_ok[k, i, mm, side]:
-                            continue
-                        c = m_cost[k, i, mm, side]
-                        j = i - 1 if side == 0 else i + 1
-                        d = m_dt[k, i, mm, side]
-                        sh = d * inv_dt
-                        q = int(sh)
-                        f = np.float32(sh - q)
-                        v_far = V[tk].reshape(-1)
-                        sig_far = signal_at[tk]
-                        if sig_far >= 0:
-                            _fill_penalty(pbuf, lo, hi + 1, d, dt_grid, w_start, w_end, w_ptr[sig_far],
-                                          w_ptr[sig_far + 1], penalty)
-                            _relax_pen(buf, pbuf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
-                                       np.float32(1.0) - f, f)
-                        else:
-                            _relax(buf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
-                                   np.float32(1.0) - f, f)
-                for m in range(lo, hi + 1):
-                    row[m - b0] = buf[m]
-                v_lo = buf[lo]
-                for m in range(fill_lo[k], lo):
-                    row[m - b0] = v_lo
-                v_hi = buf[hi]
-                for m in range(hi + 1, fill_hi[k] + 1):
-                    row[m - b0] = v_hi + np.float32(penalty * (m - hi) * dt_grid)
+                    else:
+                        _relax(buf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
+                               np.float32(1.0) - f, f)
+            for m in range(lo, hi + 1):
+                row[m - b0] = buf[m]
+            v_lo = buf[lo]
+            for m in range(fill_lo[k], lo):
+                row[m - b0] = v_lo
+            v_hi = buf[hi]
+            for m in range(hi + 1, fill_hi[k] + 1):
+                row[m - b0] = v_hi + np.float32(penalty * (m - hi) * dt_grid)
 
 
 @njit(cache=True, nogil=True, fastmath=True)
