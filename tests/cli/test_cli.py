@@ -296,3 +296,31 @@ def test_version_has_one_source(capsys: pytest.CaptureFixture[str]) -> None:
     assert importlib.metadata.version("ecoacc") == ecoacc.__version__
     meta = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text("utf-8"))
     assert "version" not in meta["project"] and "version" in meta["project"]["dynamic"]
+
+
+def test_a_fresh_numba_cache_gets_a_one_line_notice(tmp_path):
+    """Oracle: numba's own cache. With NUMBA_CACHE_DIR an empty folder every kernel is missing
+    from it and the CLI's notice is one line; once a kernel has been called (and so compiled and
+    saved there), it is no longer listed while the others still are."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from ecoacc.cli.options import compile_notice\n"
+        "from ecoacc.planning import kernel\n"
+        "from ecoacc.planning.jit_cache import uncached_kernels\n"
+        "before = uncached_kernels()\n"
+        "assert compile_notice()\n"
+        "kernel._first_cell(1.0, 0.0, 0.25, 0, 10)\n"
+        "after = uncached_kernels()\n"
+        "name = 'ecoacc.planning.kernel._first_cell'\n"
+        "sys.exit(0 if len(before) >= 10 and name in before and name not in after "
+        "and len(after) == len(before) - 1 else 1)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)},
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "compiling" in lines[0] and "numba kernels" in lines[0]
