@@ -61,8 +61,9 @@ current speed held cut a first solve from 125-275 to 45-155 iterations, but move
 loop's accepted solutions within OSQP's tolerance enough to triple the comfort-jerk excess of a
 library cut-in, ``r157_cut_in`` case 29; not used.) A lead inside ``d_min`` that braking cannot
 hold off at step 1 makes the QP infeasible by eq. 18 alone: that is checked before OSQP runs
-(:meth:`AccMpc.gap_short_of_d_min_m`), instead of OSQP's 200-550 iterations to detect it. The iteration cap
-``AccConfig.solver_max_iter`` bounds the solve time; a capped solve is a fallback step.
+(:meth:`AccMpc.gap_short_of_d_min_m`), instead of OSQP's 200-550 iterations to detect it. The
+iteration cap ``AccConfig.solver_max_iter`` and, in real time, the deadline ``max_solve_ms`` end a
+solve that runs long; either makes the step a fallback step.
 """
 
 from __future__ import annotations

@@ -169,7 +169,6 @@ class Policy:
             )
 
 
-
 def new_value_function(shape: tuple[int, int, int]) -> np.ndarray:
     """Storage of a value function, uninitialised: the backward pass writes every cell of a row
     that any later read can reach (its fill range), and nothing reads outside it
@@ -177,6 +176,7 @@ def new_value_function(shape: tuple[int, int, int]) -> np.ndarray:
     sentinel and finds the same plans). Skipping the fill saves the write of the whole array,
     and the pages of the cells never used are never touched."""
     return np.empty(shape, dtype=np.float32)
+
 
 @dataclass(frozen=True)
 class PlanResult:
@@ -344,10 +344,10 @@ class EcoPlanner:
         # a row is read by every stage that moves into it: the one before, and up to
         # move_stages_max before (moves over several stages take at most the slowest one-stage
         # time, so the same shift bounds them)
-        plan_kernels.time_ranges(int(k0), float(t0), t_hi, self._dt_min, self._dt_max, self._rem_min, float(self.t_f),
-                           -1.0 if bound is None else float(bound), float(self.lam), float(self.dt_grid),
-                           RANGE_MARGIN_CELLS, int(top), int(self.grid.move_stages_max), int(self._max_shift),
-                           int(self._n_t), lo, hi, fill_lo, fill_hi)
+        plan_kernels.time_ranges(int(k0), float(t0), t_hi, self._dt_min, self._dt_max, self._rem_min,
+                                 float(self.t_f), -1.0 if bound is None else float(bound), float(self.lam),
+                                 float(self.dt_grid), RANGE_MARGIN_CELLS, int(top), int(self.grid.move_stages_max),
+                                 int(self._max_shift), int(self._n_t), lo, hi, fill_lo, fill_hi)
         return lo, hi, fill_lo, fill_hi
 
     def _set_range(self, k: int, lo, hi, fill_lo, fill_hi) -> None:
@@ -627,10 +627,3 @@ class EcoPlanner:
                        "n_stages": g.n_stages, "n_speeds": len(g.v_mps), "n_times": self._n_t,
                        "penalty_per_s": self.penalty, "value_function_mb": self._V.nbytes / 1e6},
         )
-
-
-def _containing_window(t: float, starts: np.ndarray, ends: np.ndarray) -> tuple[float, float] | None:
-    for a, b in zip(starts, ends, strict=True):
-        if a - WINDOW_TOL_S <= t <= b + WINDOW_TOL_S:
-            return (float(a), float(b))
-    return None

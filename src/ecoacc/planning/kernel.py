@@ -483,4 +483,3 @@ def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_a
         v = v_new
         out[n + 1] = v
     return out
-
