@@ -300,19 +300,19 @@ def test_version_has_one_source(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_a_fresh_numba_cache_gets_a_one_line_notice(tmp_path):
     """Oracle: numba's own cache. With NUMBA_CACHE_DIR an empty folder every kernel is missing
-    from it and the CLI's notice is one line; once a kernel has been called (and so compiled and
-    saved there), it is no longer listed while the others still are."""
+    from it and the first planner or traffic model of the process logs one line saying so (once);
+    once a kernel has been called (and so compiled and saved there), it is no longer listed
+    while the others still are."""
     import os
     import subprocess
     import sys
 
     code = (
         "import sys\n"
-        "from ecoacc.cli.options import compile_notice\n"
+        "from ecoacc.jit_cache import notice_once, uncached_kernels\n"
         "from ecoacc.planning import kernel\n"
-        "from ecoacc.planning.jit_cache import uncached_kernels\n"
         "before = uncached_kernels()\n"
-        "assert compile_notice()\n"
+        "assert notice_once() and not notice_once()\n"
         "kernel._first_cell(1.0, 0.0, 0.25, 0, 10)\n"
         "after = uncached_kernels()\n"
         "name = 'ecoacc.planning.kernel._first_cell'\n"

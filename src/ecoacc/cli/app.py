@@ -24,12 +24,10 @@ import sys
 
 from ecoacc import __version__
 from ecoacc.cli import bound, campaign, experiments, history, plan, scenario, trips
-from ecoacc.cli.options import EXIT_BROKEN_PIPE, EXIT_USAGE, PROG, Parser, compile_notice, print_error
+from ecoacc.cli.options import EXIT_BROKEN_PIPE, EXIT_USAGE, PROG, Parser, print_error
 from ecoacc.errors import EcoAccError
 
 COMMAND_GROUPS = (scenario, plan, bound, trips, campaign, history, experiments)
-# commands that run the numba kernels: a one-line notice first when they are not compiled yet
-KERNEL_COMMANDS = frozenset({"plan", "bound", "run", "compare", "campaign", "sweep", "experiment", "history"})
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -74,8 +72,6 @@ def main(argv: list[str] | None = None) -> int:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help / --version (0) or a usage error (2), already printed
             return exc.code if isinstance(exc.code, int) else EXIT_USAGE
-        if args.command in KERNEL_COMMANDS:
-            compile_notice()
         return int(args.func(args))
     except EcoAccError as exc:
         print_error(str(exc))

@@ -43,18 +43,6 @@ def print_error(message: str) -> None:
     print(f"{PROG}: error: {one_line}", file=sys.stderr)
 
 
-def compile_notice() -> bool:
-    """Say on stderr, in one line, when numba's kernels are about to be compiled (a fresh install
-    or edited sources); returns whether it did."""
-    from ecoacc.planning.jit_cache import uncached_kernels
-
-    missing = uncached_kernels()
-    if missing:
-        print(f"{PROG}: compiling {len(missing)} numba kernels on first use (once: about half a minute; "
-              "cached after)", file=sys.stderr, flush=True)
-    return bool(missing)
-
-
 def _format_bound(x: float) -> str:
     return f"{x:g}"
 

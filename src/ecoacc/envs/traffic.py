@@ -46,6 +46,7 @@ import numpy as np
 from numba import njit
 
 from ecoacc.config.scenario import TrafficConfig
+from ecoacc.jit_cache import notice_once, register_kernels
 from ecoacc.models.signals import Phase
 from ecoacc.units import M_PER_KM, S_PER_H
 
@@ -173,6 +174,7 @@ class CorridorTraffic:
     def __init__(
         self, config: TrafficConfig, stop_lines_m, road_end_m: float, rng: np.random.Generator
     ) -> None:
+        notice_once()  # the kernels below compile on a first run: say so once
         self.config = config
         self._stops = np.asarray(stop_lines_m, dtype=float)
         self._road_end_m = float(road_end_m)
@@ -477,3 +479,6 @@ def _move_kernel(
         st[i, V] = v_new
         st[i, X] += dx
     return k_old
+
+
+register_kernels(__name__)

@@ -54,6 +54,7 @@ import numpy as np
 from ecoacc.choices import TRADE_OFFS
 from ecoacc.config.scenario import Scenario
 from ecoacc.errors import ConfigError, InfeasibleError
+from ecoacc.jit_cache import notice_once
 from ecoacc.models.signals import SignalForecast
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.planning import kernel, plan_kernels
@@ -242,6 +243,7 @@ class EcoPlanner:
         if dt_s is not None and not (0.0 < dt_s <= 10.0):
             raise ConfigError("dt_s", dt_s, "a number in (0, 10]")
         check_planner_size(scenario, dt_s)  # a one-line error before anything large is allocated
+        notice_once()  # the DP kernels compile on a first run: say so once
         self.scenario = scenario
         self.lam = eco.lam if lam is None else float(lam)
         self.reliability = eco.reliability if reliability is None else float(reliability)

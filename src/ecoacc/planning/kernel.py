@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ecoacc.jit_cache import register_kernels
+
 BIG = np.float32(1e30)  # value of cells that can never be entered
 
 
@@ -483,3 +485,6 @@ def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_a
         v = v_new
         out[n + 1] = v
     return out
+
+
+register_kernels(__name__)

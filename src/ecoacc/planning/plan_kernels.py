@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ecoacc.jit_cache import register_kernels
 from ecoacc.planning.kernel import lookahead, move_profile, window_distance
 
 
@@ -140,3 +141,6 @@ def evaluate_plan(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end
         out_v[n_pts] = v
         n_pts += 1
     return n_pts, n_trq, n_cr, stuck, cost, energy, tcost, tsq, s, v, t
+
+
+register_kernels(__name__)
