@@ -15,7 +15,6 @@ eco-acc`` <= 2.5 s, ``run arcadia --traffic sumo`` (eco-acc) <= 4 s.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import subprocess
 import sys
@@ -24,7 +23,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from calibration import calibrate, machine  # noqa: E402
+from calibration import calibrate, machine, write_result  # noqa: E402
 
 COMMANDS = {
     "help": ["--help"],
@@ -61,10 +60,7 @@ def main(argv: list[str] | None = None) -> dict:
     out["calibration"] = cal
     out["per_calibration"] = {k: v["median_s"] * 1000.0 / cal["calibration_ms"] for k, v in out["commands"].items()}
     out["machine"] = machine()
-    path = HERE / "results" / "cli.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(out, indent=2) + "\n")
-    print(json.dumps(out, indent=2))
+    write_result("cli.json", out)
     return out
 
 

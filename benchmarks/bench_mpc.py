@@ -33,7 +33,6 @@ except where the state admits no solution.
 from __future__ import annotations
 
 import contextlib
-import json
 import logging
 import os
 import sys
@@ -47,7 +46,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests" / "control"))
 sys.path.insert(0, str(HERE))
 from acc_loop import Lead, Maneuver, fixed_signal, run  # noqa: E402
-from calibration import calibrate, machine  # noqa: E402
+from calibration import calibrate, machine, write_result  # noqa: E402
 
 from ecoacc.control import mpc as mpc_module  # noqa: E402
 
@@ -284,10 +283,7 @@ def main() -> dict:
         "machine": machine(),
         "maneuvers": [m.title for m in MANEUVERS],
     }
-    path = HERE / "results" / "mpc.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(out, indent=2) + "\n")
-    print(json.dumps(out, indent=2))
+    write_result("mpc.json", out)
     return out
 
 

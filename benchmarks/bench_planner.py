@@ -35,17 +35,13 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import math
-import os
-import platform
 import resource
 import sys
 import time
 import tracemalloc
 from pathlib import Path
 
-import numba
 import numpy as np
 
 from ecoacc.config.scenario import Scenario, load_scenario
@@ -54,7 +50,7 @@ from ecoacc.planning import grid as grid_module
 from ecoacc.planning.dp import EcoPlanner, PlannerState, PlanResult
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from calibration import calibrate  # noqa: E402
+from calibration import calibrate, machine, write_result  # noqa: E402
 
 SCENARIO = "arcadia"
 TARGETS = {"full_solve_median_ms": 50.0, "resolve_median_ms": 3.0, "memory_mb": 150.0, "cold_together_ms": 150.0}
@@ -69,7 +65,6 @@ WARMUP_GRID = {"ds_m": 20.0, "dv_mps": 0.5, "dt_s": 0.5}  # coarse: compiles, al
 SCALING = {"ds_m": (5.0, 10.0, 20.0), "dv_mps": (0.1, 0.2, 0.5), "dt_s": (0.1, 0.25, 0.5)}
 MS_PER_S = 1000.0  # [ms/s]
 BYTES_PER_MB = 1e6  # [B/MB]
-RESULTS = Path(__file__).resolve().parent / "results" / "planner.json"
 
 
 def _maxrss_mb() -> float:
@@ -265,23 +260,6 @@ def measure_resolve(sc: Scenario, n_reps: int) -> dict:
     }
 
 
-def machine_info() -> dict:
-    try:
-        affinity = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        affinity = None
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "python": platform.python_version(),
-        "cpu_count": os.cpu_count(),
-        "cpus_usable": affinity,
-        "numba": numba.__version__,
-        "numpy": np.__version__,
-    }
-
-
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help=f"{QUICK_REPS} repetitions of everything")
@@ -304,13 +282,10 @@ def main(argv: list[str] | None = None) -> dict:
         "memory": out["memory"]["meets_target"],
         "cold": out["cold"]["meets_target"],
     }
-    out["machine"] = machine_info()
+    out["machine"] = machine()
     out["calibration"] = {"before": cal0, "after": calibrate()}
     out["wall_s"] = time.perf_counter() - t0
-    path = RESULTS if args.trade_off == "time-budget" else RESULTS.with_name("planner_lambda.json")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(out, indent=2) + "\n")
-    print(json.dumps(out, indent=2))
+    write_result("planner.json" if args.trade_off == "time-budget" else "planner_lambda.json", out)
     return out
 
 

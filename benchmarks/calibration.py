@@ -12,11 +12,15 @@ both equally; a ratio is no licence to benchmark on a loaded machine).
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import time
+from pathlib import Path
 
 import numpy as np
+
+RESULTS = Path(__file__).resolve().parent / "results"
 
 CALIBRATION_REPS = 15  # [-] repetitions; the median is reported
 MATRIX_SIZE = 160  # [-] order of the dense product and Cholesky solve
@@ -58,8 +62,17 @@ def per_calibration(values_ms: dict, calibration_ms: float) -> dict:
     return {k: (v / calibration_ms if isinstance(v, int | float) else v) for k, v in values_ms.items()}
 
 
+def write_result(name: str, out: dict) -> Path:
+    """Write ``out`` as ``benchmarks/results/<name>`` (JSON) and print it; returns the path."""
+    path = RESULTS / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=2) + "\n")
+    print(json.dumps(out, indent=2))
+    return path
+
+
 def machine() -> dict:
-    """The host: platform, CPUs (and those usable by this process), Python and numpy."""
+    """The host: platform, CPUs (and those usable by this process), Python, numpy and numba."""
     try:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not on Linux
@@ -70,7 +83,17 @@ def machine() -> dict:
         "processor": platform.processor(),
         "python": platform.python_version(),
         "numpy": np.__version__,
+        "numba": _version("numba"),
         "cpu_count": os.cpu_count(),
         "cpus_usable": usable,
         "load_average_1m": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
     }
+
+
+def _version(package: str) -> str | None:
+    try:
+        from importlib.metadata import version
+
+        return version(package)
+    except Exception:  # noqa: BLE001 - not installed
+        return None
