@@ -287,8 +287,9 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
     eco, veh = scenario.eco, scenario.vehicle
     lam = eco.lam if lam is None else lam
     geo = _stage_geometry(scenario)
-    s, v, signal_at, v_max, allowed, grade_rad = (geo[k] for k in ("s", "v", "signal_at", "v_max", "allowed",
-                                                                   "grade_rad"))
+    # copies: the grid's arrays are its own (the remembered tables are only read here)
+    s, v, signal_at, v_max, allowed, grade_rad = (geo[k].copy() for k in ("s", "v", "signal_at", "v_max", "allowed",
+                                                                          "grade_rad"))
     terminal_j = geo["terminal_j"]
     n, n_v = len(s) - 1, len(v)
     lo, hi = geo["lo"].copy(), geo["hi"].copy()
