@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from ecoacc.config.scenario import scenario_from_mapping
+from ecoacc.config.scenario import load_scenario
 from ecoacc.envs.factory import make_env
 from ecoacc.planning.dp import EcoPlanner
 from ecoacc.sim.loop import LoopOptions, run_episode
@@ -23,9 +23,14 @@ def _blocks(path: Path, lang: str) -> list[str]:
 def test_the_own_corridor_example_is_one_and_valid():
     readme = _blocks(ROOT / "README.md", "toml")
     docs = _blocks(ROOT / "docs" / "scenarios.md", "toml")
-    assert len(readme) == 1 and readme == docs[:1]  # the same file in both places
-    sc = scenario_from_mapping(tomllib.loads(readme[0]))
+    example = ROOT / "examples" / "my_corridor.toml"
+    # the same file in the three places, and it copies no key of its base by hand
+    assert len(readme) == 1 and readme == docs[:1] == [example.read_text("utf-8")]
+    raw = tomllib.loads(readme[0])
+    assert raw["extends"] == "arcadia" and "vehicle" not in raw and "eco" not in raw
+    sc = load_scenario(example)
     assert (sc.name, len(sc.signals), sc.road.length_m) == ("my-corridor", 3, 1200.0)
+    assert sc.vehicle == load_scenario("arcadia").vehicle
     plan = EcoPlanner(sc).solve()
     assert plan.feasible and plan.travel_time_s < sc.eco.max_travel_time_s
     env = make_env(sc, "none")
@@ -51,7 +56,6 @@ def test_the_python_api_example_runs(capsys: pytest.CaptureFixture[str]):
 
 
 def test_the_spat_log_example_of_docs_v2i_runs(tmp_path, monkeypatch: pytest.MonkeyPatch):
-    from ecoacc.config.scenario import load_scenario
     from ecoacc.envs.builtin import BuiltinCorridorEnv
     from ecoacc.v2i.spat_log import spat_log_text
 

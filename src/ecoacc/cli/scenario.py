@@ -1,4 +1,4 @@
-"""``ecoacc scenario show|list``: print a fully resolved scenario, list the built-in ones."""
+"""``ecoacc scenario show|list|schema``: a resolved scenario, the built-in ones, the file reference."""
 
 from __future__ import annotations
 
@@ -27,6 +27,13 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         "list", help="list the built-in scenarios", description="List the built-in scenarios."
     )
     listing.set_defaults(func=_cmd_scenario_list)
+    schema = actions.add_parser(
+        "schema", help="print the scenario file reference (every key, unit, default, bounds)",
+        description="Print the scenario file reference as Markdown: every table and key with its "
+        "type, default, bounds or allowed values and description (unit in brackets). "
+        "docs/schema.md is this output.",
+    )
+    schema.set_defaults(func=_cmd_scenario_schema)
 
 
 def _cmd_scenario_show(args: argparse.Namespace) -> int:
@@ -45,4 +52,11 @@ def _cmd_scenario_list(args: argparse.Namespace) -> int:
     for name in BUILTIN_SCENARIOS:
         description = load_scenario(name).description
         print(f"{name:<{width}}  {description}".rstrip())
+    return EXIT_OK
+
+
+def _cmd_scenario_schema(args: argparse.Namespace) -> int:
+    from ecoacc.config.reference import schema_markdown
+
+    sys.stdout.write(schema_markdown())
     return EXIT_OK

@@ -33,6 +33,7 @@ from typing import Any
 import tomli_w
 
 from ecoacc.choices import RED_EXTENSION_MODELS, SIGNAL_CONTROLS, TRADE_OFFS
+from ecoacc.config.extends import resolve_extends
 from ecoacc.config.schema import field, from_mapping, to_mapping
 from ecoacc.errors import ConfigError
 
@@ -641,17 +642,31 @@ def scenario_to_toml(scenario: Scenario) -> str:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a built-in scenario by name or a TOML file by path.
 
+    A file may start with ``extends = "arcadia"`` (or a path): it is then that scenario with
+    the file's keys written over it (:mod:`ecoacc.config.extends`).
+
     Raises
     ------
     ConfigError
         If the file does not exist, is not valid TOML, or fails validation.
     """
-    text = _read_scenario_text(str(name_or_path))
+    data, source, base_dir = _read_scenario_mapping(str(name_or_path))
+    data = resolve_extends(data, source=source, base_dir=base_dir, cls=Scenario,
+                           read=_read_scenario_mapping)
+    return scenario_from_mapping(data)
+
+
+def _read_scenario_mapping(name_or_path: str) -> tuple[dict[str, Any], str, Path | None]:
+    """The raw TOML mapping of a built-in name or a file, its source and its directory."""
+    text = _read_scenario_text(name_or_path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("scenario", str(name_or_path), f"valid TOML ({exc})") from None
-    return scenario_from_mapping(data)
+        raise ConfigError("scenario", name_or_path, f"valid TOML ({exc})") from None
+    if name_or_path in BUILTIN_SCENARIOS:
+        return data, name_or_path, None
+    path = Path(name_or_path).resolve()
+    return data, str(path), path.parent
 
 
 def _read_scenario_text(name_or_path: str) -> str:

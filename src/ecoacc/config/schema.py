@@ -34,12 +34,13 @@ def field(default: Any = dataclasses.MISSING, *, doc: str, **checks: Any) -> Any
     return dataclasses.field(default=default, metadata=meta)
 
 
-def _type_name(tp: Any) -> str:
+def type_name(tp: Any) -> str:
+    """The TOML type of a field typed ``tp``, in words ("number", "array of table" ...)."""
     origin = get_origin(tp)
     if origin is tuple:
-        return f"array of {_type_name(get_args(tp)[0])}"
+        return f"array of {type_name(get_args(tp)[0])}"
     if origin in (typing.Union, types.UnionType):
-        return " or ".join(_type_name(a) for a in get_args(tp) if a is not type(None))
+        return " or ".join(type_name(a) for a in get_args(tp) if a is not type(None))
     if dataclasses.is_dataclass(tp):
         return "table"
     return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(tp, str(tp))
@@ -101,7 +102,7 @@ def _convert(path: str, raw: Any, tp: Any, meta: Mapping[str, Any]) -> Any:
         return from_mapping(tp, raw, path)
     if origin is tuple:
         if not isinstance(raw, list | tuple):
-            raise ConfigError(path, raw, _type_name(tp))
+            raise ConfigError(path, raw, type_name(tp))
         (elem,) = [a for a in get_args(tp) if a is not Ellipsis]
         return tuple(
             _convert(f"{path}[{i}]", item, elem, meta) for i, item in enumerate(raw)
@@ -146,7 +147,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], path: str = "") -> T:
     for key, f in fields.items():
         if key not in data:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-                raise ConfigError(f"{prefix}{key}", None, f"a required {_type_name(hints[f.name])}")
+                raise ConfigError(f"{prefix}{key}", None, f"a required {type_name(hints[f.name])}")
             continue
         kwargs[f.name] = _convert(f"{prefix}{key}", data[key], hints[f.name], f.metadata)
     try:
