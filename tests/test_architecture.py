@@ -19,7 +19,8 @@ MAX_MODULE_LINES = 600  # [lines] longer modules must say why in their docstring
 # The paper's block diagram as layers, lowest first. A module may import its own package and the
 # packages of lower layers only; the packages of one layer are independent rooms.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("ecoacc", "ecoacc.errors", "ecoacc.units", "ecoacc.choices", "ecoacc.io", "ecoacc.jit_cache"),
+    ("ecoacc", "ecoacc.errors", "ecoacc.units", "ecoacc.choices", "ecoacc.io", "ecoacc.jit_cache",
+     "ecoacc.progress"),
     ("ecoacc.config",),
     ("ecoacc.models",),
     ("ecoacc.fuel", "ecoacc.plotting", "ecoacc.evaluation", "ecoacc.v2i"),

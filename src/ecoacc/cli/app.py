@@ -13,7 +13,8 @@ Commands, one module per group (each declares its subparsers with ``add_parsers`
 Errors: every :class:`~ecoacc.errors.EcoAccError` (a :class:`~ecoacc.errors.ConfigError` for a
 bad scenario or option) that escapes a handler is printed as one line
 ``ecoacc: error: <message>`` on stderr and the exit code is 2; usage errors found by argparse
-are printed the same way and also exit with 2.
+are printed the same way and also exit with 2. Progress, warnings and ``--quiet``/``--verbose``:
+:mod:`ecoacc.cli.logs`.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import sys
 
 from ecoacc import __version__
 from ecoacc.cli import bound, campaign, experiments, history, plan, scenario, trips
+from ecoacc.cli.logs import add_verbosity_to_leaves, command_logging
 from ecoacc.cli.options import EXIT_BROKEN_PIPE, EXIT_USAGE, PROG, Parser, print_error
 from ecoacc.errors import EcoAccError
 
@@ -40,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for group in COMMAND_GROUPS:
         group.add_parsers(subparsers)
+    add_verbosity_to_leaves(parser)
     return parser
 
 
@@ -72,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help / --version (0) or a usage error (2), already printed
             return exc.code if isinstance(exc.code, int) else EXIT_USAGE
-        return int(args.func(args))
+        with command_logging(args):
+            return int(args.func(args))
     except EcoAccError as exc:
         print_error(str(exc))
         return EXIT_USAGE

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ecoacc.cli.logs import progress_bar
 from ecoacc.cli.options import EXIT_OK, add_number_option, add_scenario_argument, load_scenario_arg, out_dir_arg
 from ecoacc.errors import ConfigError
 
@@ -64,10 +65,8 @@ def _cmd_bound(args: argparse.Namespace) -> int:
         print(f"bound ({scenario.name}): arrival from the acc-only trip without traffic ...", file=sys.stderr)
         arrival, source = _default_arrival_s(scenario), "acc-only travel time"
 
-    def progress(done: int, total: int) -> None:
-        print(f"bound ({scenario.name}): grid {done}/{total} solved", file=sys.stderr)
-
-    result = clairvoyant_bound(scenario, arrival, progress=progress)
+    with progress_bar(args, 1, desc=f"bound ({scenario.name})", unit="grids") as bar:
+        result = clairvoyant_bound(scenario, arrival, progress=lambda done, total: bar.set(done, total=total))
     sys.stdout.write(format_bound(result, source))
     if out is None:
         return EXIT_OK

@@ -51,7 +51,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     out = out_dir_arg("--out", args.out)
     result = run_campaign(scenario, runs=runs, seed=int(args.seed), traffic=args.traffic, out_dir=out,
                           scheduler=args.scheduler, workers=None if args.workers is None else int(args.workers),
-                          progress=True)
+                          progress=not args.quiet)
     keys = ("runs", "failed_runs", "errors", "collisions_avoidable", "collisions_unavoidable",
             "red_light_violations", "strandings", "comfort_exceedances", "speed_limit_violations",
             "max_speed_excess_mps", "d_min_violations_avoidable", "d_min_violations_unavoidable",

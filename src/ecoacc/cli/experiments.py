@@ -93,7 +93,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     out = out_dir_arg("--out", args.out)
     res = run_sweep(scenario, lambdas=lambdas, seeds=list(range(int(args.seeds))), traffic=traffic,
                     controllers=controllers, out_dir=out, scheduler=args.scheduler,
-                    workers=None if args.workers is None else int(args.workers), progress=True)
+                    workers=None if args.workers is None else int(args.workers), progress=not args.quiet)
     print(f"sweep {out}: {res.ran} ran, {res.skipped} skipped (already done), {res.errors} errors, "
           f"{res.wall_time_s:.1f} s")
     print(f"wrote {out / 'sweep.json'}, {out / 'sweep.csv'}")

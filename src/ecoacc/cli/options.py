@@ -1,5 +1,5 @@
 """What every command of the CLI shares: the parser class, numeric options with their bounds,
-the scenario argument, the output folder, the progress line and the exit codes.
+the scenario argument, the output folder and the exit codes.
 
 A command module (``ecoacc.cli.<group>``) declares its subparsers with these helpers
 (kebab-case options; :func:`add_scenario_argument`, :func:`add_number_option`); its handler
@@ -262,26 +262,6 @@ def out_dir_arg(option: str, raw: str | None) -> Path | None:
         raise ConfigError(option, raw, f"a folder no other ecoacc process is writing into ({exc})") from None
     except OSError as exc:
         raise ConfigError(option, raw, f"a writable directory ({exc.strerror or exc})") from None
-
-
-def progress_printer(label: str):
-    """``(show, done)``: progress on stderr, an updating line on a terminal, a line per call
-    otherwise; ``show(s_m, length_m)`` reports the share of the road driven."""
-    tty = sys.stderr.isatty()
-
-    def show(s_m: float, length_m: float) -> None:
-        pct = 100.0 * min(s_m / length_m, 1.0)
-        if tty:
-            sys.stderr.write(f"\r{label}: {pct:5.1f} % of the road")
-            sys.stderr.flush()
-        else:
-            print(f"{label}: {pct:5.1f} % of the road", file=sys.stderr)
-
-    def done() -> None:
-        if tty:
-            sys.stderr.write("\n")
-
-    return show, done
 
 
 def choice_list(option: str, raw: str, allowed: Sequence[str]) -> list[str]:

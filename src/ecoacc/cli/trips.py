@@ -7,10 +7,10 @@ The handlers parse and delegate to :mod:`ecoacc.experiments.runs` (and, for ``ru
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from ecoacc.choices import CONTROLLERS, EXTERNAL_CONTROLLERS, TRAFFIC_MODES
+from ecoacc.cli.logs import progress_bar
 from ecoacc.cli.options import (
     EXIT_OK,
     SEED_MAX,
@@ -21,7 +21,6 @@ from ecoacc.cli.options import (
     load_scenario_arg,
     out_dir_arg,
     parse_number,
-    progress_printer,
 )
 from ecoacc.errors import ConfigError
 
@@ -78,13 +77,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.replay is not None:
         return _run_replay(args, out)
     scenario = load_scenario_arg(args)
-    show, done = progress_printer(f"{args.controller} on {scenario.name}")
-    try:
+    with progress_bar(args, scenario.road.length_m, desc=f"{args.controller} on {scenario.name}",
+                      unit="m") as bar:
         result = run_one(scenario, controller=args.controller, traffic=args.traffic, seed=int(args.seed),
                          lam=args.lam, reliability=args.reliability, realtime=args.realtime,
-                         time_scale=float(args.time_scale), progress=show, fuel=out is not None)
-    finally:
-        done()
+                         time_scale=float(args.time_scale), progress=lambda s_m, _len_m: bar.set(round(s_m)),
+                         fuel=out is not None)
     print(format_summary(result.summary.to_dict()))
     if out is not None:
         try:
@@ -134,13 +132,17 @@ def _add_compare_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from ecoacc.experiments.runs import compare
+    from ecoacc.experiments.runs import compare, controllers_for, seed_independent
 
     scenario = load_scenario_arg(args)
     out = out_dir_arg("--out", args.out)
     seeds = list(range(int(parse_number("--seeds", args.seeds, ge=1, integer=True))))
-    result = compare(scenario, traffic=args.traffic, seeds=seeds, lam=args.lam, reliability=args.reliability,
-                     out_dir=out, progress=lambda line: print(line, file=sys.stderr))
+    controllers = controllers_for(args.traffic)
+    n_runs = len(controllers) * (1 if seed_independent(scenario, args.traffic) else len(seeds))
+    with progress_bar(args, n_runs, desc=f"compare on {scenario.name}") as bar:
+        result = compare(scenario, traffic=args.traffic, seeds=seeds, lam=args.lam, reliability=args.reliability,
+                         out_dir=out, controllers=controllers,
+                         progress=lambda done, _total, note: bar.set(done, note))
     print(result.text)
     if out is not None:
         print(f"wrote {out / 'compare.json'}, {out / 'compare.csv'}, {out / 'compare.txt'}")

@@ -29,6 +29,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 from ecoacc.errors import ConfigError
+from ecoacc.progress import capture_warnings
 
 MAX_ATTEMPTS = 3  # a job whose worker process dies this often is reported as an error
 
@@ -62,9 +63,18 @@ class Job(Protocol):
 WORKER_STOP_TIMEOUT_S = 5.0  # [s] an interrupted pool's workers get this long to end before SIGKILL
 
 
+WARNINGS_KEY = "warnings"  # a record's warnings logged while its job ran (ecoacc.progress)
+
+
 def _execute(job: Job, context: Any) -> Record:
-    """Worker entry point (top level, so that it pickles)."""
-    return job.run(context)
+    """Worker entry point (top level, so that it pickles). The warnings the job logs are not
+    printed by the worker: they come back in the record (:data:`WARNINGS_KEY`) for the parent
+    to collect (:func:`ecoacc.progress.forward_warnings`)."""
+    with capture_warnings() as caught:
+        rec = job.run(context)
+    if caught and isinstance(rec, dict):
+        rec = {**rec, WARNINGS_KEY: caught}
+    return rec
 
 
 def run_local(jobs: Sequence[Job], context: Any, *, workers: int, on_done: OnDone) -> None:

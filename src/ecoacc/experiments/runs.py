@@ -273,16 +273,28 @@ def table_csv(rows: Sequence[dict]) -> str:
     return buf.getvalue()
 
 
+def seed_independent(scenario: Scenario, traffic: str) -> bool:
+    """Whether every seed gives the same trip: no traffic (``"none"``: no vehicles, no scripted
+    events, no cut-ins, no radar) and fixed-time signals without random red extensions (the
+    seed draws only those and the actuations of actuated signals)."""
+    return traffic == "none" and all(s.control == "fixed" and not s.adaptive for s in scenario.signals)
+
+
 def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: float | None = None,
             reliability: float | None = None, out_dir: Path | None = None,
             controllers: Sequence[str] | None = None,
-            progress: Callable[[str], None] | None = None) -> CompareResult:
+            progress: Callable[[int, int, str], None] | None = None) -> CompareResult:
     """Run every controller on the same scenario, traffic and seeds; write per-run folders.
 
     Default controllers: eco-acc, acc-only, eco-offline, and SUMO's GLOSA with ``traffic="sumo"``.
+    Where every seed gives the same trip (:func:`seed_independent`) only the first seed runs,
+    and the table says so. ``progress(done, total, note)`` after each run.
     """
     if controllers is None:
         controllers = controllers_for(traffic)
+    asked = list(seeds)
+    one_seed = seed_independent(scenario, traffic) and len(asked) > 1
+    seeds = asked[:1] if one_seed else asked
     runs = []
     total = len(controllers) * len(seeds)
     done = 0
@@ -295,11 +307,14 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
             done += 1
             if progress is not None:
                 s = res.summary.to_dict()
-                progress(f"[{done}/{total}] {c} seed {seed}: {s['travel_time_s']:.1f} s, "
-                         f"{s['wheel_energy_kwh_at_equal_final_speed']:.4f} kWh, stops {s['stops']}")
+                progress(done, total, f"{c} seed {seed}: {s['travel_time_s']:.1f} s, "
+                         f"{s['wheel_energy_kwh_at_equal_final_speed']:.3f} kWh, stops {s['stops']}")
     rows = aggregate(runs, controllers)
     bound = add_bound_gaps(scenario, runs, rows) if traffic == "none" else None
     text = format_table(rows, traffic=traffic, n_seeds=len(seeds))
+    if one_seed:
+        text += (f"\none seed run for the {len(asked)} asked: without traffic and with fixed-time signals "
+                 "every seed gives the same trip")
     if bound is not None:
         text += "\n" + bound["note"]
     if out_dir is not None:
@@ -308,7 +323,7 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
         atomic_write_text(out / "compare.txt", text + "\n")
         atomic_write_text(out / "scenario.toml", scenario_to_toml(scenario))
         atomic_write_text(out / "compare.json", to_json({
-            "scenario": scenario.name, "traffic": traffic, "seeds": list(seeds),
+            "scenario": scenario.name, "traffic": traffic, "seeds": list(seeds), "seeds_asked": asked,
             "lambda": lam if lam is not None else scenario.eco.lam,
             "reliability": reliability if reliability is not None else scenario.eco.reliability,
             "controllers": list(controllers), "table": rows, "runs": runs, "ecoacc_version": __version__,

@@ -26,7 +26,6 @@ import csv
 import io
 import json
 import os
-import sys
 import time
 import traceback
 from collections.abc import Iterable, Sequence
@@ -39,9 +38,10 @@ from ecoacc import __version__
 from ecoacc.choices import CONTROLLERS, PROCESS_EXCLUSIVE_TRAFFIC, TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
-from ecoacc.experiments.executor import run_jobs
+from ecoacc.experiments.executor import WARNINGS_KEY, run_jobs
 from ecoacc.experiments.runs import run_one
 from ecoacc.io import atomic_write_text, to_json
+from ecoacc.progress import ProgressBar, forward_warnings
 
 LAMBDA_FREE_CONTROLLERS = ("acc-only",)  # their runs do not depend on lambda
 #: Summary fields that measure the computer, not the simulation (excluded when comparing runs).
@@ -220,38 +220,6 @@ def _load_done(runs_dir: Path, *, retry_errors: bool) -> dict[str, dict]:
     return done
 
 
-class _Progress:
-    """tqdm when installed, else one stderr line per finished run."""
-
-    def __init__(self, total: int, initial: int, enabled: bool) -> None:
-        self.total, self.n, self.enabled = total, initial, enabled
-        self._bar = None
-        if enabled:
-            try:
-                from tqdm import tqdm
-
-                self._bar = tqdm(
-                    total=total, initial=initial, unit="run", desc="sweep", file=sys.stderr
-                )
-            except ImportError:
-                pass
-
-    def update(self, rec: dict) -> None:
-        self.n += 1
-        if not self.enabled:
-            return
-        what = "ok" if rec["status"] == "ok" else "ERROR " + rec.get("error", "")[:80]
-        if self._bar is not None:
-            self._bar.set_postfix_str(f"{rec['key']} {what}", refresh=False)
-            self._bar.update(1)
-        else:
-            print(f"[{self.n}/{self.total}] {rec['key']}: {what}", file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
-
-
 def run_sweep(
     scenario: Scenario,
     *,
@@ -307,14 +275,16 @@ def run_sweep(
     runs_dir.mkdir(parents=True, exist_ok=True)
     done = _load_done(runs_dir, retry_errors=retry_errors)
     todo = [sp for sp in specs if sp.key not in done]
-    bar = _Progress(len(specs), len(specs) - len(todo), progress)
+    bar = ProgressBar(len(specs), desc="sweep", unit="runs", initial=len(specs) - len(todo), enabled=progress)
     records = dict(done)
 
     def on_done(rec: dict) -> None:
         rec["ecoacc_version"] = __version__
         atomic_write_text(runs_dir / f"{rec['key']}.json", to_json(rec))
         records[rec["key"]] = rec
-        bar.update(rec)
+        forward_warnings(rec.get(WARNINGS_KEY), rec["key"])
+        status = "ok" if rec["status"] == "ok" else "ERROR " + rec.get("error", "")[:80]
+        bar.update(note=f"{rec['key']} {status}")
 
     try:
         run_jobs(todo, scenario, on_done=on_done, scheduler=scheduler, workers=workers)

@@ -52,7 +52,6 @@ from __future__ import annotations
 
 import json
 import os
-import sys
 import time
 import traceback
 import warnings
@@ -66,8 +65,9 @@ from ecoacc import __version__
 from ecoacc.choices import CAMPAIGN_MAX_RUNS, CAMPAIGN_TRAFFIC_MODES, PROCESS_EXCLUSIVE_TRAFFIC
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
-from ecoacc.experiments.executor import run_jobs
+from ecoacc.experiments.executor import WARNINGS_KEY, run_jobs
 from ecoacc.io import atomic_write_text, to_json
+from ecoacc.progress import ProgressBar, forward_warnings
 from ecoacc.reliability.draws import DRAWS, ECO_ACC_PROB, random_faults, traffic_error
 from ecoacc.reliability.replay import REPLAY_FORMAT, replay, replay_episode, run_spec, spec_parts
 
@@ -373,20 +373,21 @@ def run_campaign(
         atomic_write_text(runs_dir / f"{rec['key']}.json", to_json(rec))
         done[rec["key"]] = _slim(rec)
         n_done[0] += 1
-        if progress:
-            print(
-                f"[{n_done[0]}/{runs}] {rec['key']}: "
-                + ("FAIL " + "; ".join(rec.get("reasons", []))[:120] if rec.get("failed") else "ok"),
-                file=sys.stderr,
-            )
+        forward_warnings(rec.get(WARNINGS_KEY), rec["key"])
+        bar.update(note=f"{rec['key']} " + ("FAIL " + "; ".join(rec.get("reasons", []))[:120]
+                                            if rec.get("failed") else "ok"))
 
     ran = 0
-    for chunk in _chunks(specs, SPEC_CHUNK):
-        by_key = {sp["key"]: sp for sp in chunk}
-        todo = [sp for sp in chunk if sp["key"] not in done]
-        if todo:
-            _execute(todo, workers, scheduler, on_done)
-        ran += len(todo)
+    bar = ProgressBar(runs, desc="campaign", unit="runs", initial=len(done), enabled=progress)
+    try:
+        for chunk in _chunks(specs, SPEC_CHUNK):
+            by_key = {sp["key"]: sp for sp in chunk}
+            todo = [sp for sp in chunk if sp["key"] not in done]
+            if todo:
+                _execute(todo, workers, scheduler, on_done)
+            ran += len(todo)
+    finally:
+        bar.close()
     records = [done[k] for k in map(_key, range(runs)) if k in done]
     result = aggregate(records, runs=runs, seed=seed, traffic=traffic)
     result["wall_time_s"] = time.perf_counter() - t0
