@@ -16,6 +16,7 @@ import numpy as np
 
 from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES
 from ecoacc.config.scenario import GradeProfile, Pmf, RoadConfig, Scenario, SignalConfig, SpeedZone, TrafficEvent
+from ecoacc.envs.sumo import build as sumo_build
 from ecoacc.envs.sumo import network as sumo_net
 from ecoacc.errors import ConfigError
 from ecoacc.reliability.faults import FaultSpec
@@ -268,8 +269,10 @@ def _builtin_env_options(sc: Scenario, rng: np.random.Generator) -> dict:
 
 
 def sumo_check(base: Scenario) -> None:
-    """The shipped network's stop lines are fixed: the base scenario must fit them."""
-    sumo_net.check_scenario_fits(sumo_net.load_corridor(), base)
+    """The SUMO network of the base scenario, whose stop lines and road every draw keeps: the
+    shipped one, or built now (once, cached) so that the worker processes find it."""
+    net_file, _ = sumo_build.corridor_files(base)
+    sumo_net.check_scenario_fits(sumo_net.load_corridor(net_file), base)
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """The Live Oak corridor in SUMO with an ego vehicle in it: what every SUMO run shares.
 
 SUMO simulates the background traffic (Krauss car following, LC2013 lane changes, random
-arrivals and turns, see ``tools/make_sumo_network.py``) and the traffic lights (the scenario's
+arrivals and turns, see :mod:`ecoacc.envs.sumo.build`) and the traffic lights (the scenario's
 programs, fixed-time or actuated: :mod:`ecoacc.envs.sumo.network`). :class:`SumoCorridor`
 starts SUMO, warms the corridor up, inserts the ego, reads the signals and the ego's sensors,
 checks collisions and records the red periods. Who drives the ego is its subclasses' job:
@@ -57,6 +57,7 @@ from ecoacc.config.schema import check_field_bounds, field
 from ecoacc.envs.base import SignalCrossing, StepInfo, crossing_offset_s
 from ecoacc.envs.plant import PlantOptions
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
+from ecoacc.envs.sumo import build as sumo_build
 from ecoacc.envs.sumo import network as sn
 from ecoacc.envs.sumo.backend import BACKENDS, SumoProcess, resolve_backend
 from ecoacc.envs.sumo.geometry import bodies_overlap
@@ -102,8 +103,9 @@ class SumoOptions(PlantOptions):
     radar_speed_noise_std_mps: float = field(0.0, doc="radar speed noise std [m/s]", ge=0.0,
                                              le=5.0)
     spat_range_m: float | None = field(None, doc="V2I range (default: the scenario's v2i.range_m) [m]", gt=0.0)
-    net_file: Path | None = field(None, doc="corridor network (default: the shipped one)")
-    route_file: Path | None = field(None, doc="traffic demand (default: the shipped one)")
+    net_file: Path | None = field(None, doc="corridor network (default: the shipped one, or one built for "
+                                  "the scenario and cached: ecoacc.envs.sumo.build)")
+    route_file: Path | None = field(None, doc="traffic demand (default: the network's)")
     max_step_wall_s: float = field(30.0, doc="a SUMO step slower than this raises [s]", gt=0.0)
 
     def __post_init__(self) -> None:
@@ -166,7 +168,8 @@ class SumoCorridor:
                     "built-in environment")
             self.options = dataclasses.replace(self.options, signals="actuated")
         opt = self.options
-        self.net = sn.load_corridor(opt.net_file)
+        net_file, self._route_file = sumo_build.corridor_files(scenario, opt.net_file, opt.route_file)
+        self.net = sn.load_corridor(net_file)
         sn.check_scenario_fits(self.net, scenario)
         self._radar = Radar(opt.radar_range_m, opt.radar_gap_noise_std_m,
                             opt.radar_speed_noise_std_mps)
@@ -294,9 +297,8 @@ class SumoCorridor:
         # at T is the one of [T, T + dt) (SUMO traffic sees each change dt early)
         sn.write_signal_programs(self.scenario, self.net, opt.signals, t0_sumo_s - self.dt_s,
                                  tls_file)
-        route = opt.route_file or sn.data_dir() / sn.ROUTE_FILE
         return [
-            "-n", str(self.net.path), "-r", str(route), "-a", str(tls_file),
+            "-n", str(self.net.path), "-r", str(self._route_file), "-a", str(tls_file),
             "--step-length", f"{self.dt_s}", "--seed", str(sumo_seed),
             "--scale", f"{opt.demand_scale}",
             "--collision.action", "warn", "--collision.mingap-factor", "0",

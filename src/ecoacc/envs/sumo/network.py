@@ -1,12 +1,14 @@
 """The SUMO corridor network: layout, parsing of the shipped ``.net.xml`` and signal programs.
 
-Layout (written by ``tools/make_sumo_network.py``, shipped in ``ecoacc/data/sumo/``): a straight
+Layout (written by :mod:`ecoacc.envs.sumo.build`, shipped in ``ecoacc/data/sumo/``): a straight
 main road along the x axis, two lanes per direction, the ego route eastbound. The ego's route
 coordinate ``s`` *is* the x coordinate (the road is straight, so lane lengths equal their
 geometric lengths): ``s = 0`` is the ego's start, the network begins ``ENTRY_LENGTH_M``
 upstream of it so that background traffic streams in from behind. Intersection ``k`` (1-based)
 has node ``J{k}``; its eastbound stop line (the end of lane ``EB{k-1}_0``) lies at the scenario's
-``signals[k-1].position_m``. Side streets ``N{k}``/``S{k}`` have one lane per direction.
+``signals[k-1].position_m``. Side streets ``N{k}``/``S{k}`` have one lane per direction. A speed
+zone boundary between junctions splits the main road with a plain node: segment ``k`` is then
+``EB{k}z0, EB{k}z1, ..., EB{k}`` eastbound (``EB{k}`` still ends at junction ``k + 1``).
 
 Signal programs (:func:`write_signal_programs`) follow the scenario's convention exactly for the
 main road (green ``cycle - yellow - red``, then ``yellow``, then ``red``; green onset of cycle 0
@@ -112,8 +114,8 @@ def _shape_x(lane: ET.Element, path: Path) -> tuple[float, float]:
         return pts[0][0], pts[-1][0]
     except (ValueError, IndexError):
         raise SimulatorError(
-            f"{path}: lane {lane.get('id')!r} has no valid shape (regenerate with "
-            "tools/make_sumo_network.py)"
+            f"{path}: lane {lane.get('id')!r} has no valid shape (not a corridor written by "
+            "ecoacc.envs.sumo.build)"
         ) from None
 
 
@@ -142,20 +144,29 @@ def load_corridor(path: Path | None = None) -> CorridorNet:
     conns = {}
     for c in root.iter("connection"):
         conns.setdefault((c.get("from"), c.get("fromLane")), []).append(c)
-    # ego route lanes: EB{k}_0 and the internal lanes ("via") between them
+    # ego route: per segment k its zone pieces EB{k}z0, EB{k}z1, ... (speed zones), then EB{k};
+    # lane 0 of each and the internal lanes ("via") between them
+    edges: list[str] = []
+    for k in range(n):
+        j = 0
+        while f"{edge_eb(k)}z{j}_0" in lanes:
+            edges.append(f"{edge_eb(k)}z{j}")
+            j += 1
+        edges.append(edge_eb(k))
     spans: list[LaneSpan] = []
     stops: list[float] = []
-    x0_first, _ = _shape_x(lanes[f"{edge_eb(0)}_0"], path)
-    for k in range(n):
-        lane_id = f"{edge_eb(k)}_0"
+    x0_first, _ = _shape_x(lanes[f"{edges[0]}_0"], path)
+    for i, edge in enumerate(edges):
+        lane_id = f"{edge}_0"
         x_start, x_end = _shape_x(lanes[lane_id], path)
         spans.append(LaneSpan(lane_id, x_start, float(lanes[lane_id].get("length"))))
-        if k == n - 1:
+        if i == len(edges) - 1:
             break
-        stops.append(x_end)
+        if edge == edge_eb(len(stops)):  # a segment's last edge ends at a stop line
+            stops.append(x_end)
         via = None
-        for c in conns.get((edge_eb(k), "0"), []):
-            if c.get("to") == edge_eb(k + 1) and c.get("toLane") == "0":
+        for c in conns.get((edge, "0"), []):
+            if c.get("to") == edges[i + 1] and c.get("toLane") == "0":
                 via = c.get("via")
         while via:  # follow the chain of internal lanes through the junction
             xs, _ = _shape_x(lanes[via], path)
@@ -167,7 +178,7 @@ def load_corridor(path: Path | None = None) -> CorridorNet:
     return CorridorNet(
         path=path,
         stop_lines_m=tuple(stops),
-        route_edges=tuple(edge_eb(k) for k in range(n)),
+        route_edges=tuple(edges),
         route_lanes=tuple(spans),
         tls=tls,
         ego_start_pos_m=-x0_first,
@@ -204,14 +215,14 @@ def check_scenario_fits(net: CorridorNet, scenario: Scenario) -> None:
         raise ConfigError(
             "scenario.signals", len(want),
             f"{len(net.stop_lines_m)} signals, as in the SUMO network {net.path.name} "
-            "(regenerate it with tools/make_sumo_network.py --scenario ...)",
+            "(leave options.net_file unset: the SUMO environment builds the scenario's own)",
         )
     for i, (a, b) in enumerate(zip(want, net.stop_lines_m, strict=True)):
         if abs(a - b) > STOP_LINE_TOL_M:
             raise ConfigError(
                 f"signals[{i}].position_m", a,
                 f"the SUMO network's stop line {b:.2f} m within {STOP_LINE_TOL_M} m "
-                "(regenerate it with tools/make_sumo_network.py --scenario ...)",
+                "(leave options.net_file unset: the SUMO environment builds the scenario's own)",
             )
     last = net.route_lanes[-1]
     if last.s_start_m + last.length_m < scenario.road.length_m:
