@@ -1,4 +1,6 @@
-"""``ecoacc scenario show|list``: print a fully resolved scenario, list the built-in ones."""
+"""``ecoacc scenario show|list|from-sumo|from-osm``: print a fully resolved scenario, list the
+built-in ones, write a scenario from a SUMO network or an OpenStreetMap extract
+(:mod:`ecoacc.envs.sumo.importer`)."""
 
 from __future__ import annotations
 
@@ -12,7 +14,8 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "scenario",
         help="inspect scenarios",
-        description="Inspect scenarios: print one fully resolved, or list the built-in ones.",
+        description="Inspect scenarios: print one fully resolved, or list the built-in ones; "
+        "write one from a real map (a SUMO network or an OpenStreetMap extract).",
     )
     actions = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     show = actions.add_parser(
@@ -27,6 +30,38 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         "list", help="list the built-in scenarios", description="List the built-in scenarios."
     )
     listing.set_defaults(func=_cmd_scenario_list)
+    from_sumo = actions.add_parser(
+        "from-sumo",
+        help="write a scenario from a route on a SUMO network",
+        description="Write a scenario from a route on a SUMO network: its length, the stop lines of "
+        "its traffic lights, their programs and the speed limits along it; the vehicle and the "
+        "controller settings of --base. Definitions: docs/sumo.md.",
+    )
+    from_sumo.add_argument("net", metavar="NET", help="SUMO network (.net.xml)")
+    from_sumo.add_argument("--route", required=True, metavar="EDGES",
+                           help="comma-separated ids of consecutive edges of NET")
+    _add_import_options(from_sumo)
+    from_sumo.set_defaults(func=_cmd_scenario_from_sumo)
+    from_osm = actions.add_parser(
+        "from-osm",
+        help="write a scenario from a route on an OpenStreetMap extract",
+        description="Convert an OpenStreetMap extract with netconvert (ecoacc[sumo]) and write a "
+        "scenario from a route on it, as from-sumo does. Definitions: docs/sumo.md.",
+    )
+    from_osm.add_argument("osm", metavar="FILE.osm", help="OpenStreetMap XML extract")
+    from_osm.add_argument("--route", required=True, metavar="WAYS",
+                          help="comma-separated OSM way ids (WAY: in the way's direction, -WAY: against "
+                          "it) or edge ids of the converted network (WAY#0, ...)")
+    from_osm.add_argument("--net-out", metavar="NET", help="also keep the converted SUMO network here")
+    _add_import_options(from_osm)
+    from_osm.set_defaults(func=_cmd_scenario_from_osm)
+
+
+def _add_import_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--base", default="arcadia", metavar="SCENARIO",
+                   help="scenario giving the vehicle, planner, ACC and traffic settings (default: arcadia)")
+    p.add_argument("--name", help="scenario name (default: the output file's stem)")
+    p.add_argument("--out", required=True, metavar="FILE.toml", help="scenario file to write")
 
 
 def _cmd_scenario_show(args: argparse.Namespace) -> int:
@@ -45,4 +80,54 @@ def _cmd_scenario_list(args: argparse.Namespace) -> int:
     for name in BUILTIN_SCENARIOS:
         description = load_scenario(name).description
         print(f"{name:<{width}}  {description}".rstrip())
+    return EXIT_OK
+
+
+def _cmd_scenario_from_sumo(args: argparse.Namespace) -> int:
+    from ecoacc.envs.sumo.importer import scenario_from_net
+
+    base, name, route = _import_inputs(args)
+    scenario = scenario_from_net(args.net, route, base, name=name)
+    return _write_imported(args, scenario, f"from-sumo {args.net}")
+
+
+def _cmd_scenario_from_osm(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ecoacc.envs.sumo.importer import scenario_from_osm
+
+    base, name, route = _import_inputs(args)
+    net_out = Path(args.net_out) if args.net_out else None
+    scenario = scenario_from_osm(args.osm, route, base, name=name, net_out=net_out)
+    return _write_imported(args, scenario, f"from-osm {args.osm}")
+
+
+def _import_inputs(args: argparse.Namespace):
+    from pathlib import Path
+
+    from ecoacc.config.scenario import load_scenario
+    from ecoacc.errors import ConfigError
+
+    out = Path(args.out)
+    if out.suffix != ".toml" or out.is_dir():
+        raise ConfigError("--out", args.out, "the path of a .toml file to write")
+    route = [t.strip() for t in args.route.split(",") if t.strip()]
+    return load_scenario(args.base), args.name or out.stem, route
+
+
+def _write_imported(args: argparse.Namespace, scenario, what: str) -> int:
+    import shlex
+
+    from ecoacc import __version__
+    from ecoacc.config.scenario import scenario_to_toml
+    from ecoacc.io import atomic_write_text
+
+    cmd = f"ecoacc scenario {what} --route {shlex.quote(args.route)} --base {shlex.quote(args.base)}"
+    header = (f"# Written by: {cmd} (ecoacc {__version__})\n"
+              f"# {scenario.description}\n\n")
+    path = atomic_write_text(args.out, header + scenario_to_toml(scenario))
+    stops = ", ".join(f"{sg.position_m:g}" for sg in scenario.signals)
+    print(f"wrote {path}: {scenario.road.length_m:g} m, {len(scenario.signals)} signals (stop lines at "
+          f"{stops} m), speed limit {scenario.road.speed_limit_mps:g} m/s, {len(scenario.road.speed_zones)} "
+          "speed zones")
     return EXIT_OK
