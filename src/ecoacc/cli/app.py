@@ -2,7 +2,7 @@
 
 Commands, one module per group (each declares its subparsers with ``add_parsers``):
 
-- ``scenario show|list`` (:mod:`ecoacc.cli.scenario`);
+- ``scenario show|list|from-sumo|from-osm`` (:mod:`ecoacc.cli.scenario`);
 - ``plan`` (:mod:`ecoacc.cli.plan`);
 - ``bound`` (:mod:`ecoacc.cli.bound`);
 - ``run``, ``compare`` (:mod:`ecoacc.cli.trips`);

@@ -3,6 +3,8 @@
 - :mod:`~ecoacc.envs.sumo.backend`: the SUMO process (libsumo or traci), the only place that
   imports or starts SUMO;
 - :mod:`~ecoacc.envs.sumo.network`: the corridor network and the signal programs (XML only);
+- :mod:`~ecoacc.envs.sumo.build`: the network and demand of any scenario (netconvert, cached);
+- :mod:`~ecoacc.envs.sumo.importer`: a scenario from a route on a SUMO network or an OSM map;
 - :mod:`~ecoacc.envs.sumo.geometry`: vehicle bodies in the plane (collision reports checked);
 - :mod:`~ecoacc.envs.sumo.corridor`: what every SUMO run shares (warm-up, ego insertion,
   signals, sensors, collisions);
