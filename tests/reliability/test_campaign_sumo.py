@@ -83,7 +83,7 @@ def test_sumo_specs_are_deterministic_replayable_and_fit_the_network(base):
     assert len({sp["seed"] for sp in a}) == len(a)
 
 
-def test_bad_traffic_and_unfitting_scenarios_are_config_errors(base, capsys):
+def test_bad_traffic_and_unfitting_scenarios_are_config_errors(base, capsys, tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match="traffic") as exc:
         campaign_specs(base, runs=1, seed=0, traffic="vissim")
     assert exc.value.field == "traffic" and "'sumo'" in str(exc.value)
@@ -97,8 +97,12 @@ def test_bad_traffic_and_unfitting_scenarios_are_config_errors(base, capsys):
     with pytest.raises(ConfigError, match=r"options\.signals"):
         run_spec(dict(spec, env_options={"signals": "adaptive"}))
     builtin_corridor = _scenario(campaign_specs(load_scenario("arcadia"), runs=1, seed=0, traffic="builtin")[0])
-    with pytest.raises(ConfigError, match="signals"):  # a random built-in corridor does not fit SUMO's network
-        campaign_specs(builtin_corridor, runs=1, seed=0, traffic="sumo")
+    # a random built-in corridor does not fit the shipped network: its own is built before any run
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path))
+    campaign_specs(builtin_corridor, runs=1, seed=0, traffic="sumo")
+    (built,) = (p for p in (tmp_path / "sumo").iterdir() if p.is_dir())
+    stops = sumo_net.load_corridor(built / sumo_net.NET_FILE).stop_lines_m
+    assert stops == pytest.approx([sg.position_m for sg in builtin_corridor.signals], abs=0.01)
     assert main(["campaign", "--traffic", "vissim", "--runs", "1", "--out", "unused"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--traffic" in err[0] and "sumo" in err[0]
