@@ -7,7 +7,7 @@ Commands, one module per group (each declares its subparsers with ``add_parsers`
 - ``bound`` (:mod:`ecoacc.cli.bound`);
 - ``run``, ``compare`` (:mod:`ecoacc.cli.trips`);
 - ``campaign`` (:mod:`ecoacc.cli.campaign`);
-- ``history`` (:mod:`ecoacc.cli.history`);
+- ``history simulate|learn`` (:mod:`ecoacc.cli.history`);
 - ``sweep``, ``report``, ``experiment`` (:mod:`ecoacc.cli.experiments`).
 
 Errors: every :class:`~ecoacc.errors.EcoAccError` (a :class:`~ecoacc.errors.ConfigError` for a
@@ -67,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     if argv is None:  # the console command (a caller passing argv keeps its own signal handling)
         _exit_on_sigterm()
+    argv = history.legacy_argv(list(sys.argv[1:] if argv is None else argv))
     try:
         try:
             args = parser.parse_args(argv)

@@ -2,7 +2,8 @@
 
 One CSV file per intersection, one event per row, ``timestamp,event_code,parameter`` (a header
 row is optional; ATSPM exports with ``SignalID,Timestamp,EventCode,EventParam`` columns are read
-too, the signal id column is ignored). Timestamps are written as ``YYYY-MM-DD HH:MM:SS.fff``;
+too: with a signal id column a file may hold several controllers, and ``device`` picks one).
+Timestamps are written as ``YYYY-MM-DD HH:MM:SS.fff``;
 ``MM/DD/YYYY HH:MM:SS[.f]`` (the ATSPM export format) is also read.
 
 Event codes we write (Indiana Traffic Signal Hi Resolution Data Logger Enumerations,
@@ -45,7 +46,8 @@ SIDE_PHASE = 4  # NEMA phase of the side street
 DEFAULT_START = datetime(2019, 5, 7, 16, 0, 0)  # a weekday evening peak (log time origin)
 TIME_FORMAT = "%Y-%m-%d %H:%M:%S.%f"
 READ_FORMATS = ("%m/%d/%Y %H:%M:%S.%f", "%m/%d/%Y %H:%M:%S")
-MAX_EVENT_CODE = 255  # the Indiana enumeration is one byte
+MAX_EVENT_CODE = 65535  # the Indiana enumeration is one byte; controllers and ATSPM tools add
+# codes beyond it (the atspm package's sample has 301-503), kept and ignored by the estimation
 MAX_PARAMETER = 255
 HEADER = ("timestamp", "event_code", "parameter")
 _HEADER_ALIASES = {
@@ -55,6 +57,10 @@ _HEADER_ALIASES = {
     "eventparam": "parameter",
     "event_param": "parameter",
     "parameter": "parameter",
+    "signalid": "device",
+    "signal_id": "device",
+    "deviceid": "device",
+    "device_id": "device",
 }
 
 
@@ -67,6 +73,7 @@ class SignalLog:
     parameter: np.ndarray  # int
     start: datetime = DEFAULT_START
     source: str = ""  # file it was read from
+    device: int | None = None  # controller (signal) id, where the log names it
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -122,14 +129,19 @@ def _parse_time(text: str) -> datetime:
     raise ValueError(text)
 
 
-def read_atspm(path: Path | str) -> SignalLog:
+def read_atspm(path: Path | str, device: int | None = None) -> SignalLog:
     """Read one intersection's ATSPM high-resolution CSV (ours or a real export).
+
+    ``device``: with a signal id column (``SignalID``), the controller whose rows are read
+    (required when the file holds several); without one the whole file is one controller and
+    ``device`` is not checked.
 
     Raises
     ------
     ConfigError
         Naming the file and line, for a missing file, a bad timestamp, a non-integer or
-        out-of-range code/parameter, a wrong column count, or time going backwards.
+        out-of-range code/parameter, a wrong column count, or time going backwards; naming
+        ``signal`` for a device not in the file, or several devices without ``device``.
     """
     path = Path(path)
     try:
@@ -140,6 +152,7 @@ def read_atspm(path: Path | str) -> SignalLog:
     times: list[datetime] = []
     codes: list[int] = []
     params: list[int] = []
+    devices: list[str] = []
     for lineno, row in enumerate(csv.reader(text.splitlines()), start=1):
         if not row or all(not c.strip() for c in row):
             continue
@@ -164,7 +177,16 @@ def read_atspm(path: Path | str) -> SignalLog:
             raise ConfigError(where, ",".join(row), "integer event_code and parameter") from None
         if not (0 <= code <= MAX_EVENT_CODE and 0 <= param <= MAX_PARAMETER):
             raise ConfigError(where, ",".join(row),
-                              f"event_code and parameter in [0, {MAX_EVENT_CODE}]")
+                              f"event_code in [0, {MAX_EVENT_CODE}] and parameter in [0, {MAX_PARAMETER}]")
+        if "device" in cols:
+            dev = row[cols["device"]].strip()
+            if device is not None and dev != str(device):
+                devices.append(dev)
+                continue
+            if device is None and devices and dev != devices[0]:
+                raise ConfigError("signal", None, f"the signal id of one controller in {path}: "
+                                  f"it holds {devices[0]}, {dev}, ...")
+            devices.append(dev)
         if times and stamp < times[-1]:
             raise ConfigError(where, row[cols["timestamp"]],
                               f"a timestamp >= the previous one ({times[-1]}); "
@@ -172,12 +194,17 @@ def read_atspm(path: Path | str) -> SignalLog:
         times.append(stamp)
         codes.append(code)
         params.append(param)
+    if device is not None and "device" in cols and not times:
+        raise ConfigError("signal", device, f"a signal id in {path}: "
+                          + ", ".join(sorted(set(devices))[:20]))
     if not times:
         raise ConfigError(str(path), "(no events)", "at least one event row")
     start = times[0].replace(hour=0, minute=0, second=0, microsecond=0)
     t_s = np.array([(t - start).total_seconds() for t in times], dtype=float)
+    dev = devices[-1] if "device" in cols else ""
     return SignalLog(t_s=t_s, code=np.array(codes, dtype=int),
-                     parameter=np.array(params, dtype=int), start=start, source=str(path))
+                     parameter=np.array(params, dtype=int), start=start, source=str(path),
+                     device=int(dev) if dev.isdigit() else None)
 
 
 def _looks_like_time(text: str) -> bool:
@@ -194,7 +221,7 @@ def _header_columns(row: list[str], where: str) -> dict[str, int]:
         key = _HEADER_ALIASES.get(name.strip().lower().replace(" ", ""))
         if key is not None:
             cols[key] = i
-    if set(cols) != set(HEADER):
+    if set(cols) - {"device"} != set(HEADER):
         raise ConfigError(where, ",".join(row),
                           "a header naming timestamp, event_code and parameter (or an event row)")
     return cols
