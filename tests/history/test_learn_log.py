@@ -196,3 +196,24 @@ def test_bad_log_inputs_name_the_field(tmp_path):
     learned = learn_signal(read_signal_log(RAW), 2, (4,))
     with pytest.raises(ConfigError, match=r"^index: got 9; allowed: a signal of the scenario: 1..8"):
         scenario_with_learned_signal(base, 8, learned)
+
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_the_docs_example_prints_what_docs_signal_data_shows(tmp_path, capsys, monkeypatch):
+    import re
+
+    from ecoacc.cli import main
+
+    doc = (ROOT / "docs" / "signal-data.md").read_text("utf-8")
+    assert main(["history", "learn", str(RAW), "--phase", "2", "--detectors", str(CONFIG), "--scenario",
+                 "arcadia", "--index", "1", "--start", "2024-04-15 12:00:00",
+                 "--out", str(tmp_path / "corridor.toml")]) == 0
+    printed = [ln for ln in capsys.readouterr().out.splitlines() if not ln.startswith("wrote ")]
+    (shown,) = [b for b in re.findall(r"```text\n(.*?)```", doc, flags=re.S) if "signal 1, phase 2" in b]
+    assert printed == shown.splitlines()
+    (code,) = re.findall(r"```python\n(.*?)```", doc, flags=re.S)
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "docs/signal-data.md", "exec"), {})  # noqa: S102 - our own documentation
+    assert (tmp_path / "phase2_queue_delay.png").stat().st_size > 0

@@ -1,4 +1,4 @@
-"""From SUMO history to a scenario with learned distributions: ``ecoacc history``.
+"""From SUMO history to a scenario with learned distributions: ``ecoacc history simulate``.
 
 :func:`learn_history` runs the corridor without the ego (:func:`~ecoacc.history.run_history`),
 writes the ATSPM logs, estimates each intersection's queue-delay PMF/CDF (and, on actuated

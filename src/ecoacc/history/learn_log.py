@@ -58,7 +58,7 @@ from ecoacc.history.atspm import (
     EVENT_END_RED_CLEARANCE,
     SignalLog,
 )
-from ecoacc.history.estimate import BIN_S, pmf_from_samples, queue_delays
+from ecoacc.history.estimate import BIN_S, IntersectionDistributions, pmf_from_samples, queue_delays
 from ecoacc.io import atomic_write_files, to_json
 
 LOG = logging.getLogger(__name__)
@@ -138,6 +138,13 @@ class LearnedSignal:
     def scenario_green_s(self) -> float:
         """The scenario's green: cycle less yellow less nominal red [s]."""
         return round(self.cycle_s - self.yellow_s - self.nominal_red_s, TIME_DIGITS)
+
+    def distributions(self) -> IntersectionDistributions:
+        """The queue-delay and red PMFs as :func:`~ecoacc.plotting.history.plot_distributions` draws them."""
+        reds = self.nominal_red_s + self.red_extension_samples_s
+        return IntersectionDistributions(
+            queue_delay_s=self.queue_delay_s, n_cycles=self.n_cycles, red_duration_s=pmf_from_samples(reds),
+            red_extension_s=self.red_extension_s, adaptive=self.adaptive, samples_s=self.queue_delay_samples_s)
 
     def signal_config(self, base: SignalConfig) -> SignalConfig:
         """``base`` (position, name, control) with the learned timing and distributions.
