@@ -80,6 +80,18 @@ def test_real_sample_detectors_and_device():
     assert read_signal_log(RAW, "atspm-parquet", DEVICE).device == DEVICE
 
 
+def test_detector_config_as_csv(tmp_path):
+    cfg = tmp_path / "detectors.csv"
+    cfg.write_text("DeviceId,Phase,Parameter,Function\n7,2,4,Presence\n7,2,3,Advance\n7,2,9,stop bar count\n"
+                   "8,2,5,Presence\n", "utf-8")
+    assert read_detector_channels(cfg, 2, 7) == (4, 9)
+    with pytest.raises(ConfigError, match=r"^signal: got None;.*one of 7, 8"):
+        read_detector_channels(cfg, 2)
+    with pytest.raises(ConfigError, match=r"^detectors: got .*missing Function"):
+        (tmp_path / "bad.csv").write_text("DeviceId,Phase,Parameter\n7,2,4\n", "utf-8")
+        read_detector_channels(tmp_path / "bad.csv", 2, 7)
+
+
 def test_real_sample_learned_into_a_scenario_that_runs(real_log):
     from ecoacc.experiments.runs import run_one
 
@@ -100,11 +112,14 @@ def test_real_sample_learned_into_a_scenario_that_runs(real_log):
 # --- a synthetic log with known timing, red extensions and queue delays (the oracle) ---------
 
 CYCLE_S, YELLOW_S, RED_S, OFFSET_S = 90.0, 4.0, 30.0, 17.0  # [s] the synthetic controller's sheet
-EXTENSIONS_S = [0, 0, 0, 6, 0, 0, 0, 0, 9, 0, 0, 0, 3, 0, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0,
-                0, 0, 9, 0, 0, 0]  # per cycle, delays its green onset (paper's fixed-cycle model)
+EXTENSIONS_S = [3, 3, 0, 6, 3, 3, 3, 3, 9, 3, 3, 0, 3, 3, 3, 3, 3, 6, 3, 3, 3, 0, 3, 3, 3, 3, 3, 3, 3, 3,
+                3, 3, 9, 3, 3, 3]  # per cycle, delays its green onset (paper's fixed-cycle model)
 ALPHAS_S = [0, 3, 5, 3, 8, 3, 5, 0, 3, 5, 8, 3, 0, 3, 5, 3, 3, 5, 8, 0, 3, 5, 3, 3, 0, 5, 3, 8, 3, 5,
             3, 0, 5, 3, 3, 8]  # queue delay of each green on channel 1 (channel 2: shorter)
 T0 = datetime(2024, 4, 15, 7, 0, 0)
+
+
+INCOMPLETE = 4  # this cycle's begin red clearance is missing from the log: not a complete cycle
 
 
 def _synthetic_log(n: int = len(EXTENSIONS_S)) -> SignalLog:
@@ -113,7 +128,7 @@ def _synthetic_log(n: int = len(EXTENSIONS_S)) -> SignalLog:
         g = OFFSET_S + k * CYCLE_S + EXTENSIONS_S[k]
         y = OFFSET_S + (k + 1) * CYCLE_S - RED_S - YELLOW_S
         r = y + YELLOW_S
-        rows += [(g, 1, 2), (y, 8, 2), (r, 10, 2), (r + 1.5, 11, 2)]
+        rows += [(g, 1, 2), (y, 8, 2), (r + 1.5, 11, 2)] + ([] if k == INCOMPLETE else [(r, 10, 2)])
         a = ALPHAS_S[k]
         if a > 0:  # a vehicle waits over loop 1 at green onset; the queue leaves it at g + a
             rows += [(g - 5.0, 82, 1), (g + a, 81, 1), (g + a + 12.0, 82, 1), (g + a + 12.5, 81, 1)]
@@ -132,14 +147,15 @@ def test_synthetic_log_pmfs_and_timing_are_recovered_exactly(tmp_path):
     n = len(EXTENSIONS_S) - 1  # cycle k's red holds the extension of the next green
     log = read_signal_log(write_atspm(tmp_path / "sig.csv", _synthetic_log(n)))
     learned = learn_signal(log, 2, [1, 2])
-    assert learned.n_cycles == n
+    complete = [k for k in range(n) if k != INCOMPLETE]
+    assert learned.n_cycles == len(complete) == n - 1
     assert learned.cycle_s == CYCLE_S  # most cycles hold no extension change
-    assert (learned.yellow_s, learned.nominal_red_s) == (YELLOW_S, RED_S)
+    assert (learned.yellow_s, learned.nominal_red_s) == (YELLOW_S, RED_S)  # the shortest red
     assert learned.offset_s == OFFSET_S
-    want_ext = _pmf(EXTENSIONS_S[1:n] + [EXTENSIONS_S[n % len(EXTENSIONS_S)]])
+    want_ext = _pmf([EXTENSIONS_S[(k + 1) % len(EXTENSIONS_S)] for k in complete])
     assert learned.red_extension_s.values == want_ext.values
     assert learned.red_extension_s.probs == pytest.approx(want_ext.probs, abs=1e-12)
-    want_q = _pmf(ALPHAS_S[:n])
+    want_q = _pmf([ALPHAS_S[k] for k in complete])
     assert learned.queue_delay_s.values == want_q.values
     assert learned.queue_delay_s.probs == pytest.approx(want_q.probs, abs=1e-12)
     assert learned.red_clearance_s == pytest.approx(1.5)
@@ -157,8 +173,8 @@ def test_few_cycles_warn_and_too_few_are_an_error(tmp_path, caplog):
     log = read_signal_log(write_atspm(tmp_path / "few.csv", _synthetic_log(few)))
     with caplog.at_level(logging.WARNING, logger="ecoacc.history.learn_log"):
         learned = learn_signal(log, 2, [1])
-    assert learned.n_cycles == few and len(learned.warnings) == 1
-    assert f"only {few} complete cycles" in learned.warnings[0] and "few.csv" in caplog.text
+    assert learned.n_cycles == few - 1 and len(learned.warnings) == 1  # one is incomplete
+    assert f"only {few - 1} complete cycles" in learned.warnings[0] and "few.csv" in caplog.text
     two = read_signal_log(write_atspm(tmp_path / "two.csv", _synthetic_log(2)))
     with pytest.raises(ConfigError, match=r"^phase: got 2;.*at least 3 complete cycles.*it has 2"):
         learn_signal(two, 2, [1])
@@ -191,7 +207,9 @@ def test_bad_log_inputs_name_the_field(tmp_path):
         read_signal_log(multi)
     with pytest.raises(ConfigError, match=r"^signal: got 13;.*11, 12"):
         read_signal_log(multi, device=13)
-    assert read_signal_log(multi, device=12).t_s.tolist() == [7 * 3600.0 + 0.5]
+    picked = read_signal_log(multi, device=12)
+    assert picked.t_s.tolist() == [7 * 3600.0 + 0.5] and picked.device == 12
+    assert read_signal_log(multi, device=11).device == 11
     base = load_scenario("arcadia")
     learned = learn_signal(read_signal_log(RAW), 2, (4,))
     with pytest.raises(ConfigError, match=r"^index: got 9; allowed: a signal of the scenario: 1..8"):

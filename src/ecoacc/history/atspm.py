@@ -201,7 +201,7 @@ def read_atspm(path: Path | str, device: int | None = None) -> SignalLog:
         raise ConfigError(str(path), "(no events)", "at least one event row")
     start = times[0].replace(hour=0, minute=0, second=0, microsecond=0)
     t_s = np.array([(t - start).total_seconds() for t in times], dtype=float)
-    dev = devices[-1] if "device" in cols else ""
+    dev = (str(device) if device is not None else devices[0]) if "device" in cols else ""
     return SignalLog(t_s=t_s, code=np.array(codes, dtype=int),
                      parameter=np.array(params, dtype=int), start=start, source=str(path),
                      device=int(dev) if dev.isdigit() else None)
