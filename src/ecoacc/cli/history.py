@@ -18,6 +18,7 @@ import shlex
 import sys
 
 from ecoacc.choices import HISTORY_LANES, HISTORY_MAX_HOURS, SIGNAL_LOG_FORMATS, SUMO_SIGNAL_MODES
+from ecoacc.cli.logs import progress_bar
 from ecoacc.cli.options import (
     EXIT_OK,
     SEED_MAX,
@@ -92,8 +93,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise ConfigError("--hours", None, "simulated hours of history, e.g. --hours 2 (required)")
     hours = float(args.hours)
 
+    bar = progress_bar(args, round(hours * S_PER_H), desc=f"history ({scenario.name})", unit="s simulated")
+
     def show(t_s: float, total_s: float) -> None:
-        print(f"history: {t_s / S_PER_H:.2f} of {total_s / S_PER_H:g} h", file=sys.stderr)
+        bar.set(round(t_s), total=round(total_s))
 
     command = " ".join(shlex.quote(str(a)) for a in (
         "ecoacc", "history", "simulate", args.scenario, "--hours", f"{hours:g}", "--seed", args.seed,
@@ -101,9 +104,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         *(("--clip-overflow",) if args.clip_overflow else ()),
         *(("--name", args.name) if args.name else ()), "--out", args.out))
     try:
-        res = learn_history(scenario, hours, int(args.seed), out, signals=args.signals,
-                            lanes=args.lanes, clip_overflow=args.clip_overflow, name=args.name,
-                            command=command, progress=show)
+        with bar:
+            res = learn_history(scenario, hours, int(args.seed), out, signals=args.signals,
+                                lanes=args.lanes, clip_overflow=args.clip_overflow, name=args.name,
+                                command=command, progress=show)
     except OSError as exc:
         why = exc.strerror or exc
         raise ConfigError("--out", args.out, f"a writable directory ({why})") from None
