@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from ecoacc.cli.options import EXIT_OK, add_scenario_argument, load_scenario_arg
 
@@ -129,17 +130,54 @@ def _import_inputs(args: argparse.Namespace):
     return load_scenario(args.base), args.name or out.stem, route
 
 
+def _extending_toml(scenario, base: str, out: Path) -> str:
+    """The scenario as a file that ``extends`` its base and writes only what the map gave (the
+    road, the signals, the name): the short form a user edits. The full form where the short
+    one would not load back as the same scenario (checked)."""
+    import os
+    import tempfile
+
+    import tomli_w
+
+    from ecoacc.config.scenario import BUILTIN_SCENARIOS, load_scenario, scenario_to_mapping, scenario_to_toml
+
+    full = scenario_to_mapping(scenario)
+    ref = base if base in BUILTIN_SCENARIOS else os.path.relpath(Path(base).resolve(), out.resolve().parent)
+    short = {"extends": ref, "name": full["name"], "description": full.get("description", ""),
+             "road": full["road"], "signals": full.get("signals", [])}
+    base_map = scenario_to_mapping(load_scenario(base))
+    for key, value in full.items():  # any other key the import set (e.g. eco.max_travel_time_s)
+        if key not in short and value != base_map.get(key):
+            short[key] = _changed(value, base_map.get(key))
+    text = tomli_w.dumps(short)
+    out.resolve().parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", dir=out.resolve().parent, delete=False,
+                                     encoding="utf-8") as fh:
+        fh.write(text)
+    try:
+        same = scenario_to_mapping(load_scenario(fh.name)) == full
+    finally:
+        os.unlink(fh.name)
+    return text if same else scenario_to_toml(scenario)
+
+
+def _changed(value, base):
+    """The part of ``value`` that differs from ``base``: tables key by key, anything else whole."""
+    if isinstance(value, dict) and isinstance(base, dict):
+        return {k: _changed(v, base.get(k)) for k, v in value.items() if v != base.get(k)}
+    return value
+
+
 def _write_imported(args: argparse.Namespace, scenario, what: str) -> int:
     import shlex
 
     from ecoacc import __version__
-    from ecoacc.config.scenario import scenario_to_toml
     from ecoacc.io import atomic_write_text
 
     cmd = f"ecoacc scenario {what} --route {shlex.quote(args.route)} --base {shlex.quote(args.base)}"
     header = (f"# Written by: {cmd} (ecoacc {__version__})\n"
               f"# {scenario.description}\n\n")
-    path = atomic_write_text(args.out, header + scenario_to_toml(scenario))
+    path = atomic_write_text(args.out, header + _extending_toml(scenario, args.base, Path(args.out)))
     stops = ", ".join(f"{sg.position_m:g}" for sg in scenario.signals)
     print(f"wrote {path}: {scenario.road.length_m:g} m, {len(scenario.signals)} signals (stop lines at "
           f"{stops} m), speed limit {scenario.road.speed_limit_mps:g} m/s, {len(scenario.road.speed_zones)} "

@@ -68,6 +68,20 @@ def test_from_osm_matches_the_map_both_ways(tmp_path, capsys):
     for sg in sc.signals:  # netconvert's default program: 90 s cycle, the cross street's green as red
         assert sg.cycle_s == 90.0 and sg.green_s > 0.0 and sg.red_s > sg.yellow_s > 0.0
     assert sc.vehicle == load_scenario("arcadia").vehicle
+    # the file is the short form a user edits: it extends its base and writes what the map gave,
+    # and it is the importer's scenario exactly
+    import tomllib
+
+    from ecoacc.config.scenario import scenario_to_mapping
+    from ecoacc.envs.sumo.importer import scenario_from_net
+
+    raw = tomllib.loads(out.read_text("utf-8"))
+    assert raw["extends"] == "arcadia" and "vehicle" not in raw and "acc" not in raw
+    direct = scenario_from_net(net, [f"{MAIN_WAY}#{i}" for i in range(4)], load_scenario("arcadia"), name="east")
+    def drop_text(m):  # the descriptions name the file read (the OSM extract or the net)
+        return {**m, "description": "", "signals": [{**g, "source": ""} for g in m["signals"]]}
+
+    assert drop_text(scenario_to_mapping(sc)) == drop_text(scenario_to_mapping(direct))
     # against the way (-100): the same road, the stop lines measured from the east end
     west = tmp_path / "west.toml"
     assert main(["scenario", "from-sumo", str(net), "--route=-100#3,-100#2,-100#1,-100#0",
