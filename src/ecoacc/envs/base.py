@@ -3,13 +3,19 @@
 Every environment advances in fixed steps of ``dt_s`` seconds (0.2 s, the ACC period) with a
 wheel-torque command for the ego and returns an :class:`Observation` (what the sensors see)
 together with :class:`StepInfo` (ground truth for the metrics: never given to controllers).
+
+An environment may also say where the other vehicles on the ego's lane are
+(``surrounding_vehicles()``, :class:`ReportsSurrounding`), for the trip figures; read it with
+:func:`surrounding_vehicles`, which gives ``None`` for an environment that does not.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.models.observation import Observation
@@ -91,3 +97,32 @@ class Environment(Protocol):
     def close(self) -> None:
         """Release every resource (idempotent)."""
         ...
+
+
+@dataclass(frozen=True)
+class SurroundingVehicles:
+    """The other vehicles on the ego's lane (sequence) at one time, ground truth (for figures only).
+
+    ``vehicle_id`` names each vehicle for the episode (an int of the built-in traffic, SUMO's id
+    string); ``s_m`` is its front bumper on the ego's route coordinate [m], ``v_mps`` its speed.
+    """
+
+    vehicle_id: tuple[Any, ...]
+    s_m: np.ndarray
+    v_mps: np.ndarray
+
+
+@runtime_checkable
+class ReportsSurrounding(Protocol):
+    """An environment that can say where the other vehicles on the ego's lane are."""
+
+    def surrounding_vehicles(self) -> SurroundingVehicles | None:
+        """The other vehicles on the ego's lane now (``None``: no episode running)."""
+        ...
+
+
+def surrounding_vehicles(env: object) -> SurroundingVehicles | None:
+    """``env.surrounding_vehicles()`` where the environment has it, else ``None`` (the default of
+    the :class:`Environment` contract). Reads only: it never changes the episode."""
+    fn = getattr(env, "surrounding_vehicles", None)
+    return fn() if callable(fn) else None

@@ -35,7 +35,7 @@ import numpy as np
 from ecoacc.choices import BUILTIN_TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, TrafficEvent
 from ecoacc.config.schema import check_field_bounds, field
-from ecoacc.envs.base import SignalCrossing, StepInfo, crossing_offset_s
+from ecoacc.envs.base import SignalCrossing, StepInfo, SurroundingVehicles, crossing_offset_s
 from ecoacc.envs.plant import EgoPlant, PlantOptions
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.traffic import CorridorTraffic
@@ -288,6 +288,18 @@ class BuiltinCorridorEnv:
     def collision_reports(self) -> list[dict]:
         """Collisions are the true gap's (``StepInfo.collision``): nothing more to report."""
         return []
+
+    def surrounding_vehicles(self) -> SurroundingVehicles | None:
+        """The traffic on the road (``[0, road.length_m]``) now: ids, front bumpers, speeds
+        (``None`` before :meth:`reset`; no vehicles with ``traffic="none"``)."""
+        ep = self._ep
+        if ep is None:
+            return None
+        if ep.traffic is None:
+            return SurroundingVehicles((), np.zeros(0), np.zeros(0))
+        snap = ep.traffic.snapshot()
+        on = (snap.x_m >= 0.0) & (snap.x_m - snap.length_m <= self.scenario.road.length_m)
+        return SurroundingVehicles(tuple(int(i) for i in snap.vehicle_id[on]), snap.x_m[on], snap.v_mps[on])
 
     def close(self) -> None:
         """Drop the episode; further reset/step raise :class:`SimulatorError` (idempotent)."""

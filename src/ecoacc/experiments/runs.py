@@ -88,13 +88,27 @@ def trace_csv(result: EpisodeResult) -> str:
     return buf.getvalue()
 
 
-RUN_OUTPUTS = ("trace.csv", "scenario.toml", "soc.csv", "spat.jsonl", "speed_time.png", "torque.png",
-               "summary.json")
+def surrounding_csv(result: EpisodeResult) -> str | None:
+    """``traffic.csv``: the other vehicles on the ego's lane (``t_s,vehicle,s_m,v_mps``, one row per
+    vehicle and sample; ``None`` when none was sampled)."""
+    tr = result.surrounding
+    if tr is None or not len(tr):
+        return None
+    c = tr.columns
+    rows = (f"{t:.6g},{k},{x:.6g},{v:.6g}\n" for t, k, x, v in zip(c["t_s"], c["vehicle"], c["s_m"], c["v_mps"],
+                                                                   strict=True))
+    return "t_s,vehicle,s_m,v_mps\n" + "".join(rows)
+
+
+RUN_OUTPUTS = ("trace.csv", "scenario.toml", "soc.csv", "spat.jsonl", "traffic.csv", "trip.png", "torque.png",
+               "speed_time.png", "summary.json")
 
 
 def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figures: bool = True) -> list[Path]:
     """``summary.json``, ``trace.csv``, ``scenario.toml``, ``spat.jsonl`` (the SPaT the ego
-    received, J2735 JSON form: :mod:`ecoacc.v2i.spat_log`) and the figures in ``out_dir``.
+    received, J2735 JSON form: :mod:`ecoacc.v2i.spat_log`), ``traffic.csv`` (the other vehicles
+    on the ego's lane, when sampled) and the figures ``trip.png`` (:func:`ecoacc.plotting.trip.trip_figure`)
+    and ``torque.png`` in ``out_dir``.
 
     Everything is staged first and moved into place together (:func:`ecoacc.io.atomic_write_files`),
     ``summary.json`` last: a failure while producing any file leaves the folder as it was, and a
@@ -108,12 +122,16 @@ def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figur
     fuel = fuel_for_trace_of_run(result.trace, scenario)
     if fuel.soc_trace is not None:  # SOC at FASTSim's 1 s steps (paper Fig. 7, bottom)
         texts["soc.csv"] = "t_s,soc\n" + "".join(f"{t:.6g},{x:.6g}\n" for t, x in zip(*fuel.soc_trace, strict=True))
+    others = surrounding_csv(result)
+    if others is not None:
+        texts["traffic.csv"] = others
     texts["summary.json"] = to_json(result.summary.to_dict())
     writers = [(name, _text_writer(text)) for name, text in texts.items() if name != "summary.json"]
     if figures:
-        from ecoacc.plotting.runs import plot_run_speed_time, plot_run_torque
+        from ecoacc.plotting.runs import plot_run_torque
+        from ecoacc.plotting.trip import plot_trip
 
-        for name, fn in (("speed_time.png", plot_run_speed_time), ("torque.png", plot_run_torque)):
+        for name, fn in (("trip.png", plot_trip), ("torque.png", plot_run_torque)):
             writers.append((name, lambda fh, fn=fn: fn(result, scenario, fh)))
     writers.append(("summary.json", _text_writer(texts["summary.json"])))
     produced = {name for name, _ in writers}
@@ -133,8 +151,8 @@ def format_summary(summary: dict) -> str:
         f"lambda={s['lambda']:g}  eta={s['reliability']:g}",
         f"  completed        {s['completed']}",
         f"  travel time      {s['travel_time_s']:.1f} s over {s['distance_m']:.0f} m",
-        f"  wheel energy     {s['wheel_energy_kwh']:.4f} kWh "
-        f"({s['wheel_energy_kwh_at_equal_final_speed']:.4f} kWh at equal final speed)",
+        f"  wheel energy     {s['wheel_energy_kwh']:.4f} kWh positive (traction only), "
+        f"{s['wheel_energy_kwh_at_equal_final_speed']:.4f} kWh at equal final speed",
         f"  stops            {s['stops']}",
         f"  speed            mean {s['mean_speed_mps']:.2f} m/s, std {s['std_speed_mps']:.2f} m/s",
         f"  min gap          {'-' if s['min_gap_m'] is None else format(s['min_gap_m'], '.2f') + ' m'}",
@@ -284,6 +302,7 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
     if controllers is None:
         controllers = controllers_for(traffic)
     runs = []
+    overlay = {}  # the first seed's episodes, for the trajectory panel of compare.png
     total = len(controllers) * len(seeds)
     done = 0
     for seed in seeds:
@@ -292,11 +311,14 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
             if out_dir is not None:
                 write_run(res, scenario, Path(out_dir) / f"{c}_seed{seed}", figures=(seed == seeds[0]))
             runs.append(res.summary.to_dict())
+            if seed == seeds[0]:
+                overlay[c] = res
             done += 1
             if progress is not None:
                 s = res.summary.to_dict()
                 progress(f"[{done}/{total}] {c} seed {seed}: {s['travel_time_s']:.1f} s, "
-                         f"{s['wheel_energy_kwh_at_equal_final_speed']:.4f} kWh, stops {s['stops']}")
+                         f"{s['wheel_energy_kwh_at_equal_final_speed']:.4f} kWh at equal final speed, "
+                         f"stops {s['stops']}")
     rows = aggregate(runs, controllers)
     bound = add_bound_gaps(scenario, runs, rows) if traffic == "none" else None
     text = format_table(rows, traffic=traffic, n_seeds=len(seeds))
@@ -307,6 +329,10 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
         atomic_write_text(out / "compare.csv", table_csv(rows))
         atomic_write_text(out / "compare.txt", text + "\n")
         atomic_write_text(out / "scenario.toml", scenario_to_toml(scenario))
+        from ecoacc.plotting.base import save_png
+        from ecoacc.plotting.trip import compare_figure
+
+        save_png(compare_figure(runs, scenario, overlay), out / "compare.png")
         atomic_write_text(out / "compare.json", to_json({
             "scenario": scenario.name, "traffic": traffic, "seeds": list(seeds),
             "lambda": lam if lam is not None else scenario.eco.lam,

@@ -44,7 +44,7 @@ import numpy as np
 from ecoacc.config.scenario import Scenario
 from ecoacc.config.schema import check_field_bounds, field, from_mapping, to_mapping
 from ecoacc.control.mpc import AccMpc, MpcInputs, MpcResult
-from ecoacc.envs.base import Environment, StepInfo
+from ecoacc.envs.base import Environment, StepInfo, surrounding_vehicles
 from ecoacc.errors import ConfigError
 from ecoacc.models.observation import Observation, RadarTrack, SpatMessage
 from ecoacc.models.signals import Phase
@@ -162,6 +162,10 @@ class FaultyEnv:
 
     def collision_reports(self) -> list[dict]:
         return self.env.collision_reports()
+
+    def surrounding_vehicles(self):
+        """The wrapped environment's (faults never touch the other vehicles' truth)."""
+        return surrounding_vehicles(self.env)
 
     def close(self) -> None:
         self.env.close()

@@ -34,14 +34,14 @@ from ecoacc.choices import CONTROLLERS
 from ecoacc.config.scenario import Scenario
 from ecoacc.control.controller import AccController
 from ecoacc.control.guard import ObservationGuard
-from ecoacc.envs.base import Environment
+from ecoacc.envs.base import Environment, surrounding_vehicles
 from ecoacc.errors import ConfigError
 from ecoacc.evaluation.truth import GroundTruth, TruthLog
 from ecoacc.models.observation import Observation, SpatMessage, ego_state_problem
 from ecoacc.planning.dp import PlanResult
 from ecoacc.sim.controllers import make_controller
 from ecoacc.sim.eco_task import EcoTaskSettings
-from ecoacc.sim.summary import EpisodeRecorder, EpisodeSummary, Trace
+from ecoacc.sim.summary import EpisodeRecorder, EpisodeSummary, SurroundingTrace, Trace
 
 PROGRESS_PERIOD_S = 10.0  # [s] simulated time between progress calls
 TIME_TOL_S = 1e-9  # [s] float slack on the time limit
@@ -58,6 +58,8 @@ class LoopOptions:
     time_scale: float = 1.0  # realtime only: simulated seconds per wall second
     max_time_s: float | None = None  # default eco.max_travel_time_s
     guard: bool = True  # the observation guard in front of planner and ACC (off: ablation studies only)
+    # the other vehicles on the ego's lane are sampled this often for the figures [s] (None: never)
+    surrounding_period_s: float | None = 1.0
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -68,6 +70,9 @@ class LoopOptions:
             raise ConfigError("reliability", self.reliability, "a number in [0, 1]")
         if not (self.time_scale > 0.0 and math.isfinite(self.time_scale)):
             raise ConfigError("time_scale", self.time_scale, "a number > 0")
+        p = self.surrounding_period_s
+        if p is not None and not (p > 0.0 and math.isfinite(p)):
+            raise ConfigError("surrounding_period_s", p, "a number > 0 [s], or None")
 
 
 @dataclass(frozen=True)
@@ -82,6 +87,8 @@ class EpisodeResult:
     evaluation: GroundTruth | None = None  # every ground-truth figure (evaluate_truth on truth)
     # what the ego's radio received, before the guard: (t_s, messages) per step (spat.jsonl)
     spat: tuple[tuple[float, tuple[SpatMessage, ...]], ...] = ()
+    # the other vehicles on the ego's lane over the episode (None: not sampled)
+    surrounding: SurroundingTrace | None = None
 
 
 class EpisodeClock:
@@ -152,6 +159,11 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
         reliability=options.reliability if options.reliability is not None else scenario.eco.reliability)
     raw0 = env.reset(seed)
     recorder.begin(raw0)
+    period = options.surrounding_period_s
+    others = SurroundingTrace(period_s=period) if period is not None else None
+    every = max(1, round(period / dt)) if period is not None else 0  # steps between samples
+    if others is not None:
+        others.add(raw0.t_s, surrounding_vehicles(env))
     spat_log = [(raw0.t_s, raw0.spat)]
     obs = see(raw0)
     t0 = obs.t_s
@@ -183,6 +195,8 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                           source=res.source, mpc_status=res.status, planner_version=controller.planner_version,
                           solve_time_s=res.solve_time_s)
             obs = obs_new
+            if others is not None and len(recorder.trace) % every == 0:
+                others.add(obs.t_s, surrounding_vehicles(env))
             clock.stepped(t, obs)
             if options.realtime:
                 busy = time.perf_counter() - step_start
@@ -202,4 +216,4 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                                deadline_misses=deadline_misses)
     return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=controller.initial_plan,
                          red_windows=reds, truth=recorder.truth, evaluation=recorder.evaluation,
-                         spat=tuple(spat_log))
+                         spat=tuple(spat_log), surrounding=others)

@@ -73,6 +73,49 @@ class Trace:
         return len(self.columns["t_s"])
 
 
+MAX_SURROUNDING_ROWS = 500_000  # rows of the surrounding-vehicle trace kept (memory bound, ~16 MB)
+SURROUNDING_COLUMNS = ("t_s", "vehicle", "s_m", "v_mps")
+
+
+@dataclass
+class SurroundingTrace:
+    """Where the other vehicles on the ego's lane were (``traffic.csv``), sampled every
+    ``period_s``: one row per vehicle and sample, :data:`SURROUNDING_COLUMNS`. ``vehicle`` numbers
+    the vehicles of the episode 0, 1, ... in order of appearance (``names`` holds the
+    environment's own ids); at most :data:`MAX_SURROUNDING_ROWS` rows (``truncated`` says when
+    more were seen). For figures only: no metric uses it."""
+
+    period_s: float
+    columns: dict[str, list] = field(default_factory=lambda: {k: [] for k in SURROUNDING_COLUMNS})
+    names: list = field(default_factory=list)
+    truncated: bool = False
+    _number: dict = field(default_factory=dict, repr=False)
+
+    def add(self, t_s: float, vehicles) -> None:
+        """Record a :class:`~ecoacc.envs.base.SurroundingVehicles` sample at ``t_s`` (``None``: skip)."""
+        if vehicles is None:
+            return
+        if len(self) + len(vehicles.vehicle_id) > MAX_SURROUNDING_ROWS:
+            self.truncated = True
+            return
+        c = self.columns
+        for vid, s, v in zip(vehicles.vehicle_id, vehicles.s_m, vehicles.v_mps, strict=True):
+            k = self._number.get(vid)
+            if k is None:
+                k = self._number[vid] = len(self.names)
+                self.names.append(vid)
+            c["t_s"].append(float(t_s))
+            c["vehicle"].append(k)
+            c["s_m"].append(float(s))
+            c["v_mps"].append(float(v))
+
+    def array(self, name: str) -> np.ndarray:
+        return np.asarray(self.columns[name], dtype=float)
+
+    def __len__(self) -> int:
+        return len(self.columns["t_s"])
+
+
 @dataclass(frozen=True, kw_only=True)
 class TimingStats:
     """Median, 99th percentile and maximum of a solve time [ms] (``None``: nothing solved)."""
