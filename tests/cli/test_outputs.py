@@ -33,7 +33,7 @@ def test_a_mathtext_name_is_drawn_as_written(tmp_path, capsys):
     path = _short_scenario(tmp_path, "$\\frac{$")
     assert main(["run", path, "--traffic", "none", "--controller", "acc-only", "--out", str(out)]) == 0
     names = {p.name for p in out.iterdir()}
-    assert {"summary.json", "trace.csv", "scenario.toml", "speed_time.png", "torque.png"} <= names
+    assert {"summary.json", "trace.csv", "scenario.toml", "signals.csv", "trip.png", "torque.png"} <= names
     assert json.loads((out / "summary.json").read_text())["scenario"] == "$\\frac{$"
 
 

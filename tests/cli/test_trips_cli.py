@@ -39,7 +39,7 @@ def test_run_writes_summary_trace_and_figures(tmp_path, capsys):
     assert len(rows) == summary["steps"]
     # trace and summary agree: the trace's last time plus one step is the travel time
     assert float(rows[-1]["t_s"]) + 0.2 == pytest.approx(summary["travel_time_s"], abs=1e-6)
-    for name in ("speed_time.png", "torque.png"):
+    for name in ("trip.png", "torque.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "scenario.toml").read_text().startswith("name = ")
     assert not list(out.glob(".*.tmp"))

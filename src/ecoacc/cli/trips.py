@@ -51,7 +51,9 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
         description="Drive the corridor once in closed loop (eco planner + ACC MPC + environment). "
         "Without --out, print a summary; with --out DIR, write DIR/summary.json, DIR/trace.csv, "
         "DIR/scenario.toml, DIR/spat.jsonl (the SPaT received, J2735 JSON form) and the figures "
-        "DIR/speed_time.png (Fig. 8) and DIR/torque.png (Fig. 7, top).",
+        "DIR/signals.csv (the red periods the signals ran), DIR/traffic.csv (the other vehicles on the "
+        "ego's lane) and the figures DIR/trip.png (time-space diagram with the traffic, speed over "
+        "distance) and DIR/torque.png (Fig. 7, top).",
     )
     _add_common(p)
     p.add_argument("--controller", default="eco-acc", choices=CONTROLLER_CHOICES,
@@ -123,7 +125,8 @@ def _add_compare_parser(subparsers: argparse._SubParsersAction) -> None:
         "compare", help="ECO-ACC against ACC-only and eco-offline on the same traffic and seeds",
         description="Run eco-acc, acc-only and eco-offline on the same scenario, traffic and seeds and "
         "print the table of means with the relative differences against ACC-only (energy at equal "
-        "final speed). With --out DIR, also write compare.json, compare.csv, compare.txt and one "
+        "final speed). With --out DIR, also write compare.json, compare.csv, compare.txt, compare.png "
+        "(energy vs travel time of every run, trajectories on the first seed) and one "
         "folder per run.",
     )
     _add_common(p)
@@ -143,5 +146,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                      out_dir=out, progress=lambda line: print(line, file=sys.stderr))
     print(result.text)
     if out is not None:
-        print(f"wrote {out / 'compare.json'}, {out / 'compare.csv'}, {out / 'compare.txt'}")
+        print(f"wrote {out / 'compare.json'}, {out / 'compare.csv'}, {out / 'compare.txt'}, "
+              f"{out / 'compare.png'}")
     return EXIT_OK

@@ -100,13 +100,24 @@ def surrounding_csv(result: EpisodeResult) -> str | None:
     return "t_s,vehicle,s_m,v_mps\n" + "".join(rows)
 
 
-RUN_OUTPUTS = ("trace.csv", "scenario.toml", "soc.csv", "spat.jsonl", "traffic.csv", "trip.png", "torque.png",
-               "speed_time.png", "summary.json")
+def signals_csv(result: EpisodeResult, scenario: Scenario) -> str:
+    """``signals.csv``: every red period the signals actually ran over the episode
+    (``signal,position_m,yellow_s,red_start_s,red_end_s``; signal numbers 1-based)."""
+    rows = ["signal,position_m,yellow_s,red_start_s,red_end_s\n"]
+    for i, (cfg, reds) in enumerate(zip(scenario.signals, result.red_windows, strict=True)):
+        for a, b in np.asarray(reds, dtype=float).reshape(-1, 2):
+            rows.append(f"{i + 1},{cfg.position_m:.6g},{cfg.yellow_s:.6g},{a:.6g},{b:.6g}\n")
+    return "".join(rows)
+
+
+RUN_OUTPUTS = ("trace.csv", "signals.csv", "scenario.toml", "soc.csv", "spat.jsonl", "traffic.csv", "trip.png",
+               "torque.png", "speed_time.png", "summary.json")
 
 
 def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figures: bool = True) -> list[Path]:
     """``summary.json``, ``trace.csv``, ``scenario.toml``, ``spat.jsonl`` (the SPaT the ego
-    received, J2735 JSON form: :mod:`ecoacc.v2i.spat_log`), ``traffic.csv`` (the other vehicles
+    received, J2735 JSON form: :mod:`ecoacc.v2i.spat_log`), ``signals.csv`` (the red periods
+    the signals ran), ``traffic.csv`` (the other vehicles
     on the ego's lane, when sampled) and the figures ``trip.png`` (:func:`ecoacc.plotting.trip.trip_figure`)
     and ``torque.png`` in ``out_dir``.
 
@@ -117,7 +128,8 @@ def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figur
     """
     from ecoacc.fuel import fuel_for_trace_of_run
 
-    texts = {"trace.csv": trace_csv(result), "scenario.toml": scenario_to_toml(scenario),
+    texts = {"trace.csv": trace_csv(result), "signals.csv": signals_csv(result, scenario),
+             "scenario.toml": scenario_to_toml(scenario),
              "spat.jsonl": spat_log_text(result.spat)}
     fuel = fuel_for_trace_of_run(result.trace, scenario)
     if fuel.soc_trace is not None:  # SOC at FASTSim's 1 s steps (paper Fig. 7, bottom)

@@ -61,7 +61,7 @@ def distributions_figure(dists: Sequence[IntersectionDistributions], names: Sequ
         ax.set_xlabel("queue delay alpha [s]", fontsize=8)
         ax.set_ylabel("probability [-]", fontsize=8)
         ax.set_ylim(0.0, 1.05)
-        ax.legend(fontsize=7, loc="center right")
+        ax.legend(fontsize=7, loc="upper left")
     for k in range(n, nrows * ncols):
         axes[k // ncols][k % ncols].axis("off")
     return fig

@@ -1,7 +1,7 @@
-"""Figures of a closed-loop trip.
+"""Figures of a closed-loop trip (the trip figure of ``ecoacc run`` is :mod:`ecoacc.plotting.trip`).
 
 - :func:`plot_run_speed_time`: speed and travel time over distance with the red periods as bars
-  at each stop line (paper Fig. 8);
+  at each stop line (paper Fig. 8, the layout of the paper; legends beside the axes);
 - :func:`plot_run_torque`: the applied wheel torque over time (paper Fig. 7, top).
 """
 
@@ -36,15 +36,15 @@ def speed_time_figure(result: EpisodeResult, scenario: Scenario):
     """Speed (top) and travel time (bottom) over distance, red periods as bars (Fig. 8)."""
     tr = result.trace
     s, t, v, vr = tr.array("s_m"), tr.array("t_s"), tr.array("v_mps"), tr.array("v_ref_mps")
-    fig = new_figure((9, 7), layout=None)
+    fig = new_figure((10, 7), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     ax1.plot(s, v, label="speed")
     ax1.plot(s, vr, lw=0.8, ls="--", label="reference")
     ax1.set_ylabel("speed [m/s]")
-    ax1.legend(loc="lower right")
+    ax1.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     summ = result.summary
     ax1.set_title(f"{summ.scenario}: {summ.controller}, traffic {summ.traffic}, seed {summ.seed} — "
-                  f"{summ.travel_time_s:.1f} s, {summ.wheel_energy_kwh:.3f} kWh")
+                  f"{summ.travel_time_s:.1f} s, positive wheel energy {summ.wheel_energy_kwh:.3f} kWh", fontsize=9)
     t_max = float(t[-1]) if len(t) else 1.0
     draw_red_bars(ax2, scenario, result.red_windows, t_max + TIME_HEADROOM_S)
     ax2.plot(s, t, color="k", lw=1.2, label="ego")
@@ -54,7 +54,7 @@ def speed_time_figure(result: EpisodeResult, scenario: Scenario):
     ax2.set_xlabel("distance [m]")
     ax2.set_ylabel("time [s]")
     ax2.set_ylim(0, t_max + TIME_HEADROOM_S)
-    ax2.legend(loc="upper left")
+    ax2.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
     return fig

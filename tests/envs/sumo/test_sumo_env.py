@@ -38,6 +38,29 @@ def test_acc_only_closed_loop_smoke():
     assert s["collisions"] == 0, s
     assert s["red_light_violations"] == 0, s["red_light_violation_events"]
     assert res.trace is not None
+    _check_surrounding(res)
+
+
+MAX_VEHICLE_LENGTH_M = 20.0  # [m] no SUMO vehicle of the corridor's demand is longer
+
+
+def _check_surrounding(res) -> None:
+    """The other vehicles sampled on the ego's lane sequence: the nearest one ahead of the ego has
+    its front a vehicle length (0 to 20 m) beyond the ego's true gap, at every sample."""
+    tr = res.surrounding
+    assert tr is not None and len(tr) > 0 and "ego" not in tr.names
+    t, s = tr.array("t_s"), tr.array("s_m")
+    rows = {round(x, 6): k for k, x in enumerate(res.trace.columns["t_s"])}
+    checked = 0
+    for ts in np.unique(t):
+        k = rows.get(round(float(ts), 6))
+        if k is None or not np.isfinite(res.trace.columns["gap_m"][k]):
+            continue
+        ego, gap = res.trace.columns["s_m"][k], res.trace.columns["gap_m"][k]
+        ahead = s[(t == ts) & (s > ego)]
+        assert len(ahead) and 0.0 < ahead.min() - ego - gap <= MAX_VEHICLE_LENGTH_M, (ts, ahead.min(), ego, gap)
+        checked += 1
+    assert checked > 5
 
 
 def test_second_libsumo_environment_is_refused_clearly():
