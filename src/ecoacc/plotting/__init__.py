@@ -3,6 +3,10 @@
 - :mod:`ecoacc.plotting.base`: the figure policy (:func:`new_figure`, :func:`save_png`);
 - :mod:`ecoacc.plotting.timespace`: the time-space diagram of a corridor and the plan figure
   (paper Fig. 8, bottom);
+- :mod:`ecoacc.plotting.trip`: the trip figure of ``ecoacc run`` (time-space diagram with the
+  other vehicles, speed over distance) and the comparison figure of ``ecoacc compare``;
+- :mod:`ecoacc.plotting.interactive`: the interactive trip view of ``ecoacc report`` (plotly,
+  optional);
 - :mod:`ecoacc.plotting.runs`: speed and travel time over distance, wheel torque (Figs. 7-8);
 - :mod:`ecoacc.plotting.history`: queue-delay PMF and CDF per intersection (Fig. 5).
 
