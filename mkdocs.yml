@@ -16,6 +16,7 @@ nav:
   - Controllers: controllers.md
   - V2I and actuated signals: v2i.md
   - Reliability: reliability.md
+  - Figures and reports: figures.md
   - Results: results.md
   - Architecture: architecture.md
   - Python API: api.md
