@@ -93,7 +93,8 @@ def _fake_run_one(scenario, *, controller, traffic, seed, lam=None, reliability=
     raise _Done
 
 
-def _fake_compare(scenario, *, traffic, seeds, lam=None, reliability=None, out_dir=None, progress=None):
+def _fake_compare(scenario, *, traffic, seeds, lam=None, reliability=None, out_dir=None, controllers=None,
+                  progress=None):
     from ecoacc.experiments.runs import make_env
 
     make_env(scenario, traffic).close()

@@ -108,6 +108,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             res = learn_history(scenario, hours, int(args.seed), out, signals=args.signals,
                                 lanes=args.lanes, clip_overflow=args.clip_overflow, name=args.name,
                                 command=command, progress=show)
+            bar.set(bar.total)
     except OSError as exc:
         why = exc.strerror or exc
         raise ConfigError("--out", args.out, f"a writable directory ({why})") from None

@@ -6,7 +6,8 @@ default a long command shows one progress bar with an ETA (:class:`ecoacc.progre
 and keeps its warnings (the ACC's fallbacks, a campaign's re-runs ...) instead of printing them
 between progress lines; it ends with one line ``ecoacc: N warnings (kinds); all in
 DIR/ecoacc.log``, the log written into the command's ``--out`` folder when it succeeded. The
-one-line notice that numba compiles its kernels is printed at once (unless ``--quiet``).
+one-line notices that numba compiles its kernels or that a SUMO network is being built are
+printed at once (unless ``--quiet``) and are not counted as warnings.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from pathlib import Path
 
 from ecoacc.progress import LOG_NAME, ROOT_LOGGER, ProgressBar, WarningCollector
 
-SHOWN_AT_ONCE = ("ecoacc.jit_cache",)  # loggers whose warnings are printed at once by default
+# notices, not warnings: printed at once (unless --quiet) and not counted in the summary line
+SHOWN_AT_ONCE = ("ecoacc.jit_cache", "ecoacc.envs.sumo.build")
 
 
 def add_verbosity_options(parser: argparse.ArgumentParser) -> None:
@@ -56,6 +58,7 @@ def command_logging(args: argparse.Namespace) -> Iterator[WarningCollector]:
     logger = logging.getLogger(ROOT_LOGGER)
     saved = logger.level, logger.propagate, list(logger.handlers)
     collector = WarningCollector()
+    collector.addFilter(lambda record: record.name not in SHOWN_AT_ONCE)
     console = logging.StreamHandler(sys.stderr)
     console.setFormatter(logging.Formatter("%(name)s: %(message)s"))
     console.setLevel(logging.INFO if verbose else logging.WARNING)

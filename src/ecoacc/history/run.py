@@ -1,9 +1,10 @@
 """Historical signal data from SUMO: the corridor without the ego for H hours (paper §III-A).
 
 The paper learns each intersection's queue-delay distribution from a month of historical SPaT
-and detector data; here SUMO's corridor (actuated signals by default, evening-peak demand of
-``tools/make_sumo_network.py``) plays the field, and its controller events are written in the
-ATSPM high-resolution format, so that real exports can be used in their place.
+and detector data; here SUMO's corridor of the scenario (the shipped one, or the one built for
+the scenario: :mod:`ecoacc.envs.sumo.build`, with its evening-peak demand) plays the field, and
+its controller events are written in the ATSPM high-resolution format, so that real exports can
+be used in their place.
 """
 
 from __future__ import annotations

@@ -1,11 +1,12 @@
 """Signal history from SUMO: the corridor without the ego, its controllers' events recorded.
 
-:func:`record_signal_events` runs SUMO (:mod:`ecoacc.envs.sumo.backend`) on the shipped
-corridor with the scenario's programs (fixed-time or actuated) and stop-bar detectors, and
-records, per intersection, what a signal controller's high-resolution log would hold: the
-phase events of the main road (NEMA phase 2, the ego's direction) and the side street
-(phase 4), and the stop-bar detector events of the two eastbound lanes, with the ATSPM event
-codes of :mod:`ecoacc.history.atspm`.
+:func:`record_signal_events` runs SUMO (:mod:`ecoacc.envs.sumo.backend`) on the scenario's
+corridor (shipped, or built for it and cached: :mod:`ecoacc.envs.sumo.build`) with the
+scenario's programs (fixed-time or actuated) and stop-bar detectors, and records, per
+intersection, what a signal controller's high-resolution log would hold: the phase events of the
+main road (NEMA phase 2, the ego's direction) and the side street (phase 4), and the stop-bar
+detector events of the two eastbound lanes, with the ATSPM event codes of
+:mod:`ecoacc.history.atspm`.
 """
 
 from __future__ import annotations
@@ -60,7 +61,10 @@ def record_signal_events(
         raise ConfigError("duration_s", duration_s, "a duration > 0 [s]")
     if signals not in sn.SIGNAL_MODES:
         raise ConfigError("signals", signals, "one of " + ", ".join(map(repr, sn.SIGNAL_MODES)))
-    net = sn.load_corridor()
+    from ecoacc.envs.sumo.build import corridor_files
+
+    net_path, route_path = corridor_files(scenario)  # shipped, or built for the scenario (cached)
+    net = sn.load_corridor(net_path)
     sn.check_scenario_fits(net, scenario)
     tmp = Path(tempfile.mkdtemp(prefix="ecoacc-history-"))
     try:
@@ -68,7 +72,7 @@ def record_signal_events(
         sn.write_signal_programs(scenario, net, signals, 0.0, tls_file)
         det_ids = sn.write_stop_bar_detectors(net, det_file)
         cmd = [
-            "-n", str(net.path), "-r", str(sn.data_dir() / sn.ROUTE_FILE),
+            "-n", str(net.path), "-r", str(route_path),
             "-a", f"{tls_file},{det_file}", "--step-length", f"{step_s}", "--seed", str(seed),
             "--scale", f"{demand_scale}", "--time-to-teleport", "-1",
             "--collision.action", "warn", "--no-step-log", "true", "--no-warnings", "true",
