@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 
 from ecoacc.choices import CONTROLLERS, EXPERIMENTS, TRAFFIC_MODES
+from ecoacc.cli.logs import progress_bar
 from ecoacc.cli.options import (
     EXIT_OK,
     SEED_MAX,
@@ -148,7 +149,12 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         options["traffic"] = args.traffic
     if args.seed is not None:
         options["seed"] = int(args.seed)
-    results = run_experiment(args.name, scenario, Path(args.out), **options)
+    from ecoacc.experiments.paper import EXPERIMENTS
+
+    n = len(EXPERIMENTS) if args.name == "all" else 1
+    with progress_bar(args, n, desc=f"experiment {args.name}", unit="experiments") as bar:
+        results = run_experiment(args.name, scenario, Path(args.out), progress=not args.quiet,
+                                 on_done=lambda name, done, total: bar.set(done, name), **options)
     for r in results:
         for line in _describe(r):
             print(line)

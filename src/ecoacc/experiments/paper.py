@@ -378,9 +378,13 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
 
 
 def run_experiment(
-    name: str, scenario: Scenario | None = None, out_dir: Path = Path("experiments"), **options
+    name: str, scenario: Scenario | None = None, out_dir: Path = Path("experiments"), *,
+    on_done=None, **options
 ) -> list[ExperimentResult]:
-    """Run one experiment of :data:`EXPERIMENTS` (or ``"all"``) into ``out_dir/<name>``."""
+    """Run one experiment of :data:`EXPERIMENTS` (or ``"all"``) into ``out_dir/<name>``.
+
+    ``on_done(name, done, total)`` after each experiment; ``progress=True`` also shows the
+    sweep's own bar in the experiments that run a sweep (``fig7-pareto``)."""
     from ecoacc.errors import ConfigError
 
     names = list(EXPERIMENTS) if name == "all" else [name]
@@ -393,7 +397,7 @@ def run_experiment(
     for n in names:
         fn = EXPERIMENTS[n]
         accepted = inspect.signature(fn).parameters
-        unknown = [k for k in options if k not in accepted]
+        unknown = [k for k in options if k not in accepted and k != "progress"]
         if unknown and name != "all":
             raise ConfigError(
                 unknown[0],
@@ -405,4 +409,6 @@ def run_experiment(
             )
         kw = {k: v for k, v in options.items() if k in accepted}  # "all": each takes what it knows
         results.append(fn(scenario, Path(out_dir) / n, **kw))
+        if on_done is not None:
+            on_done(n, len(results), len(names))
     return results
