@@ -19,4 +19,4 @@ The package follows the paper's block diagram, one room per role, imported downw
 Importing the package has no side effects; heavy modules are imported where they are used.
 """
 
-__version__ = "0.2.0"  # the one version source (pyproject.toml reads it)
+__version__ = "0.3.0.dev0"  # the one version source (pyproject.toml reads it)

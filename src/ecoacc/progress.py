@@ -26,9 +26,15 @@ from pathlib import Path
 from typing import TextIO
 
 LINE_PERIOD_S = 10.0  # [s] at most one progress line this often when stderr is not a terminal
+NOTE_CHARS = 40  # [characters] of a run's note shown beside a terminal bar
 LOG_NAME = "ecoacc.log"  # the warnings of a command, in its output folder
 ROOT_LOGGER = "ecoacc"
 LOG_FORMAT = "%(levelname)s %(name)s: %(message)s"
+
+
+def _count(x: float) -> float | int:
+    """An integral count as an ``int`` (a bar shows ``3/10``, not ``3.0/10``)."""
+    return int(x) if float(x).is_integer() else x
 
 
 def _clock(seconds: float) -> str:
@@ -57,8 +63,8 @@ class ProgressBar:
         if enabled and self.stream.isatty():
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, file=self.stream,
-                             dynamic_ncols=True, leave=True)
+            self._bar = tqdm(total=_count(total), initial=_count(initial), desc=desc, unit=unit,
+                             file=self.stream, dynamic_ncols=True, leave=True)
 
     def eta_s(self) -> float | None:
         """Seconds left at the rate so far (``None`` before the first unit is done)."""
@@ -83,8 +89,9 @@ class ProgressBar:
             return
         if self._bar is not None:
             if note:
-                self._bar.set_postfix_str(note, refresh=False)
-            self._bar.update(n)
+                self._bar.set_postfix_str(note if len(note) <= NOTE_CHARS else note[:NOTE_CHARS - 1] + "…",
+                                          refresh=False)
+            self._bar.update(_count(n))
             return
         now = time.perf_counter()
         if now - self._last_line >= LINE_PERIOD_S or self.n >= self.total:
@@ -118,7 +125,8 @@ def warning_kind(template: str) -> str:
     words = re.sub(r"^(%[-#0-9.]*[a-z][\s:]*)+", "", template)
     head = re.split(r"[%:{]", words, maxsplit=1)[0]
     head = re.sub(r"\s*\b\w+=$", "", head).strip()
-    return re.sub(r"\s+(at|in|of|for|on|to)$", "", head) or template[:40]
+    head = re.sub(r"\s+(at|in|of|for|on|to)$", "", head)
+    return head if head and "%" not in head else "other"
 
 
 class WarningCollector(logging.Handler):
@@ -144,7 +152,18 @@ class WarningCollector(logging.Handler):
         kinds = ", ".join(f"{k} x{n}" for k, n in self.kinds.most_common(3))
         more = "" if len(self.kinds) <= 3 else f" and {len(self.kinds) - 3} more kinds"
         where = f"all in {log_path}" if log_path is not None else "--verbose prints each"
-        return f"{len(self.lines)} warnings ({kinds}{more}); {where}"
+        n = len(self.lines)
+        return f"{n} warning{'s' if n != 1 else ''} ({kinds}{more}); {where}"
+
+    def closing_lines(self, log_path: Path | None, at_most: int = 3) -> list[str]:
+        """What a command prints at its end: each warning when there are at most ``at_most``,
+        else the :meth:`summary_line`."""
+        if not self.records:
+            return []
+        if len(self.records) <= at_most:
+            tail = [f"(also in {log_path})"] if log_path is not None else []
+            return [f"warning: {r['message']}" for r in self.records] + tail
+        return [self.summary_line(log_path)]
 
     def write(self, path: Path) -> Path:
         """Every warning, one per line, into ``path`` (written whole or not at all)."""

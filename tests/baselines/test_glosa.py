@@ -100,3 +100,15 @@ def test_bad_glosa_option_is_refused():
         GlosaOptions(range_m=-1.0)
     with pytest.raises(ConfigError, match="glosa.max_speedfactor"):
         GlosaOptions(max_speedfactor=0.5)
+
+
+def test_glosa_records_the_other_vehicles_on_its_lane_like_the_closed_loop():
+    """The trip figure of a GLOSA run shows its traffic: the same sampling and the same check as
+    the closed loop's in SUMO (the nearest vehicle ahead a vehicle length beyond the true gap)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "envs" / "sumo"))
+    from test_sumo_env import _check_surrounding  # noqa: PLC0415 - the closed loop's own check
+
+    _check_surrounding(_glosa_trip())

@@ -76,3 +76,16 @@ def test_a_rerun_replaces_the_whole_run(tmp_path, capsys):
         assert main(["run", path, "--traffic", "builtin", "--seed", seed, "--out", str(out)]) == 0
     assert json.loads((out / "summary.json").read_text())["seed"] == 2
     assert tomllib.loads((out / "scenario.toml").read_text())["name"] == "short"
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "{bad}", "--out", "{out}"],                                       # the scenario fails validation
+    ["run", "arcadia", "--controller", "glosa", "--traffic", "none", "--out", "{out}"],  # a bad combination
+    ["compare", "{bad}", "--out", "{out}"],
+])
+def test_a_command_that_fails_leaves_no_output_folder_behind(tmp_path, argv):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad"\n[road]\nlength_m = 100.0\nspeed_limit_mps = 10.0\n', "utf-8")  # no [vehicle]
+    out = tmp_path / "out"
+    assert main([a.format(bad=bad, out=out) for a in argv]) == 2
+    assert not out.exists()

@@ -126,3 +126,21 @@ def test_verbose_prints_each_warning_and_quiet_prints_nothing(tmp_path):
     assert verbose.returncode == 0 and "acc-only on short: " in verbose.stderr
     both = subprocess.run([*base, "--quiet", "--verbose"], capture_output=True, text=True, timeout=120)
     assert both.returncode == 2 and "not allowed with argument" in both.stderr
+
+
+def test_a_few_warnings_are_printed_whole_and_many_are_summarised(tmp_path):
+    log = logging.getLogger("ecoacc.test_progress")
+    few, many = pg.WarningCollector(), pg.WarningCollector()
+    log.addHandler(few)
+    for k in range(2):
+        log.warning("small sample: %s: only %d cycles", "a.csv", 19 + k)
+    log.removeHandler(few)
+    assert few.closing_lines(None) == ["warning: small sample: a.csv: only 19 cycles",
+                                       "warning: small sample: a.csv: only 20 cycles"]
+    assert few.kinds == {"small sample": 2}
+    log.addHandler(many)
+    for k in range(4):
+        log.warning("%s: %s", "x", k)  # no words in the template: its kind is "other"
+    log.removeHandler(many)
+    assert many.closing_lines(tmp_path / "ecoacc.log") == [
+        f"4 warnings (other x4); all in {tmp_path / 'ecoacc.log'}"]

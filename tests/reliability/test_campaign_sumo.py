@@ -47,24 +47,32 @@ def _scenario(spec):
     return scenario_from_mapping(tomllib.loads(spec["scenario_toml"]))
 
 
-def test_sumo_specs_are_deterministic_replayable_and_fit_the_network(base):
+def test_sumo_specs_are_deterministic_replayable_and_fit_the_network(base, tmp_path, monkeypatch):
+    from ecoacc.envs.sumo.build import corridor_files, fits_shipped
+
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path / "cache"))
     a = campaign_specs(base, runs=6, seed=SEED, traffic="sumo")
     assert a == campaign_specs(base, runs=6, seed=SEED, traffic="sumo")
     assert a[:3] == campaign_specs(base, runs=3, seed=SEED, traffic="sumo")
     assert a != campaign_specs(base, runs=6, seed=SEED + 1, traffic="sumo")
     assert json.loads(json.dumps(a)) == a  # plain JSON: the spec is the replay document
-    net = sumo_net.load_corridor()
+    kinds = set()
     for sp in a:
         assert sp["format"] == REPLAY_FORMAT and sp["traffic"] == "sumo"
         assert set(sp["env_options"]) == {"signals", "demand_scale"}
         assert sp["env_options"]["signals"] in sumo_net.SIGNAL_MODES
         assert SUMO_DEMAND_SCALE[0] <= sp["env_options"]["demand_scale"] <= SUMO_DEMAND_SCALE[1]
         sc = _scenario(sp)
-        sumo_net.check_scenario_fits(net, sc)  # the shipped network's stop lines: no random corridors
-        assert [s.position_m for s in sc.signals] == [s.position_m for s in base.signals]
-        assert sc.road == base.road
+        # the network SUMO runs on has the scenario's stop lines: the shipped one for the base's
+        # road, one built for a drawn road (read back and checked independently of the builder)
+        net_file, _ = corridor_files(sc)
+        sumo_net.check_scenario_fits(sumo_net.load_corridor(net_file), sc)
+        own_road = [s.position_m for s in sc.signals] == [s.position_m for s in base.signals]
+        kinds.add(own_road)
+        assert fits_shipped(sc) == own_road and (sc.road == base.road) == own_road
         actuated = sp["env_options"]["signals"] == "actuated"
-        for sig, orig in zip(sc.signals, base.signals, strict=True):
+        for k, sig in enumerate(sc.signals):
+            orig = base.signals[k % len(base.signals)]
             assert sig.queue_delay_s == orig.queue_delay_s and sig.adaptive == actuated
             assert RED_FRACTION[0] - 0.01 <= sig.red_s / sig.cycle_s <= RED_FRACTION[1] + 0.01
             assert sig.cycle_s >= CYCLE_S[0] and 0.0 <= sig.offset_s < sig.cycle_s
@@ -72,11 +80,12 @@ def test_sumo_specs_are_deterministic_replayable_and_fit_the_network(base):
             assert sig.green_s >= worst + GREEN_SLACK_S - 0.1
             assert sumo_net.side_green_s(sig) > 0.0  # SUMO's program can be written
         reds = sum(s.red_s + s.yellow_s for s in sc.signals)
-        assert sp["max_time_s"] == sc.eco.max_travel_time_s > base.road.length_m / base.road.speed_limit_mps + reds
+        assert sp["max_time_s"] == sc.eco.max_travel_time_s > sc.road.free_flow_time_s() + reds
         scen, parts = spec_parts(sp)
         assert parts["traffic"] == "sumo" and isinstance(parts["env_options"], SumoOptions)
         assert parts["env_options"].signals == sp["env_options"]["signals"]
         assert parts["loop_options"].max_time_s == sp["max_time_s"] and scen == sc
+    assert kinds == {True, False}, "both the base's road and drawn roads among six runs"
     cycles = {tuple(s.cycle_s for s in _scenario(sp).signals) for sp in a}
     offsets = {tuple(s.offset_s for s in _scenario(sp).signals) for sp in a}
     assert len(cycles) == len(offsets) == len(a)  # the timings are randomised per run

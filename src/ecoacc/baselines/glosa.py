@@ -42,10 +42,11 @@ from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoOptions
 from ecoacc.errors import SimulatorError
 from ecoacc.models.observation import Observation
 from ecoacc.sim.loop import EpisodeClock, EpisodeResult
-from ecoacc.sim.summary import EpisodeRecorder
+from ecoacc.sim.summary import EpisodeRecorder, SurroundingTrace
 
 CONTROLLER = "glosa"
 SOURCE = "glosa"  # trace column ``source``: SUMO drove the ego
+SURROUNDING_PERIOD_S = 1.0  # [s] the other vehicles on the ego's lane are sampled this often (as LoopOptions)
 GLOSA_EMERGENCY_DECEL_MPS2 = 9.0  # [m/s^2] SUMO emergency deceleration of the GLOSA ego
 GLOSA_SIGMA = 0.0  # [-] Krauss driver imperfection of the GLOSA ego (an automated car)
 
@@ -211,6 +212,10 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
     obs = env.reset(seed)
     recorder.begin(obs)
     spat_log = [(obs.t_s, obs.spat)]
+    # the other vehicles on the ego's lane, as the closed loop samples them (for the trip figure)
+    others = SurroundingTrace(period_s=SURROUNDING_PERIOD_S)
+    every = max(1, round(SURROUNDING_PERIOD_S / env.dt_s))
+    others.add(obs.t_s, env.surrounding_vehicles())
     t0 = obs.t_s
     clock = EpisodeClock(t0, max_t, length, progress)
     wall0 = time.perf_counter()
@@ -222,6 +227,8 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
         recorder.step(obs_new, info, t_s=t, v_ref_mps=math.nan, next_signal=nxt,
                       source=SOURCE, mpc_status=None, planner_version=0)
         obs = obs_new
+        if len(recorder.trace) % every == 0:
+            others.add(obs.t_s, env.surrounding_vehicles())
         clock.stepped(t, obs)
     wall_s = time.perf_counter() - wall0
     reds = tuple(env.red_windows(i, t0, obs.t_s + 1.0) for i in range(len(scenario.signals)))
@@ -229,4 +236,5 @@ def _drive(scenario: Scenario, env: GlosaCorridor, *, seed: int, progress, max_t
                                env_collisions=env.collision_reports())
     return EpisodeResult(summary=summary, trace=recorder.trace, initial_plan=None, truth=recorder.truth,
                          evaluation=recorder.evaluation,
-                         red_windows=tuple(np.asarray(r) for r in reds), spat=tuple(spat_log))
+                         red_windows=tuple(np.asarray(r) for r in reds), spat=tuple(spat_log),
+                         surrounding=others)

@@ -26,7 +26,7 @@ import sys
 from ecoacc import __version__
 from ecoacc.cli import bound, campaign, experiments, history, plan, scenario, trips
 from ecoacc.cli.logs import add_verbosity_to_leaves, command_logging
-from ecoacc.cli.options import EXIT_BROKEN_PIPE, EXIT_USAGE, PROG, Parser, print_error
+from ecoacc.cli.options import EXIT_BROKEN_PIPE, EXIT_USAGE, PROG, Parser, print_error, remove_empty_created_dirs
 from ecoacc.errors import EcoAccError
 
 COMMAND_GROUPS = (scenario, plan, bound, trips, campaign, history, experiments)
@@ -79,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         with command_logging(args):
             return int(args.func(args))
     except EcoAccError as exc:
+        remove_empty_created_dirs()
         print_error(str(exc))
         return EXIT_USAGE
     except BrokenPipeError:

@@ -22,9 +22,10 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         description="Randomised runs (corridors, signal timings, traffic, SPaT/radar/solver faults) on the "
         "sweep machinery (local pool or Dask); writes DIR/campaign.json, one record per run in DIR/runs/ and "
         "a replay file per failing run in DIR/replays/ (re-run with `ecoacc run --replay FILE`). Resumes. "
-        "With --traffic sumo the runs drive the shipped SUMO network (SCENARIO must fit it, e.g. arcadia_sumo): "
-        "random signal timings and offsets, fixed-time or actuated programs, demand, seed, controller and faults "
-        "on the full corridor; each local worker process runs one SUMO at a time.",
+        "With --traffic sumo half the runs drive SCENARIO's road and the other half a random road, each on "
+        "a SUMO network with its stop lines (built once and cached), with random signal timings and offsets, "
+        "fixed-time or actuated programs, demand, seed, controller and faults; each local worker process runs "
+        "one SUMO at a time.",
     )
     add_scenario_argument(p)
     p.add_argument("--runs", required=True, metavar="N", help="number of randomised runs")

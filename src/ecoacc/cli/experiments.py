@@ -103,11 +103,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def _add_report_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "report", help="one self-contained HTML page from a sweep, compare or experiment folder",
-        description="Build DIR/report.html (figures embedded, tables) from a sweep, compare or "
-        "experiment folder; it opens without a server.",
+        "report", help="one self-contained HTML page from a sweep, compare, run, campaign or experiment folder",
+        description="Build DIR/report.html (figures embedded, tables) from a sweep, compare, run, campaign "
+        "or experiment folder; it opens without a server.",
     )
-    p.add_argument("directory", metavar="DIR", help="a folder written by sweep, compare or experiment")
+    p.add_argument("directory", metavar="DIR", help="a folder written by sweep, compare, run, campaign or experiment")
     p.set_defaults(func=_cmd_report)
 
 
@@ -116,7 +116,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     d = Path(args.directory)
     if not d.is_dir():
-        raise ConfigError("DIR", args.directory, "an existing folder written by sweep, compare or experiment")
+        raise ConfigError("DIR", args.directory,
+                          "an existing folder written by sweep, compare, run, campaign or experiment")
     path = build_report(d)
     print(f"wrote {path}")
     return EXIT_OK

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import sys
 
 from ecoacc.choices import HISTORY_LANES, HISTORY_MAX_HOURS, SIGNAL_LOG_FORMATS, SUMO_SIGNAL_MODES
 from ecoacc.cli.logs import progress_bar
@@ -201,8 +200,6 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         raise
     except OSError as exc:
         raise ConfigError("--out", args.out, f"a writable file ({exc.strerror or exc})") from None
-    for w in learned.warnings:
-        print(f"ecoacc: warning: {w}", file=sys.stderr)
     print(f"signal {args.index}, phase {learned.phase}: cycle {learned.cycle_s:g} s (median of "
           f"{learned.n_cycles} cycles, quartiles {learned.cycle_q25_s:g}-{learned.cycle_q75_s:g} s); median "
           f"green {learned.green_s:g} s, yellow {learned.yellow_s:g} s, red {learned.red_s:g} s")

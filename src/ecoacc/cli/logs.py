@@ -4,8 +4,9 @@ Every command takes ``-q/--quiet`` (no progress, no warning summary; warnings st
 log file) and ``-v/--verbose`` (each warning, and the info lines, printed as it happens). By
 default a long command shows one progress bar with an ETA (:class:`ecoacc.progress.ProgressBar`)
 and keeps its warnings (the ACC's fallbacks, a campaign's re-runs ...) instead of printing them
-between progress lines; it ends with one line ``ecoacc: N warnings (kinds); all in
-DIR/ecoacc.log``, the log written into the command's ``--out`` folder when it succeeded. The
+between progress lines; it ends with them (up to three) or with one line ``ecoacc: N warnings
+(kinds); all in DIR/ecoacc.log``, the log written into the command's ``--out`` folder when it
+succeeded. The
 one-line notices that numba compiles its kernels or that a SUMO network is being built are
 printed at once (unless ``--quiet``) and are not counted as warnings.
 """
@@ -29,7 +30,8 @@ def add_verbosity_options(parser: argparse.ArgumentParser) -> None:
     """``-q/--quiet`` and ``-v/--verbose`` on one (sub)command's parser."""
     group = parser.add_mutually_exclusive_group()
     group.add_argument("-q", "--quiet", action="store_true",
-                       help="no progress and no warning summary (warnings still go to DIR/ecoacc.log)")
+                       help="no progress and no warnings on the terminal (a command with an --out folder still writes "
+                       "them to ecoacc.log there)")
     group.add_argument("-v", "--verbose", action="store_true",
                        help="print each warning and info line as it happens")
 
@@ -60,7 +62,7 @@ def command_logging(args: argparse.Namespace) -> Iterator[WarningCollector]:
     collector = WarningCollector()
     collector.addFilter(lambda record: record.name not in SHOWN_AT_ONCE)
     console = logging.StreamHandler(sys.stderr)
-    console.setFormatter(logging.Formatter("%(name)s: %(message)s"))
+    console.setFormatter(logging.Formatter("ecoacc: %(message)s"))
     console.setLevel(logging.INFO if verbose else logging.WARNING)
     if not verbose:
         console.addFilter(lambda record: record.name in SHOWN_AT_ONCE)
@@ -87,6 +89,6 @@ def _finish(args: argparse.Namespace, collector: WarningCollector, quiet: bool) 
             log_path = collector.write(Path(out) / LOG_NAME)
         except OSError:
             log_path = None
-    line = collector.summary_line(log_path)
-    if line is not None and not quiet:
-        print(f"ecoacc: {line}", file=sys.stderr)
+    if not quiet:
+        for line in collector.closing_lines(log_path):
+            print(f"ecoacc: {line}", file=sys.stderr)

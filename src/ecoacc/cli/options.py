@@ -245,6 +245,20 @@ def add_trade_off_options(p: argparse.ArgumentParser) -> None:
                       "scenario's eco.max_delay_pct)")
 
 
+CREATED_OUT_DIRS: list[Path] = []  # --out folders this process created (removed if left empty by an error)
+
+
+def remove_empty_created_dirs() -> None:
+    """Remove the ``--out`` folders this command created and left empty (it failed before
+    writing anything): a failed command leaves nothing behind."""
+    while CREATED_OUT_DIRS:
+        folder = CREATED_OUT_DIRS.pop()
+        try:
+            folder.rmdir()  # only if empty
+        except OSError:
+            pass
+
+
 def out_dir_arg(option: str, raw: str | None) -> Path | None:
     """The output folder of ``option`` (``None`` when not given), created and locked for this
     process (:func:`ecoacc.io.lock_folder`); a file there, an unwritable folder or a folder
@@ -256,6 +270,8 @@ def out_dir_arg(option: str, raw: str | None) -> Path | None:
         raise ConfigError(option, raw, "a directory (created if missing), not a file")
     from ecoacc.io import FolderLockedError, lock_folder  # (numpy: not at CLI import)
 
+    if not out.exists():
+        CREATED_OUT_DIRS.append(out)
     try:
         return lock_folder(out)
     except FolderLockedError as exc:

@@ -179,7 +179,8 @@ def _write_imported(args: argparse.Namespace, scenario, what: str) -> int:
               f"# {scenario.description}\n\n")
     path = atomic_write_text(args.out, header + _extending_toml(scenario, args.base, Path(args.out)))
     stops = ", ".join(f"{sg.position_m:g}" for sg in scenario.signals)
-    print(f"wrote {path}: {scenario.road.length_m:g} m, {len(scenario.signals)} signals (stop lines at "
+    n = len(scenario.signals)
+    print(f"wrote {path}: {scenario.road.length_m:g} m, {n} signal{'s' if n != 1 else ''} (stop lines at "
           f"{stops} m), speed limit {scenario.road.speed_limit_mps:g} m/s, {len(scenario.road.speed_zones)} "
           "speed zones")
     return EXIT_OK

@@ -49,10 +49,10 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
         "run", help="drive one closed-loop trip",
         description="Drive the corridor once in closed loop (eco planner + ACC MPC + environment). "
         "Without --out, print a summary; with --out DIR, write DIR/summary.json, DIR/trace.csv, "
-        "DIR/scenario.toml, DIR/spat.jsonl (the SPaT received, J2735 JSON form) and the figures "
+        "DIR/scenario.toml, DIR/soc.csv and DIR/spat.jsonl (the SPaT received, J2735 JSON form), "
         "DIR/signals.csv (the red periods the signals ran), DIR/traffic.csv (the other vehicles on the "
-        "ego's lane) and the figures DIR/trip.png (time-space diagram with the traffic, speed over "
-        "distance) and DIR/torque.png (Fig. 7, top).",
+        "ego's lane) and the figures DIR/trip.png (time-space diagram with the signals and the traffic, "
+        "speed over distance) and DIR/torque.png (Fig. 7, top).",
     )
     _add_common(p)
     p.add_argument("--controller", default="eco-acc", choices=CONTROLLER_CHOICES,
@@ -120,8 +120,9 @@ def _run_replay(args: argparse.Namespace, out: Path | None) -> int:
 
 def _add_compare_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "compare", help="ECO-ACC against ACC-only and eco-offline on the same traffic and seeds",
-        description="Run eco-acc, acc-only and eco-offline on the same scenario, traffic and seeds and "
+        "compare", help="ECO-ACC against ACC-only, eco-offline (and GLOSA in SUMO) on the same traffic and seeds",
+        description="Run eco-acc, acc-only and eco-offline (and SUMO's GLOSA with --traffic sumo) on the same "
+        "scenario, traffic and seeds and "
         "print the table of means with the relative differences against ACC-only (energy at equal "
         "final speed). With --out DIR, also write compare.json, compare.csv, compare.txt, compare.png "
         "(energy vs travel time of every run, trajectories on the first seed) and one "

@@ -66,32 +66,39 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def _tables(cls: type, header: str, seen: list[tuple[str, type]]) -> None:
-    seen.append((header, cls))
+def _tables(cls: type, path: str, is_array: bool, seen: list[tuple[str, bool, type]]) -> None:
+    """Every table below ``cls`` (depth first), with its dotted TOML path and whether it is an
+    array of tables (``[[path]]``)."""
+    seen.append((path, is_array, cls))
     hints = get_type_hints(cls)
     for f in dataclasses.fields(cls):
         if not f.init:
             continue
         tp = hints[f.name]
+        array = getattr(tp, "__origin__", None) is tuple
         table = table_type(tp)
-        if table is None and getattr(tp, "__origin__", None) is tuple:
+        if table is None and array:
             inner = tp.__args__[0]
             table = inner if dataclasses.is_dataclass(inner) else None
         if table is not None:
             key = f.metadata.get("key", f.name)
-            is_array = getattr(tp, "__origin__", None) is tuple
-            sub = f"{header}.{key}" if header else key
-            _tables(table, f"[{sub}]" if is_array else sub, seen)
+            _tables(table, f"{path}.{key}" if path else key, array, seen)
+
+
+def _title(path: str, is_array: bool) -> str:
+    """The TOML header of a table: ``[[signals]]``, ``[signals.actuation]`` (inside each signal)."""
+    if not path:
+        return "Top level"
+    return f"`[[{path}]]`" if is_array else f"`[{path}]`"
 
 
 def schema_markdown() -> str:
     """The scenario file reference as Markdown (every table, every key)."""
-    tables: list[tuple[str, type]] = []
-    _tables(Scenario, "", tables)
+    tables: list[tuple[str, bool, type]] = []
+    _tables(Scenario, "", False, tables)
     out = [INTRO]
-    for header, cls in tables:
-        title = "Top level" if not header else (f"`[[{header[1:-1]}]]`" if header.startswith("[")
-                                                  else f"`[{header}]`")
+    for path, is_array, cls in tables:
+        title = _title(path, is_array)
         doc = _cell(" ".join((cls.__doc__ or "").strip().split("\n\n")[0].split()))
         out += [f"## {title}", "", doc, "", "| key | type | default | allowed | description |",
                 "|---|---|---|---|---|"]

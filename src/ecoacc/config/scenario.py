@@ -349,7 +349,7 @@ class EcoConfig:
         ge=0.0, le=100.0)
     lam: float = field(
         5.0, key="lambda",
-        doc="travel-time weight lambda [kN^2 m^2 s^-2 ... see docs/units]",
+        doc="travel-time weight lambda of eq. 4 [kN^2 m^2 per s^2 of stage time; docs/scenarios.md, conventions]",
         ge=0.0, le=1000.0)
     energy_weight: float = field(
         30.0,

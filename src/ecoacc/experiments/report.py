@@ -382,7 +382,7 @@ def build_report(directory: Path) -> Path:
         raise ConfigError(
             "directory",
             str(directory),
-            "an existing folder (a sweep, compare or experiment output)",
+            "an existing folder (a sweep, compare, run, campaign or experiment output)",
         )
     sweep = _read_json(root / "sweep.json") if (root / "sweep.json").is_file() else None
     compare = _read_json(root / "compare.json") if (root / "compare.json").is_file() else None

@@ -257,7 +257,7 @@ def learn_signal(
         warnings.append(f"phase {phase}: only {len(cyc)} complete cycles (fewer than {MIN_CYCLES_WARN}): "
                         "the PMFs' upper tails, which the chance constraint reads, rest on fewer than 3 cycles")
     for w in warnings:
-        LOG.warning("%s: %s", log.source, w)
+        LOG.warning("small sample: %s: %s", log.source, w)
     ok = ~np.isnan(clear)
     return LearnedSignal(
         phase=int(phase), channels=tuple(int(c) for c in channels), n_cycles=len(cyc),
@@ -293,7 +293,9 @@ def scenario_with_learned_signal(scenario: Scenario, index: int, learned: Learne
                           f"learned timing and distributions that fit the scenario model ({exc})") from None
     signals = list(scenario.signals)
     signals[index] = sig
-    return scenario.replace(signals=tuple(signals))
+    what = f"signal {index + 1} learned from {Path(learned.source).name or learned.source}"
+    return scenario.replace(signals=tuple(signals),
+                            description=f"{scenario.description}; {what}" if scenario.description else what)
 
 
 def summary_path(out: Path | str, index: int) -> Path:

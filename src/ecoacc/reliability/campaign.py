@@ -12,18 +12,19 @@
     than the paper's 2.6 km keep a run near one second; every signal approach, queue and cut-in
     mechanism is the same.
 ``sumo`` (:class:`~ecoacc.envs.sumo.SumoCorridorEnv`, libsumo)
-    SUMO drives the shipped Live Oak network, whose stop lines are fixed: the base scenario
-    must fit it (``arcadia`` or ``arcadia_sumo``; checked up front) and the road stays the
-    full corridor (every stop line must lie before ``road.length_m``, so the road cannot be
-    shortened). What is randomised is what the environment takes from the scenario and its
-    options (:func:`random_sumo_corridor`): each signal's cycle, red, yellow and offset (SUMO's
-    programs are written from them at reset; positions, names and queue-delay PMFs stay the
-    base's, cycles are lengthened where needed to keep the green longer than the worst queue
-    delay), fixed-time or actuated programs (``SUMO_ACTUATED_PROB``; actuated signals are
-    marked adaptive with ``SUMO_RED_EXTENSION_S``, SUMO's red runs ``red_s`` to ``red_s +``
+    SUMO drives a network with the run's stop lines (:func:`random_sumo_corridor`): in half the
+    runs (``SUMO_RANDOM_ROAD_PROB``) the base scenario's road and stop lines (the shipped Live
+    Oak network for ``arcadia`` / ``arcadia_sumo``), in the other half a road drawn as on the
+    built-in environment (1-4 stop lines with close pairs, limits 8-30 m/s, speed zones,
+    grades), on a network built for it (netconvert, cached; built once however many workers
+    ask). Every run draws each signal's cycle, red, yellow and offset (SUMO's programs are
+    written from them at reset; the queue-delay PMFs are the base's, cycles are lengthened
+    where needed to keep the green longer than the worst queue delay), fixed-time or actuated
+    programs (``SUMO_ACTUATED_PROB``; actuated signals are marked adaptive with
+    ``SUMO_RED_EXTENSION_S``, SUMO's red runs ``red_s`` to ``red_s +``
     ``ACTUATED_MAX_EXTENSION_S``), the demand (``--scale``, ``SUMO_DEMAND_SCALE``), the seed
     (SUMO's random arrivals, turns and lane changes), the controller and the same faults. The
-    ego always starts standing (SUMO inserts it at rest). A run is one full 2.6 km trip: about
+    ego always starts standing (SUMO inserts it at rest). A run on the Live Oak network is one full 2.6 km trip: about
     5-10 s of wall time (SUMO's 240 s warm-up included). ``env_options`` holds
     :class:`~ecoacc.envs.sumo.SumoOptions` fields there (``signals``, ``demand_scale``).
     libsumo runs one simulation per process: the local pool's workers are spawned processes,

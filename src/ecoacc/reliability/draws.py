@@ -52,6 +52,7 @@ FAULT_FAMILY_PROB = 0.35  # [-] probability that a fault family joins a run
 FAULT_START_S = (0.0, 45.0)  # [s] range of outage / burst start times
 TIME_LIMIT_MARGIN_S = 90.0  # [s] time limit = free-flow time + every red + this
 SUMO_YELLOW_S = (3.0, 4.5)  # [s] range of yellows on the SUMO corridor (its network's programs)
+SUMO_RANDOM_ROAD_PROB = 0.5  # [-] probability that a SUMO run draws its road too (else the base's network)
 SUMO_ACTUATED_PROB = 0.3  # [-] probability that a SUMO run has actuated (else fixed-time) programs
 SUMO_DEMAND_SCALE = (0.25, 1.25)  # [-] range of SUMO's demand factor (--scale) on the evening peak
 SUMO_RED_EXTENSION_S = Pmf(values=(0.0, 5.0, 10.0, 15.0), probs=(0.4, 0.3, 0.2, 0.1))  # assumed
@@ -179,15 +180,28 @@ def random_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario,
 
 
 def random_sumo_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scenario, float, dict]:
-    """Random timings, program kind and demand on the SUMO corridor; ``(scenario, time limit, env_options)``.
+    """Random timings, program kind and demand in SUMO; ``(scenario, time limit, env_options)``.
 
-    The stop lines, the road and the speed limit are the base scenario's (the network's).
+    With probability :data:`SUMO_RANDOM_ROAD_PROB` the road is drawn too, as on the built-in
+    environment (1-4 stop lines, close pairs among them, limits 8-30 m/s, speed zones, grades:
+    SUMO's traffic drives the zones' limits on a flat network, the ego its grade), and SUMO
+    runs on a network built for it (cached); otherwise the road and the stop lines are the base
+    scenario's. The signals' queue-delay PMFs are the base's (cycled over the new stop lines).
     """
+    if rng.random() < SUMO_RANDOM_ROAD_PROB and base.signals:
+        positions, length = _positions_m(rng)
+        limit = round(_u(rng, SPEED_LIMIT_MPS), 2)
+        road = RoadConfig(length_m=length, speed_limit_mps=limit, grade=_grade(rng, length),
+                          speed_zones=_zones(rng, length, limit))
+        sheets = [dataclasses.replace(base.signals[k % len(base.signals)], position_m=p,
+                                      name=f"random signal {k + 1}") for k, p in enumerate(positions)]
+    else:
+        road, sheets = base.road, list(base.signals)
     actuated = bool(rng.random() < SUMO_ACTUATED_PROB)
     ext = SUMO_RED_EXTENSION_S if actuated else Pmf()
     signals = []
     reds = 0.0
-    for sig in base.signals:
+    for sig in sheets:
         red_frac = _u(rng, RED_FRACTION)
         yellow = round(_u(rng, SUMO_YELLOW_S), 1)
         need = _shortest_cycle_s(sig.queue_delay_s.max + ext.max, yellow, red_frac)
@@ -207,12 +221,12 @@ def random_sumo_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scen
             )
         )
         reds += red + yellow + (sumo_net.ACTUATED_MAX_EXTENSION_S if actuated else 0.0)
-    limit = base.road.speed_limit_mps
-    t_limit = round(base.road.length_m / limit + reds + TIME_LIMIT_MARGIN_S, 1)
+    t_limit = round(road.free_flow_time_s() + reds + TIME_LIMIT_MARGIN_S, 1)
     sc = base.replace(
         name=f"{base.name}-random",
+        road=road,
         signals=tuple(signals),
-        eco=dataclasses.replace(base.eco, max_travel_time_s=t_limit),
+        eco=dataclasses.replace(base.eco, max_travel_time_s=t_limit, final_speed_mps=None),
     )
     env_options = {
         "signals": "actuated" if actuated else "fixed",

@@ -42,6 +42,7 @@ its corridor; a step slower than ``max_step_wall_s`` raises.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import shutil
 import tempfile
@@ -54,7 +55,7 @@ import numpy as np
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.config.schema import check_field_bounds, field
-from ecoacc.envs.base import SignalCrossing, StepInfo, crossing_offset_s
+from ecoacc.envs.base import SignalCrossing, StepInfo, SurroundingVehicles, crossing_offset_s
 from ecoacc.envs.plant import PlantOptions
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.sumo import build as sumo_build
@@ -65,6 +66,7 @@ from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalTimeline
 
+logger = logging.getLogger(__name__)
 EGO_ID = "ego"
 EGO_TYPE = "ego_t"
 EGO_ROUTE = "ego_route"
@@ -168,6 +170,13 @@ class SumoCorridor:
                     "built-in environment")
             self.options = dataclasses.replace(self.options, signals="actuated")
         opt = self.options
+        extended = [i + 1 for i, sg in enumerate(scenario.signals) if sg.adaptive and sg.red_extension_s.max > 0]
+        if extended and opt.signals == "fixed":
+            logger.warning(
+                "SUMO runs the timing sheet of signal %s without its random red extensions (adaptive = "
+                "true): the planner allows for them, SUMO does not play them; the built-in environment "
+                "does, and in SUMO --signal-control actuated runs SUMO's actuated programs",
+                ", ".join(map(str, extended)))
         net_file, self._route_file = sumo_build.corridor_files(scenario, opt.net_file, opt.route_file)
         self.net = sn.load_corridor(net_file)
         sn.check_scenario_fits(self.net, scenario)
@@ -265,6 +274,24 @@ class SumoCorridor:
             "junction_false_alarms": int(self.junction_false_alarms),
             "start_cleared_every_lane": bool(self.start_cleared_every_lane),
         }
+
+    def surrounding_vehicles(self) -> SurroundingVehicles | None:
+        """The other vehicles on the ego's lane sequence (``net.route_lanes``) now: SUMO ids,
+        front bumpers on the route coordinate, speeds (``None`` without a running episode).
+        Reads SUMO's state only."""
+        ep = self._ep
+        if ep is None or self._closed:
+            return None
+        api, sim = ep.sim.api, ep.sim
+        ids, s, v = [], [], []
+        for lane in self.net.route_lanes:
+            for vid in sim.call(api.lane.getLastStepVehicleIDs, lane.lane_id):
+                if vid == EGO_ID:
+                    continue
+                ids.append(vid)
+                s.append(lane.s_start_m + float(sim.call(api.vehicle.getLanePosition, vid)))
+                v.append(float(sim.call(api.vehicle.getSpeed, vid)))
+        return SurroundingVehicles(tuple(ids), np.asarray(s), np.asarray(v))
 
     def collision_reports(self) -> list[dict]:
         """SUMO's collision reports involving the ego in this episode (see ``_log_hit``)."""

@@ -21,10 +21,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 from ecoacc.config.scenario import Scenario
-from ecoacc.envs.base import StepInfo, SurroundingVehicles
+from ecoacc.envs.base import StepInfo
 from ecoacc.envs.plant import EgoPlant
 from ecoacc.envs.sumo.backend import SumoProcess
 from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoEpisode, SumoOptions
@@ -86,24 +84,6 @@ class SumoCorridorEnv(SumoCorridor):
             raise
         crossings = self._crossings(ep, phases_before, t0, s0, v0, ds, v1)
         return self._finish_step(ep, crossings, collided, start=(t0, s0, v0))
-
-    def surrounding_vehicles(self) -> SurroundingVehicles | None:
-        """The other vehicles on the ego's lane sequence (``net.route_lanes``) now: SUMO ids,
-        front bumpers on the route coordinate, speeds (``None`` without a running episode).
-        Reads SUMO's state only."""
-        ep = self._ep
-        if ep is None or self._closed:
-            return None
-        api, sim = ep.sim.api, ep.sim
-        ids, s, v = [], [], []
-        for lane in self.net.route_lanes:
-            for vid in sim.call(api.lane.getLastStepVehicleIDs, lane.lane_id):
-                if vid == EGO_ID:
-                    continue
-                ids.append(vid)
-                s.append(lane.s_start_m + float(sim.call(api.vehicle.getLanePosition, vid)))
-                v.append(float(sim.call(api.vehicle.getSpeed, vid)))
-        return SurroundingVehicles(tuple(ids), np.asarray(s), np.asarray(v))
 
     def _sync_ego(self, ep: SumoEpisode) -> None:
         api, sim = ep.sim.api, ep.sim
