@@ -23,6 +23,7 @@ import csv
 import dataclasses
 import datetime as _dt
 import io
+import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,9 +40,12 @@ from ecoacc.history.estimate import (
     pmf_from_samples,
     scenario_with_distributions,
 )
+from ecoacc.history.learn_log import MIN_CYCLES_WARN
 from ecoacc.history.run import read_history, run_history
 from ecoacc.io import atomic_write_text
 from ecoacc.plotting.history import plot_distributions
+
+LOG = logging.getLogger(__name__)
 
 EGO_LANE_CHANNEL = 1  # stop-bar detector channel of the ego's (right) lane
 DISTRIBUTIONS_FILE = "distributions.csv"
@@ -160,6 +164,11 @@ def learn_history(
     dists = estimate_distributions(read_history(out, len(scenario.signals)),
                                    nominal_red_s=[s.red_s for s in scenario.signals],
                                    channels=channels)
+    for i, d in enumerate(dists):
+        if d.n_cycles < MIN_CYCLES_WARN:
+            LOG.warning("small sample: signal %d: only %d complete cycles in %g h (fewer than %d): the PMF's "
+                        "upper tail, which the chance constraint reads, rests on fewer than 3 cycles; "
+                        "simulate more hours", i + 1, d.n_cycles, hours, MIN_CYCLES_WARN)
     clipped = (0,) * len(dists)
     if clip_overflow:
         dists, clipped = clip_overflow_cycles(scenario, dists)
