@@ -31,6 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("ecoacc.baselines",),
     ("ecoacc.experiments",),
     ("ecoacc.reliability",),
+    ("ecoacc.sil",),
     ("ecoacc.cli",),
     ("ecoacc.__main__",),
 )
