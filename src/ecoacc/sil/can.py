@@ -51,7 +51,7 @@ COMMAND_FRAME = "ECOACC_ACCEL_CMD"
 STATUS_FRAME = "ECOACC_VEHICLE_STATUS"
 VEHICLE_STATES = ("standby", "active", "override", "fault", "safe_stop")  # VI_STATUS, by value
 COUNTER_MODULO = 16  # 4-bit rolling counter
-MAX_LOST_FRAMES = 4  # frames a counter jump may skip and still be accepted (5 cycles = 100 ms)
+MAX_LOST_FRAMES = 4  # frames a counter jump may skip and still be accepted (80 ms at the 20 ms cycle)
 CAN_INTERFACES = ("virtual", "socketcan")
 CRC8_POLY, CRC8_INIT, CRC8_XOR_OUT = 0x1D, 0xFF, 0xFF  # CRC-8/SAE-J1850
 DEFAULT_TIMEOUT_S = 0.1  # [s] five 20 ms cycles without a valid frame: timed out
