@@ -7,6 +7,10 @@ specs pinned in ``cases/`` (a change of the campaign's draws does not change the
   one at 0.7 m/s for 70 s on a green with a free road, and ran out of time 141 m short.
 * run 28: a car changing into the ego's cleared start slot from the next lane blocked the
   insertion ("SUMO could not insert the ego at the route start").
+* run 32 of the 50-run campaign (its draws with random roads): on a drawn 549 m road at
+  27.6 m/s SUMO refused to insert the standing ego, since a follower within its braking
+  distance at that speed (85 m) was behind the 80 m cleared; the cleared stretch now grows
+  with the limit.
 * run 147 (acc-only, actuated signals): on yellow, with a go decision for signal 4 (1190 m),
   the lead 32 m ahead turned off at 6.7 m/s just past the stop line. The guard kept the lost
   track as a phantom braking at 6 m/s^2 to a stop inside the junction, the ACC braked behind
@@ -88,6 +92,19 @@ def test_ego_insertion_blocked_by_a_lane_changer_is_redone_with_every_lane_clear
         assert again == obs
     finally:
         env.close()
+
+
+def test_the_ego_is_inserted_on_a_fast_drawn_road_and_the_cleared_stretch_covers_braking(tmp_path, monkeypatch):
+    from ecoacc.envs.sumo.corridor import FOLLOWER_DECEL_MPS2
+
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path / "cache"))
+    spec = _spec(32)
+    sc, parts = spec_parts(spec)
+    v = sc.road.speed_limit_at(0.0)
+    assert v**2 / (2.0 * FOLLOWER_DECEL_MPS2) > 80.0  # a follower's braking distance beyond the old 80 m
+    res = run_spec(spec).result  # was: "SUMO could not insert the ego at the route start"
+    s = res.summary.to_dict()
+    assert s["completed"] and s["collisions"] == 0 and s["red_light_violations"] == 0
 
 
 def test_a_lead_turning_off_in_the_junction_does_not_stop_the_ego_behind_the_line():

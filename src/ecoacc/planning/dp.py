@@ -257,10 +257,13 @@ class EcoPlanner:
         self.grid: StageGrid = build_grid(scenario, self.lam)
         g = self.grid
         n, n_v = g.n_stages, len(g.v_mps)
-        finite_dt = np.where(np.isfinite(g.dt_s), g.dt_s, np.nan)
-        with np.errstate(all="ignore"):
-            self._dt_min = np.nan_to_num(np.nanmin(finite_dt.reshape(n, -1), axis=1), nan=0.0)
-            self._dt_max = np.nan_to_num(np.nanmax(finite_dt.reshape(n, -1), axis=1), nan=0.0)
+        # per stage, the least and largest finite stage time (0 for a stage without one: numpy's
+        # nanmin would warn of it)
+        dt = g.dt_s.reshape(n, -1)
+        ok = np.isfinite(dt)
+        some = ok.any(axis=1)
+        self._dt_min = np.where(some, np.min(np.where(ok, dt, np.inf), axis=1), 0.0)
+        self._dt_max = np.where(some, np.max(np.where(ok, dt, -np.inf), axis=1), 0.0)
         self._rem_min = np.concatenate([np.cumsum(self._dt_min[::-1])[::-1], [0.0]])
         veh = scenario.vehicle
         dt_max = float(np.max(self._dt_max))

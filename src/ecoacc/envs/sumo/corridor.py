@@ -72,6 +72,7 @@ EGO_TYPE = "ego_t"
 EGO_ROUTE = "ego_route"
 CLEAR_BEHIND_M = 80.0  # [m] vehicles this far behind the ego's start are removed at reset
 CLEAR_AHEAD_M = 15.0  # [m] ... and this far ahead (room to insert a standing ego)
+FOLLOWER_DECEL_MPS2 = 4.5  # [m/s^2] SUMO's default deceleration of the demand's vehicles
 LEADER_LOOKAHEAD_M = 500.0  # [m] the true gap is looked up this far ahead
 CLOCK_TOL_S = 1e-6  # [s]
 SUMO_TIME_RES_S = 1e-3  # [s] SUMO's clock resolution
@@ -388,10 +389,14 @@ class SumoCorridor:
             edge = sim.call(api.lane.getEdgeID, first_lane)
             lanes = [f"{edge}_{k}" for k in range(int(sim.call(api.edge.getLaneNumber, edge)))]
         ahead = CLEAR_AHEAD_M + self.scenario.vehicle.length_m
+        # a follower closer than its braking distance at the limit makes SUMO refuse to insert
+        # a standing ego: on a fast road more than CLEAR_BEHIND_M is cleared
+        v_lim = self.scenario.road.speed_limit_at(0.0)
+        behind = max(CLEAR_BEHIND_M, v_lim**2 / (2.0 * FOLLOWER_DECEL_MPS2) + CLEAR_AHEAD_M)
         for lane in lanes:
             for vid in sim.call(api.lane.getLastStepVehicleIDs, lane):
                 pos = sim.call(api.vehicle.getLanePosition, vid)
-                if start - CLEAR_BEHIND_M <= pos <= start + ahead:
+                if start - behind <= pos <= start + ahead:
                     sim.call(api.vehicle.remove, vid)
 
     # -- per step -------------------------------------------------------------------------------
