@@ -6,8 +6,8 @@
   prints nothing.
 - :class:`WarningCollector`: a :mod:`logging` handler that keeps the warnings of a command
   (the ACC's fallbacks, a campaign's re-runs ...) instead of printing them between progress
-  lines; the command ends with one summary line (how many, of which kinds) and, where it wrote
-  an output folder, every warning in ``DIR/ecoacc.log``.
+  lines; the command ends with them (up to three) or one summary line (how many, of which
+  kinds) and, where it wrote an output folder, every warning in ``DIR/ecoacc.log``.
 - :func:`capture_warnings` / :func:`forward_warnings`: the warnings logged inside a worker
   process travel back with the job's record and are logged again (collected) in the parent.
 """
