@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,3 +173,37 @@ def test_traci_backend_gives_the_libsumo_trace():
             env.close()
 
     assert trace("traci") == trace("libsumo")
+
+
+def test_fixed_programs_play_an_adaptive_signals_red_extensions(tmp_path, monkeypatch):
+    """An adaptive signal (e.g. one learned from a controller log) in SUMO's fixed-time mode: the
+    programs play the red extensions drawn from the seed's own stream. Oracle: the timeline
+    drawn independently from that stream, against SUMO's own light state, step by step; the reds
+    are longer than the sheet's (the extensions are there)."""
+    import dataclasses
+
+    from ecoacc.config.scenario import Pmf
+    from ecoacc.models.signals import SignalTimeline
+
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path / "cache"))
+    sc = load_scenario(Path(__file__).resolve().parents[3] / "examples" / "my_corridor.toml")
+    ext = Pmf(values=(0.0, 6.0, 12.0), probs=(0.4, 0.3, 0.3))
+    sc = sc.replace(signals=tuple(dataclasses.replace(s, adaptive=True, red_extension_s=ext) for s in sc.signals))
+    seed, t_end = 5, 240.0
+    env = SumoCorridorEnv(sc, options=SumoOptions())
+    seen = []
+    try:
+        obs = env.reset(seed)
+        for _ in range(int(t_end / env.dt_s)):
+            seen.extend((obs.t_s, m.signal_index, m.phase) for m in obs.spat)
+            obs, _ = env.step(sc.vehicle.wheel_torque_min_nm)  # stand still: every signal ahead
+        reds = [env.red_windows(i, 0.0, t_end) for i in range(len(sc.signals))]
+    finally:
+        env.close()
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
+    drawn = [SignalTimeline.sample(s, rng, 2.0 * sc.eco.max_travel_time_s) for s in sc.signals]
+    for i, tl in enumerate(drawn):
+        assert np.allclose(reds[i], tl.red_windows(0.0, t_end))
+    assert len(seen) > 1000 and all(ph == drawn[i].phase_at(t) for t, i, ph in seen)
+    longer = [r[1] - r[0] - s.red_s for i, s in enumerate(sc.signals) for r in reds[i] if 0.0 < r[0] and r[1] < t_end]
+    assert max(longer) > 5.0 and min(longer) >= -1e-6

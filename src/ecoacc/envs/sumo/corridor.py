@@ -42,7 +42,6 @@ its corridor; a step slower than ``max_step_wall_s`` raises.
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
 import shutil
 import tempfile
@@ -66,7 +65,6 @@ from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalTimeline
 
-logger = logging.getLogger(__name__)
 EGO_ID = "ego"
 EGO_TYPE = "ego_t"
 EGO_ROUTE = "ego_route"
@@ -76,7 +74,8 @@ FOLLOWER_DECEL_MPS2 = 4.5  # [m/s^2] SUMO's default deceleration of the demand's
 LEADER_LOOKAHEAD_M = 500.0  # [m] the true gap is looked up this far ahead
 CLOCK_TOL_S = 1e-6  # [s]
 SUMO_TIME_RES_S = 1e-3  # [s] SUMO's clock resolution
-N_STREAMS = 2  # independent random streams: SUMO seed, sensors
+N_STREAMS = 3  # independent random streams: SUMO seed, sensors, red extensions (the first two
+# are the same for any number of streams: SeedSequence children are keyed by their index)
 SUMO_SEED_MAX = 2**31 - 1
 
 _PHASE_OF_CHAR = {"G": Phase.GREEN, "g": Phase.GREEN, "y": Phase.YELLOW, "Y": Phase.YELLOW}
@@ -171,13 +170,6 @@ class SumoCorridor:
                     "built-in environment")
             self.options = dataclasses.replace(self.options, signals="actuated")
         opt = self.options
-        extended = [i + 1 for i, sg in enumerate(scenario.signals) if sg.adaptive and sg.red_extension_s.max > 0]
-        if extended and opt.signals == "fixed":
-            logger.warning(
-                "SUMO runs the timing sheet of signal %s without its random red extensions (adaptive = "
-                "true): the planner allows for them, SUMO does not play them; the built-in environment "
-                "does, and in SUMO --signal-control actuated runs SUMO's actuated programs",
-                ", ".join(map(str, extended)))
         net_file, self._route_file = sumo_build.corridor_files(scenario, opt.net_file, opt.route_file)
         self.net = sn.load_corridor(net_file)
         sn.check_scenario_fits(self.net, scenario)
@@ -221,9 +213,12 @@ class SumoCorridor:
         if self._closed:
             raise SimulatorError(f"{type(self).__name__} is closed; create a new environment")
         self.release()
-        sumo_ss, sensor_ss = np.random.SeedSequence(seed).spawn(N_STREAMS)
+        sumo_ss, sensor_ss, signal_ss = np.random.SeedSequence(seed).spawn(N_STREAMS)
         sumo_seed = int(np.random.default_rng(sumo_ss).integers(0, SUMO_SEED_MAX))
         t0 = self.options.warmup_s
+        if self.options.signals == "fixed":  # an adaptive signal's red extensions, drawn per episode
+            rng = np.random.default_rng(signal_ss)
+            self._timelines = tuple(SignalTimeline.sample(sg, rng, self._horizon_s()) for sg in self.scenario.signals)
         # a vehicle changing into the cleared slot from the next lane can block the insertion:
         # then the same (deterministic) start is redone with the slot cleared on every lane
         for every_lane in (False, True):
@@ -317,6 +312,10 @@ class SumoCorridor:
             pass
 
     # -- SUMO setup ---------------------------------------------------------------------------
+    def _horizon_s(self) -> float:
+        """How far (env time) the programs play drawn red extensions: twice the trip's time limit."""
+        return 2.0 * self.scenario.eco.max_travel_time_s
+
     def _command(self, sumo_seed: int, t0_sumo_s: float) -> list[str]:
         opt = self.options
         tls_file = self._tmp / f"signals_{opt.signals}.add.xml"
@@ -324,7 +323,7 @@ class SumoCorridor:
         # state read at T is one step old: the programs run one step ahead, and the state read
         # at T is the one of [T, T + dt) (SUMO traffic sees each change dt early)
         sn.write_signal_programs(self.scenario, self.net, opt.signals, t0_sumo_s - self.dt_s,
-                                 tls_file)
+                                 tls_file, timelines=self._timelines, horizon_s=self._horizon_s())
         return [
             "-n", str(self.net.path), "-r", str(self._route_file), "-a", str(tls_file),
             "--step-length", f"{self.dt_s}", "--seed", str(sumo_seed),

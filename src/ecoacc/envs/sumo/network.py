@@ -278,23 +278,58 @@ def sumo_offset_s(sig: SignalConfig, t0_sumo_s: float) -> float:
     return math.fmod(sig.offset_s + t0_sumo_s, sig.cycle_s)
 
 
+def realised_phases(sig: SignalConfig, links: TlsLinks, timeline, n0: int, n1: int
+                    ) -> tuple[list[dict[str, str]], float]:
+    """A fixed-time program that plays ``timeline``'s red extensions (an adaptive signal's
+    realisation, :meth:`~ecoacc.models.signals.SignalTimeline.sample`): cycles ``n0`` to ``n1``
+    one after the other, each from its main green onset, the side green lengthened by the next
+    cycle's extension. Returns the phases and the env time of the program's start (cycle
+    ``n0``'s green onset)."""
+    base = program_phases(sig, links, "fixed")
+    g_side = side_green_s(sig)
+    phases = []
+    for n in range(n0, n1 + 1):
+        g_on, y_on, next_g = timeline.green_onset_s(n), timeline.green_end_s(n), timeline.green_onset_s(n + 1)
+        r_on = y_on + sig.yellow_s
+        cycle = [dict(ph) for ph in base]
+        cycle[0]["duration"] = f"{y_on - g_on:.6g}"  # the main green (shortened by its extension)
+        cycle[1]["duration"] = f"{r_on - y_on:.6g}"
+        cycle[3]["duration"] = f"{g_side + (next_g - r_on - sig.red_s):.6g}"  # side green + next extension
+        phases.extend(cycle)
+    return phases, timeline.green_onset_s(n0)
+
+
 def write_signal_programs(
-    scenario: Scenario, net: CorridorNet, mode: str, t0_sumo_s: float, path: Path
+    scenario: Scenario, net: CorridorNet, mode: str, t0_sumo_s: float, path: Path,
+    timelines=None, horizon_s: float | None = None,
 ) -> None:
-    """Write the scenario's programs as a SUMO additional file (``<tlLogic>`` per signal)."""
+    """Write the scenario's programs as a SUMO additional file (``<tlLogic>`` per signal).
+
+    With ``timelines`` (one :class:`~ecoacc.models.signals.SignalTimeline` per signal) a fixed-time
+    program plays its timeline's red extensions up to ``horizon_s`` (:func:`realised_phases`);
+    a signal without extensions keeps its one-cycle program.
+    """
     if mode not in SIGNAL_MODES:
         raise ConfigError("signals", mode, "one of " + ", ".join(map(repr, SIGNAL_MODES)))
     root = ET.Element("additional")
-    for sig, links in zip(scenario.signals, net.tls, strict=True):
+    for k, (sig, links) in enumerate(zip(scenario.signals, net.tls, strict=True)):
+        phases, offset = program_phases(sig, links, mode), sumo_offset_s(sig, t0_sumo_s)
+        tline = timelines[k] if timelines is not None else None
+        if mode == "fixed" and tline is not None and tline.extensions_s and horizon_s is not None:
+            n0 = min(tline.extensions_s)
+            n1 = tline.cycle_index(horizon_s) + 1
+            phases, start_s = realised_phases(sig, links, tline, n0, n1)
+            length = sum(float(ph["duration"]) for ph in phases)
+            offset = math.fmod(start_s + t0_sumo_s, length)
         tl = ET.SubElement(
             root, "tlLogic", id=links.tls_id, programID=PROGRAM_ID,
             type="actuated" if mode == "actuated" else "static",
-            offset=f"{sumo_offset_s(sig, t0_sumo_s):g}",
+            offset=f"{offset:.6g}",
         )
         if mode == "actuated":
             ET.SubElement(tl, "param", key="max-gap", value=f"{ACTUATED_MAX_GAP_S:g}")
             ET.SubElement(tl, "param", key="detector-gap", value=f"{ACTUATED_DETECTOR_GAP_S:g}")
-        for ph in program_phases(sig, links, mode):
+        for ph in phases:
             ET.SubElement(tl, "phase", **ph)
     ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
 
