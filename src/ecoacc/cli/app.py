@@ -26,7 +26,15 @@ import sys
 from ecoacc import __version__
 from ecoacc.cli import bound, campaign, experiments, history, plan, scenario, trips
 from ecoacc.cli.logs import add_verbosity_to_leaves, command_logging
-from ecoacc.cli.options import EXIT_BROKEN_PIPE, EXIT_USAGE, PROG, Parser, print_error, remove_empty_created_dirs
+from ecoacc.cli.options import (
+    CREATED_OUT_DIRS,
+    EXIT_BROKEN_PIPE,
+    EXIT_USAGE,
+    PROG,
+    Parser,
+    print_error,
+    remove_empty_created_dirs,
+)
 from ecoacc.errors import EcoAccError
 
 COMMAND_GROUPS = (scenario, plan, bound, trips, campaign, history, experiments)
@@ -71,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     if argv is None:  # the console command (a caller passing argv keeps its own signal handling)
         _exit_on_sigterm()
     argv = history.legacy_argv(list(sys.argv[1:] if argv is None else argv))
+    CREATED_OUT_DIRS.clear()  # this command's own --out folders only
     try:
         try:
             args = parser.parse_args(argv)

@@ -136,17 +136,15 @@ def _add_compare_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from ecoacc.experiments.runs import compare, controllers_for, seed_independent
+    from ecoacc.experiments.runs import compare
 
     scenario = load_scenario_arg(args)
     out = out_dir_arg("--out", args.out)
     seeds = list(range(int(parse_number("--seeds", args.seeds, ge=1, integer=True))))
-    controllers = controllers_for(args.traffic)
-    n_runs = len(controllers) * (1 if seed_independent(scenario, args.traffic) else len(seeds))
-    with progress_bar(args, n_runs, desc=f"compare on {scenario.name}") as bar:
+    # the total is compare's own (it runs one seed where every seed gives the same trip)
+    with progress_bar(args, len(seeds), desc=f"compare on {scenario.name}") as bar:
         result = compare(scenario, traffic=args.traffic, seeds=seeds, lam=args.lam, reliability=args.reliability,
-                         out_dir=out, controllers=controllers,
-                         progress=lambda done, _total, note: bar.set(done, note))
+                         out_dir=out, progress=lambda done, total, note: bar.set(done, note, total=total))
     print(result.text)
     if out is not None:
         print(f"wrote {out / 'compare.json'}, {out / 'compare.csv'}, {out / 'compare.txt'}, "

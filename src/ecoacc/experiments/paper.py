@@ -379,7 +379,7 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
 
 def run_experiment(
     name: str, scenario: Scenario | None = None, out_dir: Path = Path("experiments"), *,
-    on_done=None, **options
+    progress: bool = False, on_done=None, **options
 ) -> list[ExperimentResult]:
     """Run one experiment of :data:`EXPERIMENTS` (or ``"all"``) into ``out_dir/<name>``.
 
@@ -397,7 +397,7 @@ def run_experiment(
     for n in names:
         fn = EXPERIMENTS[n]
         accepted = inspect.signature(fn).parameters
-        unknown = [k for k in options if k not in accepted and k != "progress"]
+        unknown = [k for k in options if k not in accepted]
         if unknown and name != "all":
             raise ConfigError(
                 unknown[0],
@@ -408,6 +408,8 @@ def run_experiment(
                 + ", ".join(k for k in accepted if k not in ("scenario", "out_dir")),
             )
         kw = {k: v for k, v in options.items() if k in accepted}  # "all": each takes what it knows
+        if "progress" in accepted:
+            kw["progress"] = progress
         results.append(fn(scenario, Path(out_dir) / n, **kw))
         if on_done is not None:
             on_done(n, len(results), len(names))
