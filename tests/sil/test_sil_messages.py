@@ -58,7 +58,9 @@ def reference(draw: st.DrawFn) -> Reference:
     n = draw(st.integers(0, 30))
     s = sorted(set(draw(st.lists(num, min_size=n, max_size=n))))
     return draw(st.builds(Reference, **header, policy_version=st.text(max_size=20), s_m=st.just(tuple(s)),
-                          v_ref_mps=st.lists(nonneg, min_size=len(s), max_size=len(s)).map(tuple)))
+                          v_ref_mps=st.lists(nonneg, min_size=len(s), max_size=len(s)).map(tuple),
+                          horizon_dt_s=st.floats(0.01, 1.0), horizon_v_mps=st.lists(nonneg, max_size=40).map(tuple),
+                          feasible=st.booleans()))
 
 
 MESSAGES = st.one_of(

@@ -6,6 +6,7 @@ Commands, one module per group (each declares its subparsers with ``add_parsers`
 - ``plan`` (:mod:`ecoacc.cli.plan`);
 - ``bound`` (:mod:`ecoacc.cli.bound`);
 - ``run``, ``compare`` (:mod:`ecoacc.cli.trips`);
+- ``sil`` (:mod:`ecoacc.cli.sil`);
 - ``campaign`` (:mod:`ecoacc.cli.campaign`);
 - ``history simulate|learn`` (:mod:`ecoacc.cli.history`);
 - ``sweep``, ``report``, ``experiment`` (:mod:`ecoacc.cli.experiments`).
@@ -24,7 +25,7 @@ import os
 import sys
 
 from ecoacc import __version__
-from ecoacc.cli import bound, campaign, experiments, history, plan, scenario, trips
+from ecoacc.cli import bound, campaign, experiments, history, plan, scenario, sil, trips
 from ecoacc.cli.logs import add_verbosity_to_leaves, command_logging
 from ecoacc.cli.options import (
     CREATED_OUT_DIRS,
@@ -37,7 +38,7 @@ from ecoacc.cli.options import (
 )
 from ecoacc.errors import EcoAccError
 
-COMMAND_GROUPS = (scenario, plan, bound, trips, campaign, history, experiments)
+COMMAND_GROUPS = (scenario, plan, bound, trips, sil, campaign, history, experiments)
 
 
 def build_parser() -> argparse.ArgumentParser:

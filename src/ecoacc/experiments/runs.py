@@ -51,7 +51,7 @@ def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam
         from ecoacc.baselines.glosa import run_glosa_episode
 
         result = run_glosa_episode(scenario, seed=seed, progress=progress)
-        return _with_fuel(result, scenario) if fuel else result
+        return with_fuel(result, scenario) if fuel else result
     if controller not in CONTROLLERS:
         raise ConfigError("--controller", controller, "one of " + ", ".join((*CONTROLLERS, *EXTERNAL_CONTROLLERS)))
     options = LoopOptions(controller=controller, lam=lam, reliability=reliability, realtime=realtime,
@@ -61,10 +61,10 @@ def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam
         result = run_episode(scenario, env, seed=seed, options=options, traffic=traffic, progress=progress)
     finally:
         env.close()
-    return _with_fuel(result, scenario) if fuel else result
+    return with_fuel(result, scenario) if fuel else result
 
 
-def _with_fuel(result: EpisodeResult, scenario: Scenario) -> EpisodeResult:
+def with_fuel(result: EpisodeResult, scenario: Scenario) -> EpisodeResult:
     """The result with FASTSim's equivalent fuel in its summary (or nulls and the install hint)."""
     from ecoacc.fuel import fuel_for_trace_of_run
 
@@ -114,7 +114,8 @@ RUN_OUTPUTS = ("trace.csv", "signals.csv", "scenario.toml", "soc.csv", "spat.jso
                "torque.png", "speed_time.png", "summary.json")
 
 
-def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figures: bool = True) -> list[Path]:
+def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figures: bool = True,
+              summary_extra: dict | None = None) -> list[Path]:
     """``summary.json``, ``trace.csv``, ``scenario.toml``, ``spat.jsonl`` (the SPaT the ego
     received, J2735 JSON form: :mod:`ecoacc.v2i.spat_log`), ``signals.csv`` (the red periods
     the signals ran), ``traffic.csv`` (the other vehicles
@@ -124,7 +125,8 @@ def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figur
     Everything is staged first and moved into place together (:func:`ecoacc.io.atomic_write_files`),
     ``summary.json`` last: a failure while producing any file leaves the folder as it was, and a
     folder never holds one run's summary beside another run's trace (an earlier run's files
-    this one does not produce are removed).
+    this one does not produce are removed). ``summary_extra`` adds keys to ``summary.json``
+    (``ecoacc sil``'s ``sil`` section).
     """
     from ecoacc.fuel import fuel_for_trace_of_run
 
@@ -137,7 +139,7 @@ def write_run(result: EpisodeResult, scenario: Scenario, out_dir: Path, *, figur
     others = surrounding_csv(result)
     if others is not None:
         texts["traffic.csv"] = others
-    texts["summary.json"] = to_json(result.summary.to_dict())
+    texts["summary.json"] = to_json({**result.summary.to_dict(), **(summary_extra or {})})
     writers = [(name, _text_writer(text)) for name, text in texts.items() if name != "summary.json"]
     if figures:
         from ecoacc.plotting.runs import plot_run_torque

@@ -1,9 +1,11 @@
 """The middleware: an Eclipse Zenoh session on localhost with per-topic counters and latency.
 
-Each node opens one :class:`SilBus`: a Zenoh *peer* with multicast scouting off (explicit TCP
-endpoints only, ``tcp/127.0.0.1:PORT``), so it works where multicast does not and two runs on one
-machine never see each other. One node listens (:meth:`SilBus.listen_local` picks a free port);
-the others connect to its endpoint. Publications are reliable with ``BLOCK`` congestion control:
+Each process opens one :class:`SilBus`, with multicast scouting off (explicit TCP endpoints
+only, ``tcp/127.0.0.1:PORT``), so it works where multicast does not and two runs on one machine
+never see each other. The hub (the launcher) is a Zenoh *router* listening on a free port
+(:meth:`SilBus.listen_local`); every node is a *client* connected to it
+(:meth:`SilBus.connect_to`), and the router carries each message from its publisher to every
+subscriber (Zenoh peers do not route for each other). Publications are reliable with ``BLOCK`` congestion control:
 Zenoh keeps the order of one publisher's messages and does not drop them under load; a gap in a
 subscriber's ``seq`` is therefore a real loss (or a fault injected on the wire).
 
@@ -38,6 +40,7 @@ from ecoacc.sil.messages import Message, WireError, topic_key
 
 LOCALHOST = "127.0.0.1"
 LATENCY_WINDOW = 10_000  # latencies kept per topic for the percentiles (the latest ones)
+ZENOH_MODES = ("router", "client", "peer")
 PORT_TRIES = 8  # a probed free port may be taken before Zenoh binds it: try again
 
 
@@ -66,23 +69,29 @@ class BusConfig:
         Zenoh endpoints this session accepts connections on, e.g. ``("tcp/127.0.0.1:7447",)``.
     connect : tuple of str
         Endpoints of the sessions to connect to.
+    mode : str
+        Zenoh's session mode: ``router`` (the hub: it routes between the sessions connected to
+        it), ``client`` (a node: connects to the hub only) or ``peer``.
     """
 
     listen: tuple[str, ...] = ()
     connect: tuple[str, ...] = ()
+    mode: str = "peer"
 
     def __post_init__(self) -> None:
         for name in ("listen", "connect"):
             for ep in getattr(self, name):
                 if not isinstance(ep, str) or not ep.startswith(("tcp/", "udp/", "unixsock-stream/")):
                     raise ConfigError(f"bus.{name}", ep, "a Zenoh endpoint like 'tcp/127.0.0.1:7447'")
+        if self.mode not in ZENOH_MODES:
+            raise ConfigError("bus.mode", self.mode, "one of " + ", ".join(ZENOH_MODES))
         if not self.listen and not self.connect:
             raise ConfigError("bus", "no endpoints", "at least one listen or connect endpoint")
 
     def zenoh_config(self) -> Any:
         zenoh = _zenoh()
         c = zenoh.Config()
-        c.insert_json5("mode", json.dumps("peer"))
+        c.insert_json5("mode", json.dumps(self.mode))
         c.insert_json5("scouting/multicast/enabled", "false")
         c.insert_json5("listen/endpoints", json.dumps(list(self.listen)))
         c.insert_json5("connect/endpoints", json.dumps(list(self.connect)))
@@ -163,19 +172,20 @@ class SilBus:
 
     @classmethod
     def listen_local(cls, host: str = LOCALHOST) -> SilBus:
-        """A session listening on a free TCP port of ``host`` (its :attr:`endpoint`)."""
+        """The hub: a router listening on a free TCP port of ``host`` (its :attr:`endpoint`);
+        it carries every message between the sessions connected to it."""
         last: Exception | None = None
         for _ in range(PORT_TRIES):
             try:
-                return cls(BusConfig(listen=(f"tcp/{host}:{free_tcp_port(host)}",)))
+                return cls(BusConfig(listen=(f"tcp/{host}:{free_tcp_port(host)}",), mode="router"))
             except SimulatorError as e:  # the port was taken between the probe and the bind
                 last = e
         raise SimulatorError(f"no free TCP port on {host} after {PORT_TRIES} tries: {last}")
 
     @classmethod
     def connect_to(cls, *endpoints: str) -> SilBus:
-        """A session connected to the given endpoints (listening on none)."""
-        return cls(BusConfig(connect=tuple(endpoints)))
+        """A node: a client session connected to the hub's endpoint (listening on none)."""
+        return cls(BusConfig(connect=tuple(endpoints), mode="client"))
 
     @property
     def endpoint(self) -> str:

@@ -402,6 +402,12 @@ class CanLink:
         return self._send_encoded(frame_id, encode_command(cmd, self._next_counter(frame_id),
                                                            channel=self.config.channel))
 
+    def lose_command_frame(self) -> None:
+        """Use up the next command counter without sending: a frame lost on the wire (a fault
+        injection), which the receiver sees as a counter jump."""
+        frame_id = load_dbc().get_message_by_name(COMMAND_FRAME).frame_id
+        self._tx_counter[frame_id] = self._next_counter(frame_id)
+
     def send_status(self, status: VehicleStatus) -> FrameResult:
         """Encode and send ``status`` with the next rolling counter."""
         frame_id = load_dbc().get_message_by_name(STATUS_FRAME).frame_id

@@ -463,16 +463,29 @@ class Spat(Message):
 
 @dataclass(frozen=True, kw_only=True)
 class Reference(Message):
-    """The planner's speed reference over the horizon: ``v_ref_mps[i]`` at position ``s_m[i]``."""
+    """The planner's output at ``stamp_s``: the reference over the ACC's horizon, and the plan.
 
+    ``horizon_v_mps[k]`` is the reference speed at ``stamp_s + k * horizon_dt_s`` (what the ACC
+    tracks at this step: the policy forward-simulated from the state of ``stamp_s``);
+    ``v_ref_mps[i]`` is the plan's speed at position ``s_m[i]`` over the rest of the route (what
+    the ACC keeps following when the planner falls silent). Version 2 added the horizon.
+    """
+
+    SCHEMA_VERSION: ClassVar[int] = 2
     TOPIC: ClassVar[str] = "reference"
     _UNITS: ClassVar[dict[str, str]] = {**_HEADER_UNITS, "policy_version": "identifier of the plan or policy",
                                         "s_m": "positions along the route, increasing [m]",
-                                        "v_ref_mps": "reference speed at each position [m/s]"}
+                                        "v_ref_mps": "the plan's speed at each position [m/s]",
+                                        "horizon_dt_s": "time step of horizon_v_mps [s]",
+                                        "horizon_v_mps": "reference speed at stamp_s + k * horizon_dt_s [m/s]",
+                                        "feasible": "the plan meets every constraint (false: a cruise reference)"}
 
     policy_version: str
     s_m: tuple[float, ...] = ()
     v_ref_mps: tuple[float, ...] = ()
+    horizon_dt_s: float = 0.2
+    horizon_v_mps: tuple[float, ...] = ()
+    feasible: bool = True
 
     def _validate(self) -> None:
         if len(self.s_m) != len(self.v_ref_mps):
@@ -482,6 +495,10 @@ class Reference(Message):
             raise ConfigError("Reference.s_m", self.s_m[:8], "strictly increasing positions")
         if any(v < 0.0 for v in self.v_ref_mps):
             raise ConfigError("Reference.v_ref_mps", min(self.v_ref_mps), "speeds >= 0")
+        if any(v < 0.0 for v in self.horizon_v_mps):
+            raise ConfigError("Reference.horizon_v_mps", min(self.horizon_v_mps), "speeds >= 0")
+        if not self.horizon_dt_s > 0.0:
+            raise ConfigError("Reference.horizon_dt_s", self.horizon_dt_s, "a time step > 0 s")
 
 
 @dataclass(frozen=True, kw_only=True)

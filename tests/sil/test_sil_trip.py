@@ -1,0 +1,204 @@
+"""SIL trips end to end: four node processes over Zenoh and CAN against the deterministic loop.
+
+One 500 m, two-signal corridor (``short_corridor.toml``, about a minute of driving) at time
+scales this 2-core machine holds while other tests run beside it. Each test asserts a fact with
+an independent check: the SIL trip against ``ecoacc run`` of the same seed (time 2 %, energy
+5 %, the same green windows), the losses the hub counts against those the publisher drew, the
+watchdog's stop against kinematics and the signals, no process left behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("zenoh")
+pytest.importorskip("cantools")
+
+from ecoacc.config.scenario import load_scenario  # noqa: E402
+from ecoacc.experiments.runs import run_one  # noqa: E402
+from ecoacc.models.comfort import ISO_DECEL_MPS2  # noqa: E402
+from ecoacc.sil.launcher import SilOptions, run_sil  # noqa: E402
+from ecoacc.sil.recording import summarize  # noqa: E402
+from ecoacc.sil.safe_stop import COMFORT_DECEL_MPS2  # noqa: E402
+
+SCENARIO = Path(__file__).with_name("short_corridor.toml")
+EQUIVALENCE_SCALE = 4.0  # 50 ms of wall time per 200 ms step
+FAULT_SCALE = 5.0
+TIME_TOL = 0.02
+ENERGY_TOL = 0.05
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(SCENARIO)
+
+
+def windows_taken(result, scenario) -> list[int]:
+    """Per signal: how many red periods had ended when the ego crossed its stop line."""
+    t, s = np.asarray(result.truth.t_s), np.asarray(result.truth.s_m)
+    out = []
+    for cfg, reds in zip(scenario.signals, result.red_windows, strict=True):
+        k = int(np.argmax(s >= cfg.position_m))
+        reds = np.asarray(reds, dtype=float).reshape(-1, 2)
+        out.append(int(np.sum(reds[:, 1] <= t[k])))
+    return out
+
+
+def gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    try:  # a zombie not yet reaped by its (gone) parent counts as gone
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] == "Z"
+    except OSError:
+        return True
+
+
+def all_pids(sil: dict) -> list[int]:
+    return [p for rec in sil["nodes"].values() for p in rec["pids"]]
+
+
+@pytest.fixture(scope="module")
+def clean_trip(scenario, tmp_path_factory):
+    out = tmp_path_factory.mktemp("sil")
+    res = run_sil(scenario, SilOptions(time_scale=EQUIVALENCE_SCALE), out_dir=out)
+    return res, out
+
+
+def test_a_sil_trip_equals_the_deterministic_run(clean_trip, scenario) -> None:
+    res, _ = clean_trip
+    assert res.ok, res.message
+    sil_s, ref = res.episode.summary, run_one(scenario, controller="eco-acc", traffic="builtin", seed=0, fuel=False)
+    det = ref.summary
+    assert sil_s.completed and det.completed
+    # what remains: the ACC tracks the planner's horizon of the step before (shifted) and its MPC
+    # warm start differs; the plant, the seed and the signals are the same
+    assert abs(sil_s.travel_time_s - det.travel_time_s) <= TIME_TOL * det.travel_time_s
+    assert abs(sil_s.wheel_energy_kwh - det.wheel_energy_kwh) <= ENERGY_TOL * det.wheel_energy_kwh
+    assert windows_taken(res.episode, scenario) == windows_taken(ref, scenario)
+    assert sil_s.red_light_violations == 0 and sil_s.collisions == 0
+
+
+def test_the_trip_records_every_topic_at_its_rate(clean_trip) -> None:
+    res, out = clean_trip
+    topics = summarize(out / "recording.mcap")
+    steps = res.episode.summary.steps
+    for t in ("state", "radar", "spat", "reference", "command", "actuation"):
+        assert topics[f"ecoacc/{t}"].count >= steps, t
+    # the state comes once per step on the wall clock: 1 / (0.2 s / time scale)
+    rate = topics["ecoacc/state"].rate_hz
+    assert rate == pytest.approx(EQUIVALENCE_SCALE / 0.2, rel=0.2)
+    for n in ("traffic", "planner", "acc", "vehicle-interface"):
+        assert topics[f"ecoacc/heartbeat/{n}"].count > 0
+    assert topics["ecoacc/can/vcan0"].count >= 2 * steps  # a command and a status frame per step
+    log = (out / "can.log").read_text().splitlines()
+    assert sum(" 2A0#" in line for line in log) >= steps and sum(" 2B0#" in line for line in log) >= steps
+
+
+def test_no_node_outlives_a_trip(clean_trip) -> None:
+    res, _ = clean_trip
+    pids = all_pids(res.sil)
+    assert len(pids) == 4
+    assert all(gone(p) for p in pids)
+
+
+def test_lost_radar_and_late_spat_degrade_safely_and_are_counted(scenario) -> None:
+    res = run_sil(scenario, SilOptions(time_scale=FAULT_SCALE, seed=3,
+                                       faults=("drop:radar=30%", "delay:spat=150ms", "restart:planner@15")))
+    assert res.ok, res.message
+    s, sil = res.episode.summary, res.sil
+    assert s.completed and s.red_light_violations == 0 and s.collisions == 0
+    traffic = sil["nodes"]["traffic"]["stats"]
+    lost, sent = traffic["dropped_by_fault"]["radar"], traffic["published"]["radar"]
+    # the hub sees exactly the sequence gaps of the losses the publisher drew
+    assert sil["dropped_messages"]["radar"] == lost
+    n = lost + sent
+    assert abs(lost - 0.3 * n) <= 4.0 * np.sqrt(n * 0.3 * 0.7)
+    assert sil["nodes"]["planner"]["starts"] == 2 and sil["nodes"]["planner"]["killed_at_s"]
+    assert sil["degradation"]["reference_sources"]["plan"] + sil["degradation"]["reference_sources"][
+        "planner_shifted"] > 0
+    assert all(gone(p) for p in all_pids(sil))
+
+
+def test_a_dead_acc_is_a_controlled_stop_by_the_vehicle_interface(scenario) -> None:
+    res = run_sil(scenario, SilOptions(time_scale=FAULT_SCALE, faults=("kill:acc@20",)))
+    assert res.ok, res.message
+    s, sil = res.episode.summary, res.sil
+    deg = sil["degradation"]
+    assert sil["outcome"] == "safe_stop" and not s.completed
+    kill_t = sil["nodes"]["acc"]["killed_at_s"][0]
+    assert kill_t <= deg["safe_stop_at_s"] <= kill_t + 2.0
+    assert deg["standstill_at_s"] is not None and s.final_speed_mps == 0.0
+    assert s.red_light_violations == 0 and s.collisions == 0
+    # the commands stopped: every step from the kill to the safe stop missed its deadline
+    steps_without = round((deg["safe_stop_at_s"] - kill_t) / 0.2)
+    assert steps_without - 1 <= sil["deadline_misses"] <= steps_without + 3
+    # the stop was at the comfort deceleration, inside the ISO limit, in the ground truth too
+    t, v = np.asarray(res.episode.truth.t_s), np.asarray(res.episode.truth.v_mps)
+    after = t >= deg["safe_stop_at_s"]
+    decel = -np.diff(v)[after[1:]] / 0.2
+    assert decel.max() <= COMFORT_DECEL_MPS2 + 0.3 < ISO_DECEL_MPS2
+    assert all(gone(p) for p in all_pids(sil))
+
+
+def test_bus_off_stops_the_car_and_a_dead_planner_leaves_the_last_plan(scenario) -> None:
+    off = run_sil(scenario, SilOptions(time_scale=FAULT_SCALE, faults=("bus-off@20",)))
+    assert off.ok, off.message
+    assert off.sil["outcome"] == "safe_stop" and off.sil["degradation"]["can"]["bus_off"] > 0
+    assert 20.0 <= off.sil["degradation"]["safe_stop_at_s"] <= 22.0
+    assert off.episode.summary.red_light_violations == 0 and off.episode.summary.collisions == 0
+    dead = run_sil(scenario, SilOptions(time_scale=FAULT_SCALE, faults=("kill:planner@10",)))
+    assert dead.ok, dead.message
+    s = dead.episode.summary
+    assert s.completed and s.red_light_violations == 0 and s.collisions == 0
+    assert dead.sil["degradation"]["reference_sources"]["plan"] > 0  # the last plan, followed from 10 s
+
+
+def test_a_killed_launcher_leaves_no_node_behind(tmp_path) -> None:
+    cmd = [sys.executable, "-m", "ecoacc", "sil", str(SCENARIO), "--time-scale", "1", "-q"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    children: list[int] = []
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and len(children) < 4:
+        time.sleep(0.2)
+        try:
+            children = [int(c) for f in Path(f"/proc/{proc.pid}/task").glob("*/children")
+                        for c in f.read_text().split()]
+        except OSError:
+            pass
+    assert len(children) == 4, "the four nodes did not start"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    end = time.monotonic() + 10.0
+    while time.monotonic() < end and not all(gone(p) for p in children):
+        time.sleep(0.1)
+    assert all(gone(p) for p in children), [p for p in children if not gone(p)]
+
+
+def test_summary_json_of_the_cli_has_the_sil_section(tmp_path) -> None:
+    out = tmp_path / "sil"
+    r = subprocess.run([sys.executable, "-m", "ecoacc", "sil", str(SCENARIO), "--time-scale", "5", "--controller",
+                        "acc-only", "--max-time", "20", "--out", str(out), "--no-figures", "-q"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    doc = json.loads((out / "summary.json").read_text())
+    assert doc["controller"] == "acc-only" and doc["sil_options"]["time_scale"] == 5.0
+    assert doc["sil"]["outcome"] == "time_limit" and doc["travel_time_s"] == pytest.approx(20.0, abs=0.21)
+    assert "SPaT->command" in r.stdout
+
+
+def test_a_bad_fault_is_one_error_line_and_no_process() -> None:
+    r = subprocess.run([sys.executable, "-m", "ecoacc", "sil", str(SCENARIO), "--fault", "kill:traffic@3"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr.strip().startswith("ecoacc: error: --fault") and "Traceback" not in r.stderr
