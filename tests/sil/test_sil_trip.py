@@ -26,6 +26,7 @@ pytest.importorskip("cantools")
 from ecoacc.config.scenario import load_scenario  # noqa: E402
 from ecoacc.experiments.runs import run_one  # noqa: E402
 from ecoacc.models.comfort import ISO_DECEL_MPS2  # noqa: E402
+from ecoacc.sil.equivalence import compare_episodes  # noqa: E402
 from ecoacc.sil.launcher import SilOptions, run_sil  # noqa: E402
 from ecoacc.sil.recording import summarize  # noqa: E402
 from ecoacc.sil.safe_stop import COMFORT_DECEL_MPS2  # noqa: E402
@@ -40,17 +41,6 @@ ENERGY_TOL = 0.05
 @pytest.fixture(scope="module")
 def scenario():
     return load_scenario(SCENARIO)
-
-
-def windows_taken(result, scenario) -> list[int]:
-    """Per signal: how many red periods had ended when the ego crossed its stop line."""
-    t, s = np.asarray(result.truth.t_s), np.asarray(result.truth.s_m)
-    out = []
-    for cfg, reds in zip(scenario.signals, result.red_windows, strict=True):
-        k = int(np.argmax(s >= cfg.position_m))
-        reds = np.asarray(reds, dtype=float).reshape(-1, 2)
-        out.append(int(np.sum(reds[:, 1] <= t[k])))
-    return out
 
 
 def gone(pid: int) -> bool:
@@ -78,15 +68,25 @@ def clean_trip(scenario, tmp_path_factory):
 def test_a_sil_trip_equals_the_deterministic_run(clean_trip, scenario) -> None:
     res, _ = clean_trip
     assert res.ok, res.message
-    sil_s, ref = res.episode.summary, run_one(scenario, controller="eco-acc", traffic="builtin", seed=0, fuel=False)
-    det = ref.summary
-    assert sil_s.completed and det.completed
+    ref = run_one(scenario, controller="eco-acc", traffic="builtin", seed=0, fuel=False)
+    c = compare_episodes(res.episode, ref, scenario)
+    assert c["completed"] and c["reference_completed"]
     # what remains: the ACC tracks the planner's horizon of the step before (shifted) and its MPC
     # warm start differs; the plant, the seed and the signals are the same
-    assert abs(sil_s.travel_time_s - det.travel_time_s) <= TIME_TOL * det.travel_time_s
-    assert abs(sil_s.wheel_energy_kwh - det.wheel_energy_kwh) <= ENERGY_TOL * det.wheel_energy_kwh
-    assert windows_taken(res.episode, scenario) == windows_taken(ref, scenario)
-    assert sil_s.red_light_violations == 0 and sil_s.collisions == 0
+    assert abs(c["time_rel"]) <= TIME_TOL and abs(c["energy_rel"]) <= ENERGY_TOL, c
+    assert c["same_windows"] and None not in c["windows"], c
+    assert res.episode.summary.red_light_violations == 0 and res.episode.summary.collisions == 0
+
+
+def test_a_sumo_sil_trip_equals_the_deterministic_run(scenario) -> None:
+    pytest.importorskip("libsumo")
+    res = run_sil(scenario, SilOptions(traffic="sumo", time_scale=FAULT_SCALE))
+    assert res.ok, res.message
+    ref = run_one(scenario, controller="eco-acc", traffic="sumo", seed=0, fuel=False)
+    c = compare_episodes(res.episode, ref, scenario)
+    assert abs(c["time_rel"]) <= TIME_TOL and abs(c["energy_rel"]) <= ENERGY_TOL, c
+    assert c["same_windows"], c
+    assert all(gone(p) for p in all_pids(res.sil))
 
 
 def test_the_trip_records_every_topic_at_its_rate(clean_trip) -> None:

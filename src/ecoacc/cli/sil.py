@@ -85,7 +85,7 @@ def format_sil(sil: dict) -> str:
 
 
 def _cmd_sil(args: argparse.Namespace) -> int:
-    from ecoacc.experiments.runs import with_fuel, format_summary, write_run
+    from ecoacc.experiments.runs import format_summary, with_fuel, write_run
     from ecoacc.sil.launcher import SilOptions, run_sil
 
     out = out_dir_arg("--out", args.out)

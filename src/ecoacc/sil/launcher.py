@@ -37,7 +37,7 @@ from ecoacc.choices import CONTROLLERS
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.sil.faults import Fault, parse_faults
-from ecoacc.sil.node import CAN_CHANNEL, NODE_NAMES
+from ecoacc.sil.node import CAN_CHANNEL, NODE_NAMES, env_options_of
 
 SIL_TRAFFIC = ("builtin", "sumo", "none")
 STOP_GRACE_S = 5.0  # [s] of wall time a node gets to stop after SIGTERM
@@ -61,6 +61,8 @@ class SilOptions:
     faults: tuple[str, ...] = ()
     max_time_s: float | None = None  # default: the scenario's eco.max_travel_time_s
     record: bool = True  # the MCAP recording (with out_dir)
+    # the environment's options as a mapping (ecoacc.envs.factory.env_options_type(traffic)'s fields)
+    env_options: dict | None = None
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS or self.controller == "eco-offline":
@@ -70,6 +72,9 @@ class SilOptions:
         if not (0.0 < self.time_scale <= 100.0 and math.isfinite(self.time_scale)):
             raise ConfigError("--time-scale", self.time_scale, "a number in (0, 100]")
         parse_faults(self.faults)
+        if self.env_options is not None:
+            env_options_of(self.traffic, self.env_options)
+
 
 
 @dataclass
@@ -214,7 +219,7 @@ def run_sil(scenario: Scenario, options: SilOptions, *, out_dir: Path | None = N
                   "traffic": options.traffic, "seed": int(options.seed), "time_scale": float(options.time_scale),
                   "faults": list(options.faults), "endpoint": hub.endpoint, "work_dir": str(work),
                   "out_dir": str(out_dir) if out_dir is not None else "", "launcher_pid": os.getpid(),
-                  "max_time_s": options.max_time_s}
+                  "max_time_s": options.max_time_s, "env_options": options.env_options}
         cfg_path = work / "config.json"
         cfg_path.write_text(json.dumps(config), "utf-8")
         nodes = _Nodes(cfg_path, work)

@@ -253,3 +253,11 @@ def timing_ms(values: list[float]) -> dict:
     a = np.asarray(values, dtype=float)
     return {"median": float(np.median(a)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
             "count": int(a.size)}
+
+
+def env_options_of(traffic: str, mapping: dict | None):
+    """The environment options of ``traffic`` from their mapping (None: the defaults)."""
+    from ecoacc.config.schema import from_mapping
+    from ecoacc.envs.factory import env_options_type
+
+    return None if mapping is None else from_mapping(env_options_type(traffic), mapping, "env_options")

@@ -64,6 +64,7 @@ from ecoacc.sil.node import (
     Inbox,
     Node,
     Publisher,
+    env_options_of,
     node_rng,
     observation_of,
     timing_ms,
@@ -125,8 +126,9 @@ class TrafficNode(Node):
         from ecoacc.sim.summary import EpisodeRecorder, SurroundingTrace
 
         sc, cfg = self.scenario, self.config
+        env_opts = env_options_of(cfg["traffic"], cfg.get("env_options"))
         if cfg["traffic"] != "sumo":  # compile and load caches before the clock (SUMO: one instance a process)
-            warm = make_env(sc, cfg["traffic"])
+            warm = make_env(sc, cfg["traffic"], env_opts)
             try:
                 o = warm.reset(int(cfg["seed"]))
                 for _ in range(WARMUP_STEPS):
@@ -136,7 +138,7 @@ class TrafficNode(Node):
                 surrounding_vehicles(warm)
             finally:
                 warm.close()
-        env = make_env(sc, cfg["traffic"])
+        env = make_env(sc, cfg["traffic"], env_opts)
         model = VehicleModel(sc.vehicle)
         try:
             recorder = EpisodeRecorder(sc, controller=cfg["controller"], traffic=cfg["traffic"], seed=int(cfg["seed"]),
