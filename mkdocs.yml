@@ -15,7 +15,7 @@ nav:
       - Real signal data: signal-data.md
   - Controllers: controllers.md
   - V2I and actuated signals: v2i.md
-  - "Software in the loop: the wire": sil.md
+  - "Software in the loop": sil.md
   - Reliability: reliability.md
   - Figures and reports: figures.md
   - Results: results.md

@@ -191,7 +191,8 @@ def main() -> None:
                   max_time_s=spec["max_time_s"])
         ref = deterministic_reference(sc, **kw)
         for f in FAULTS_TIMED + FAULTS_WHOLE:
-            spec_f = f if f in FAULTS_WHOLE else f"{f}@{round(float(rng.uniform(0.2, 0.7)) * ref.summary.travel_time_s, 1)}"
+            at_s = round(float(rng.uniform(0.2, 0.7)) * ref.summary.travel_time_s, 1)
+            spec_f = f if f in FAULTS_WHOLE else f"{f}@{at_s}"
             add("faults", trip(f"random {spec['key']}", sc, scale=10.0, faults=(spec_f,), **kw))
     summary = summarise(rows)
     out = {"benchmark": "sil", "ecoacc_version": __version__,

@@ -78,7 +78,14 @@ def format_sil(sil: dict) -> str:
                      f"{'never' if still is None else f'at {still:.1f} s'}, max deceleration "
                      f"{deg.get('safe_stop_max_decel_mps2') or 0.0:.2f} m/s^2")
     for f in sil.get("faults") or ():
-        lines.append(f"  fault            {f['spec']}: injected at {f.get('injected_at_s')}")
+        at = f.get("injected_at_s")
+        if at is not None:
+            when = f"injected at {at:.1f} s"
+        elif f["kind"] in ("delay", "drop"):
+            when = "the whole trip"
+        else:
+            when = f"not injected ({f.get('note', 'never reached')})"
+        lines.append(f"  fault            {f['spec']}: {when}")
     if sil.get("failure"):
         lines.append(f"  FAILED           {sil['failure']}")
     return "\n".join(lines)
