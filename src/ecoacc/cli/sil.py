@@ -49,6 +49,10 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
                    "reference), drop:TOPIC=30%% (spat, radar, reference, can), bus-off@T")
     add_number_option(p, "--max-time", dest="max_time_s", default=None, gt=0.0, le=36000.0, metavar="S",
                       help="end the trip after S simulated seconds (default the scenario's eco.max_travel_time_s)")
+    p.add_argument("--can-interface", default="virtual", choices=("virtual", "socketcan"),
+                   help="virtual: python-can's in-process bus carried between the nodes over Zenoh (default); "
+                   "socketcan: a real or vcan interface of this Linux machine (--can-channel), no gateway")
+    p.add_argument("--can-channel", default="vcan0", metavar="NAME", help="the CAN channel (default vcan0)")
     p.add_argument("--out", metavar="DIR", default=None, help="write the outputs into DIR (created if missing)")
     p.add_argument("--no-figures", dest="figures", action="store_false", help="with --out: skip the figures")
     p.set_defaults(func=_cmd_sil)
@@ -99,7 +103,8 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     scenario = load_scenario_arg(args)
     options = SilOptions(controller=args.controller, traffic=args.traffic, seed=int(args.seed),
                          time_scale=float(args.time_scale), faults=tuple(args.faults),
-                         max_time_s=None if args.max_time_s is None else float(args.max_time_s))
+                         max_time_s=None if args.max_time_s is None else float(args.max_time_s),
+                         can_interface=args.can_interface, can_channel=args.can_channel)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     with progress_bar(args, scenario.road.length_m, desc=f"sil {args.controller} on {scenario.name}",

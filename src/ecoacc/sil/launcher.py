@@ -37,7 +37,7 @@ from ecoacc.choices import CONTROLLERS
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.sil.faults import Fault, parse_faults
-from ecoacc.sil.node import CAN_CHANNEL, NODE_NAMES, env_options_of
+from ecoacc.sil.node import NODE_NAMES, env_options_of
 
 SIL_TRAFFIC = ("builtin", "sumo", "none")
 STOP_GRACE_S = 5.0  # [s] of wall time a node gets to stop after SIGTERM
@@ -63,6 +63,8 @@ class SilOptions:
     record: bool = True  # the MCAP recording (with out_dir)
     # the environment's options as a mapping (ecoacc.envs.factory.env_options_type(traffic)'s fields)
     env_options: dict | None = None
+    can_interface: str = "virtual"  # or "socketcan" on a Linux machine with can_channel up
+    can_channel: str = "vcan0"
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS or self.controller == "eco-offline":
@@ -72,6 +74,9 @@ class SilOptions:
         if not (0.0 < self.time_scale <= 100.0 and math.isfinite(self.time_scale)):
             raise ConfigError("--time-scale", self.time_scale, "a number in (0, 100]")
         parse_faults(self.faults)
+        from ecoacc.sil.can import CanLinkConfig
+
+        CanLinkConfig(channel=self.can_channel, interface=self.can_interface)  # checks both
         if self.env_options is not None:
             env_options_of(self.traffic, self.env_options)
 
@@ -203,7 +208,8 @@ def run_sil(scenario: Scenario, options: SilOptions, *, out_dir: Path | None = N
             recorder = McapRecorder(Path(out_dir) / "recording.mcap", metadata=metadata)
             for n in NODE_NAMES:
                 recorder.record(hub, f"heartbeat/{n}", Heartbeat)
-            recorder.record_can(hub, CAN_CHANNEL)
+            if options.can_interface == "virtual":  # the gateway's frames (a real CAN: see can.log)
+                recorder.record_can(hub, options.can_channel)
         # one subscription per topic (the hub counts each topic's losses on it): recording, and the
         # simulation clock for the timed faults
         by_topic = {t.TOPIC: t for t in MESSAGE_TYPES}
@@ -219,7 +225,8 @@ def run_sil(scenario: Scenario, options: SilOptions, *, out_dir: Path | None = N
                   "traffic": options.traffic, "seed": int(options.seed), "time_scale": float(options.time_scale),
                   "faults": list(options.faults), "endpoint": hub.endpoint, "work_dir": str(work),
                   "out_dir": str(out_dir) if out_dir is not None else "", "launcher_pid": os.getpid(),
-                  "max_time_s": options.max_time_s, "env_options": options.env_options}
+                  "max_time_s": options.max_time_s, "env_options": options.env_options,
+                  "can_interface": options.can_interface, "can_channel": options.can_channel}
         cfg_path = work / "config.json"
         cfg_path.write_text(json.dumps(config), "utf-8")
         nodes = _Nodes(cfg_path, work)

@@ -329,9 +329,11 @@ class AccNode(Node):
         super().__init__(config)
         self.inbox = Inbox(self, {"state": EgoState, "radar": RadarTrack, "spat": Spat, "reference": Reference})
         self.pub = Publisher(self, "command")
-        can_cfg = CanLinkConfig(channel=CAN_CHANNEL)
+        can_cfg = CanLinkConfig(channel=config.get("can_channel") or CAN_CHANNEL,
+                                interface=config.get("can_interface") or "virtual")
         self.link = CanLink(can_cfg)
-        self.gateway = CanGateway(self.bus, can_cfg)
+        # python-can's virtual bus is one process's: carried over Zenoh (a real CAN needs no gateway)
+        self.gateway = CanGateway(self.bus, can_cfg) if can_cfg.interface == "virtual" else None
         self.bus_off_at = next((f.at_s for f in self.faults if f.kind == "bus-off"), None)
         self.can_drop = next((f.probability for f in self.faults if f.kind == "drop" and f.target == "can"), 0.0)
         self._rng = node_rng(config, "drop:can")
@@ -455,7 +457,8 @@ class AccNode(Node):
                 "bus": self.bus_stats(("state", "radar", "spat", "reference"))}
 
     def close(self) -> None:
-        self.gateway.close()
+        if self.gateway is not None:
+            self.gateway.close()
         self.link.close()
         super().close()
 

@@ -21,6 +21,7 @@ from ecoacc.sil.messages import Command, EgoState, RadarTrack, Spat
 from ecoacc.sil.node import ACCEL_FRAME_LIMITS, CAN_CHANNEL, INPUT_WAIT_FRACTION, Inbox, Node, Publisher
 
 WATCHDOG_STEPS = 3  # control steps without a valid command before the controlled stop ...
+RATE_TOL_MPS3 = 0.5  # [m/s^3] above the frame's jerk limits: a rate exceedance (the frame's 0.1 resolution and more)
 WATCHDOG_MIN_WALL_S = 0.1  # [s] ... and at least this much wall time (five 20 ms CAN cycles)
 
 
@@ -33,10 +34,11 @@ class VehicleInterfaceNode(Node):
         super().__init__(config)
         self.inbox = Inbox(self, {"state": EgoState, "radar": RadarTrack, "spat": Spat})
         self.pub = Publisher(self, "actuation")
-        can_cfg = CanLinkConfig(channel=CAN_CHANNEL, timeout_s=0.05)
+        can_cfg = CanLinkConfig(channel=config.get("can_channel") or CAN_CHANNEL, timeout_s=0.05,
+                                interface=config.get("can_interface") or "virtual")
         log = Path(config["out_dir"]) / "can.log" if config.get("out_dir") else None
         self.link = CanLink(can_cfg, log_path=log)
-        self.gateway = CanGateway(self.bus, can_cfg)
+        self.gateway = CanGateway(self.bus, can_cfg) if can_cfg.interface == "virtual" else None
         self.model = VehicleModel(self.scenario.vehicle)
         self._lock = threading.Lock()
         self._last_cmd_stamp: float | None = None  # the simulation time the last valid command came at
@@ -46,7 +48,7 @@ class VehicleInterfaceNode(Node):
         self.max_stop_decel = 0.0
         self.stop_decisions: dict[str, int] = {}
         self.emergency_steps = 0
-        self.frames = {"accepted": 0, "rejected": 0, "lost": 0, "clamped": 0}
+        self.frames = {"accepted": 0, "rejected": 0, "lost": 0, "clamped": 0, "rate_exceeded": 0}
         self.reject_reasons: dict[str, int] = {}
         self._a_prev = 0.0
         self._going: int | None = None
@@ -72,6 +74,12 @@ class VehicleInterfaceNode(Node):
             with self._lock:
                 if self.safe_stop_at_s is not None:
                     continue  # latched: the driver re-engages, not the ACC
+                if self._last_cmd_stamp is not None and st.stamp_s > self._last_cmd_stamp:
+                    # the rate check: faster than the jerk limits the frame itself states (counted; an
+                    # emergency brake is not slowed down)
+                    rate = (float(cmd.accel_mps2) - self._a_prev) / (st.stamp_s - self._last_cmd_stamp)
+                    if rate > cmd.jerk_upper_mps3 + RATE_TOL_MPS3 or -rate > cmd.jerk_lower_mps3 + RATE_TOL_MPS3:
+                        self.frames["rate_exceeded"] += 1
                 self._last_cmd_stamp = st.stamp_s
                 self._last_cmd_wall = time.perf_counter()
                 self._a_prev = float(cmd.accel_mps2)
@@ -163,6 +171,7 @@ class VehicleInterfaceNode(Node):
                 "reject_reasons": self.reject_reasons, "bus": self.bus_stats(("state", "radar", "spat"))}
 
     def close(self) -> None:
-        self.gateway.close()
+        if self.gateway is not None:
+            self.gateway.close()
         self.link.close()
         super().close()
