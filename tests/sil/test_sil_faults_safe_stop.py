@@ -41,7 +41,8 @@ def test_each_fault_form_parses_to_its_fault(spec: str, want: Fault) -> None:
 
 @pytest.mark.parametrize(("spec", "says"), [
     ("kill:traffic@10", "traffic is the simulation itself"),
-    ("kill:brakes@10", "a node among planner, acc, vehicle-interface"),
+    ("kill:brakes@10", "a node among planner, acc"),
+    ("kill:vehicle-interface@10", "a node among planner, acc"),
     ("delay:state=100ms", "a topic among spat, radar, reference"),
     ("delay:spat=20s", "a delay in (0, 10] s"),
     ("drop:radar=130%", "a loss in (0, 100] %"),

@@ -44,8 +44,8 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     add_number_option(p, "--time-scale", dest="time_scale", default=1.0, gt=0.0, le=100.0, metavar="K",
                       help="simulated seconds per wall-clock second (default 1: real time)")
     p.add_argument("--fault", dest="faults", action="append", default=[], metavar="SPEC",
-                   help="inject a fault (repeatable): kill:NODE@T, restart:NODE@T (NODE planner, acc, "
-                   "vehicle-interface; T seconds of simulation after the start), delay:TOPIC=150ms (spat, radar, "
+                   help="inject a fault (repeatable): kill:NODE@T, restart:NODE@T (NODE planner or acc; "
+                   "T seconds of simulation after the start), delay:TOPIC=150ms (spat, radar, "
                    "reference), drop:TOPIC=30%% (spat, radar, reference, can), bus-off@T")
     add_number_option(p, "--max-time", dest="max_time_s", default=None, gt=0.0, le=36000.0, metavar="S",
                       help="end the trip after S simulated seconds (default the scenario's eco.max_travel_time_s)")

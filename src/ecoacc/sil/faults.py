@@ -3,7 +3,7 @@
 A fault is one of
 
 ``kill:NODE@T``
-    the launcher kills NODE (``planner``, ``acc``, ``vehicle-interface``) with SIGKILL at T
+    the launcher kills NODE (``planner`` or ``acc``) with SIGKILL at T
     seconds of simulation time after the trip's start;
 ``restart:NODE@T``
     the launcher kills NODE at T and starts a new one at once (it rejoins from the current state);
@@ -30,7 +30,9 @@ from dataclasses import dataclass
 
 from ecoacc.errors import ConfigError
 
-KILLABLE_NODES = ("planner", "acc", "vehicle-interface")
+# the vehicle interface is the safety element the faults are checked against: not killed (were it
+# gone, the plant's actuators brake blind after a few steps: ecoacc.sil.nodes.PLANT_TIMEOUT_STEPS)
+KILLABLE_NODES = ("planner", "acc")
 DELAY_TOPICS = ("spat", "radar", "reference")
 DROP_TOPICS = ("spat", "radar", "reference", "can")
 FAULT_KINDS = ("kill", "restart", "delay", "drop", "bus-off")

@@ -12,8 +12,10 @@ simulated seconds per wall second.
     publishes the ego ``state``, the ``radar`` track and the ``spat`` of that instant, waits for
     the wall-clock tick of the next step, applies the last ``actuation`` the vehicle interface
     sent (a command that had not arrived by the tick is a **deadline miss**: the previous one
-    is held) and steps the environment. It records the episode on the environment's ground
-    truth, exactly as :func:`ecoacc.sim.loop.run_episode` does.
+    is held; after :data:`PLANT_TIMEOUT_STEPS` steps without any, as when the vehicle interface
+    is gone, the actuators brake on their own) and steps the environment. It records the
+    episode on the environment's ground truth, exactly as :func:`ecoacc.sim.loop.run_episode`
+    does.
 ``planner``
     The eco-driving task (:class:`~ecoacc.sim.controllers.OnlineEcoController` in its realtime
     mode: the DP re-solves in a worker thread, double-buffered) and the 200 ms reference task:
@@ -40,6 +42,8 @@ the run's work folder when it stops.
 
 from __future__ import annotations
 
+import dataclasses
+import gc
 import json
 import math
 import os
@@ -52,6 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ecoacc.errors import ConfigError
 from ecoacc.models.observation import Observation
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.sil.messages import Command, EgoState, Heartbeat, RadarTrack, Reference, Spat
@@ -71,10 +76,13 @@ from ecoacc.sil.node import (
 )
 from ecoacc.sil.vehicle_interface import VehicleInterfaceNode
 
+PLANT_TIMEOUT_STEPS = 5  # steps without any actuation (no vehicle interface) before the plant brakes ...
+PLANT_TIMEOUT_DECEL_MPS2 = 2.0  # [m/s^2] ... at this deceleration: the actuators' own safe state
 STANDSTILL_END_S = 2.0  # [s] a trip held at standstill by the watchdog this long is over
 START_TIMEOUT_S = 120.0  # [s] of wall time the traffic node waits for the others to be ready
 MAX_REFERENCE_LAG_STEPS = 5  # a horizon this many steps old is still shifted into use (1 s)
 WARMUP_STEPS = 5  # the ACC answers the first instant this often before it reports ready (compiles, caches)
+GC_GEN0_THRESHOLD = 50_000  # allocations between young-generation collections (Python's default: 700)
 PLAN_POINTS_M = 10.0  # [m] spacing of the plan published with the reference
 
 
@@ -97,6 +105,9 @@ class TrafficNode(Node):
         self.deadline_misses = 0
         self.overruns: list[tuple[float, float]] = []  # (instant, how late [ms]): the clock slipped
         self.env_ms: list[float] = []
+        self.plant_timeout_steps = 0
+        self.radar_gap_clamped = 0
+        self.unpublishable: dict[str, int] = {}
         self.outcome = "running"
 
     def _on_actuation(self, cmd: Command) -> None:
@@ -107,17 +118,34 @@ class TrafficNode(Node):
         self._ready[hb.node] = hb.state
 
     def _publish_obs(self, obs: Observation, wall_ns: int) -> None:
+        """The state, radar track and SPaT of ``obs``. A value the wire cannot carry never stops the
+        trip: a radar gap below 0 (the vehicles overlap) goes out as 0, the closest there is; a
+        message that still does not encode (a NaN speed) is not sent (``unpublishable``), which
+        its receivers see as a lost message."""
         sc = self.scenario
-        st = EgoState(seq=self.pubs["state"].seq(), stamp_s=obs.t_s, wall_ns=wall_ns, s_m=obs.s_m,
-                      v_mps=max(obs.v_mps, 0.0), a_mps2=obs.a_mps2,
-                      grade_rad=sc.road.grade_rad_at(min(max(obs.s_m, 0.0), sc.road.length_m)))
-        radar = RadarTrack.from_observation(obs.radar, obs.v_mps, seq=self.pubs["radar"].seq(), stamp_s=obs.t_s,
-                                            wall_ns=wall_ns)
-        spat = Spat.from_observation(obs.spat, seq=self.pubs["spat"].seq(), stamp_s=obs.t_s, wall_ns=wall_ns)
+        radar_obs = obs.radar
+        if radar_obs is not None and radar_obs.gap_m < 0.0:
+            self.radar_gap_clamped += 1
+            radar_obs = dataclasses.replace(radar_obs, gap_m=0.0)
+
+        def make(topic: str, build):
+            seq = self.pubs[topic].seq()
+            try:
+                return build(seq)
+            except (ConfigError, ValueError, TypeError):
+                self.unpublishable[topic] = self.unpublishable.get(topic, 0) + 1
+                return None
+
+        st = make("state", lambda seq: EgoState(
+            seq=seq, stamp_s=obs.t_s, wall_ns=wall_ns, s_m=obs.s_m, v_mps=max(obs.v_mps, 0.0), a_mps2=obs.a_mps2,
+            grade_rad=sc.road.grade_rad_at(min(max(obs.s_m, 0.0), sc.road.length_m))))
+        radar = make("radar", lambda seq: RadarTrack.from_observation(radar_obs, obs.v_mps, seq=seq, stamp_s=obs.t_s,
+                                                                      wall_ns=wall_ns))
+        spat = make("spat", lambda seq: Spat.from_observation(obs.spat, seq=seq, stamp_s=obs.t_s, wall_ns=wall_ns))
         # SPaT and radar first: a consumer wakes on the state and finds them there
-        self.pubs["spat"].send(spat)
-        self.pubs["radar"].send(radar)
-        self.pubs["state"].send(st)
+        for topic, msg in (("spat", spat), ("radar", radar), ("state", st)):
+            if msg is not None:
+                self.pubs[topic].send(msg)
 
     def run(self) -> None:
         from ecoacc.envs.base import surrounding_vehicles
@@ -166,6 +194,7 @@ class TrafficNode(Node):
             torque = float(model.torque_for_accel_nm(0.0, obs.v_mps, sc.road.grade_rad_at(obs.s_m)))
             held_since: float | None = None
             last_source = "none"
+            silent = 0  # steps without a fresh actuation
             while not clock.over(obs) and not self.stop.is_set():
                 self.t_sim = obs.t_s
                 pub_ns = time.time_ns()
@@ -181,9 +210,18 @@ class TrafficNode(Node):
                     act = self._actuation
                 if act is not None and act[1] > pub_ns:
                     self.latency_ms.append((act[1] - pub_ns) / 1e6)
+                    silent = 0
                 else:
                     self.deadline_misses += 1
-                if act is not None:
+                    silent += 1
+                if silent > PLANT_TIMEOUT_STEPS:  # the actuators' own timeout: nobody commands, brake
+                    v_now = max(obs.v_mps, 0.0)
+                    t_req = float(model.torque_for_accel_nm(-PLANT_TIMEOUT_DECEL_MPS2, v_now,
+                                                            sc.road.grade_rad_at(min(obs.s_m, sc.road.length_m))))
+                    torque = float(np.clip(t_req, model.config.wheel_torque_min_nm, float(model.torque_max_nm(v_now))))
+                    last_source = "watchdog"
+                    self.plant_timeout_steps += 1
+                elif act is not None:
                     cmd = act[0]
                     last_source = cmd.source
                     if cmd.wheel_torque_nm is not None:
@@ -236,7 +274,9 @@ class TrafficNode(Node):
     def stats(self) -> dict:
         return {"outcome": self.outcome, "deadline_misses": self.deadline_misses,
                 "spat_to_actuation_ms": timing_ms(self.latency_ms), "env_step_ms": timing_ms(self.env_ms),
-                "clock_slips": len(self.overruns), "worst_slips": sorted(self.overruns, key=lambda x: -x[1])[:5],
+                "clock_slips": len(self.overruns), "plant_timeout_steps": self.plant_timeout_steps,
+                "radar_gap_clamped": self.radar_gap_clamped, "unpublishable": self.unpublishable,
+                "worst_slips": sorted(self.overruns, key=lambda x: -x[1])[:5],
                 "published": {t: p.sent for t, p in self.pubs.items()},
                 "dropped_by_fault": {t: p.dropped for t, p in self.pubs.items()},
                 "bus": self.bus_stats(("actuation", "reference"))}
@@ -478,6 +518,8 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: node.stop.set())
     signal.signal(signal.SIGINT, lambda *_: node.stop.set())
     code = 0
+    gc.freeze()  # what is alive now (modules, the scenario) is never scanned: shorter collections
+    gc.set_threshold(GC_GEN0_THRESHOLD)
     try:
         node.run()
     except SystemExit as e:
