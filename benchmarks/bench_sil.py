@@ -76,10 +76,13 @@ def trip(name: str, sc, *, traffic: str, controller: str, seed: int, scale: floa
     if res.episode is not None:
         s = res.episode.summary
         comfort = (res.episode.evaluation.comfort or {}) if res.episode.evaluation is not None else {}
+        colls = list(res.episode.evaluation.collisions) if res.episode.evaluation is not None else []
         row.update(red=s.red_light_violations, collisions=s.collisions, completed=s.completed,
+                   avoidable_collisions=sum(bool(c.get("avoidable", True)) for c in colls),
                    comfort_exceedance=bool(comfort.get("comfort_exceedance", False)))
         if reference is not None:
             row["equivalence"] = compare_episodes(res.episode, reference, sc)
+            row["reference_collisions"] = reference.summary.collisions
     print(f"  {name:<28} {traffic:<7} x{scale:g} {row['outcome']!s:<10} misses {row['deadline_misses']} "
           f"jitter p99 {row['jitter_p99_ms'] or float('nan'):.1f} ms, latency p99 "
           f"{row['latency_p99_ms'] or float('nan'):.1f} ms"
@@ -112,6 +115,8 @@ def summarise(rows: list[dict]) -> dict:
             "abs_energy_rel_pct": _dist(100 * abs(e["energy_rel"]) for e in eq),
             "same_windows": sum(e["same_windows"] for e in eq), "compared": len(eq),
             "red": sum(r.get("red", 0) or 0 for r in rs), "collisions": sum(r.get("collisions", 0) or 0 for r in rs),
+            "avoidable_collisions": sum(r.get("avoidable_collisions", 0) or 0 for r in rs),
+            "reference_collisions": sum(r.get("reference_collisions", 0) or 0 for r in rs),
         }
         d = out[part]
         d["meets"] = {
@@ -132,6 +137,7 @@ def summarise(rows: list[dict]) -> dict:
         f["failed"] += int(not r["ok"])
         f["red"] += r.get("red", 0) or 0
         f["collisions"] += r.get("collisions", 0) or 0
+        f["avoidable_collisions"] = f.get("avoidable_collisions", 0) + (r.get("avoidable_collisions", 0) or 0)
         f["comfort_exceedance"] += int(bool(r.get("comfort_exceedance")))
         f["orphans"] += r["orphans"]
         f["outcomes"][r["outcome"]] = f["outcomes"].get(r["outcome"], 0) + 1

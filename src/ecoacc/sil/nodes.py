@@ -82,7 +82,6 @@ STANDSTILL_END_S = 2.0  # [s] a trip held at standstill by the watchdog this lon
 START_TIMEOUT_S = 120.0  # [s] of wall time the traffic node waits for the others to be ready
 MAX_REFERENCE_LAG_STEPS = 5  # a horizon this many steps old is still shifted into use (1 s)
 WARMUP_STEPS = 5  # the ACC answers the first instant this often before it reports ready (compiles, caches)
-GC_GEN0_THRESHOLD = 50_000  # allocations between young-generation collections (Python's default: 700)
 PLAN_POINTS_M = 10.0  # [m] spacing of the plan published with the reference
 
 
@@ -518,8 +517,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: node.stop.set())
     signal.signal(signal.SIGINT, lambda *_: node.stop.set())
     code = 0
-    gc.freeze()  # what is alive now (modules, the scenario) is never scanned: shorter collections
-    gc.set_threshold(GC_GEN0_THRESHOLD)
+    gc.freeze()  # what is alive now (modules, the scenario) is never scanned: shorter full collections
     try:
         node.run()
     except SystemExit as e:
