@@ -58,13 +58,26 @@ def _gone(pid: int) -> bool:
         return True
 
 
+def _cpu_times() -> tuple[float, float]:
+    """(steal, total) jiffies of all CPUs so far (Linux; zeros elsewhere)."""
+    try:
+        f = [float(x) for x in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    except (OSError, ValueError):
+        return 0.0, 0.0
+    return (f[7] if len(f) > 7 else 0.0), sum(f[:8])
+
+
 def trip(name: str, sc, *, traffic: str, controller: str, seed: int, scale: float, env_options=None,
          max_time_s=None, faults=(), reference=None) -> dict:
     t0 = time.perf_counter()
+    steal0, total0 = _cpu_times()
     res = run_sil(sc, SilOptions(controller=controller, traffic=traffic, seed=seed, time_scale=scale,
                                  faults=tuple(faults), env_options=env_options, max_time_s=max_time_s))
     row = {"name": name, "traffic": traffic, "controller": controller, "seed": seed, "time_scale": scale,
            "faults": list(faults), "ok": res.ok, "message": res.message, "wall_s": time.perf_counter() - t0}
+    steal1, total1 = _cpu_times()
+    # the hypervisor's share of the CPUs during the trip: a noisy host shows here, not in the code
+    row["cpu_steal_pct"] = 100.0 * (steal1 - steal0) / (total1 - total0) if total1 > total0 else None
     sil = res.sil
     row.update(outcome=sil.get("outcome"), deadline_misses=sil.get("deadline_misses"),
                jitter_p99_ms=(sil.get("acc_period_jitter_ms") or {}).get("p99"),
@@ -83,7 +96,8 @@ def trip(name: str, sc, *, traffic: str, controller: str, seed: int, scale: floa
         if reference is not None:
             row["equivalence"] = compare_episodes(res.episode, reference, sc)
             row["reference_collisions"] = reference.summary.collisions
-    print(f"  {name:<28} {traffic:<7} x{scale:g} {row['outcome']!s:<10} misses {row['deadline_misses']} "
+    print(f"  {name:<28} {traffic:<7} x{scale:g} {row['outcome']!s:<10} steal {row['cpu_steal_pct'] or 0:.0f} % "
+          f"misses {row['deadline_misses']} "
           f"jitter p99 {row['jitter_p99_ms'] or float('nan'):.1f} ms, latency p99 "
           f"{row['latency_p99_ms'] or float('nan'):.1f} ms"
           + (f", time {100 * row['equivalence']['time_rel']:+.2f} %, energy "
@@ -108,6 +122,7 @@ def summarise(rows: list[dict]) -> dict:
         eq = [r["equivalence"] for r in rs if "equivalence" in r]
         out[part] = {
             "trips": len(rs), "failed": sum(not r["ok"] for r in rs),
+            "cpu_steal_pct": _dist(r.get("cpu_steal_pct") for r in rs),
             "jitter_p99_ms": _dist(r["jitter_p99_ms"] for r in rs),
             "deadline_misses": _dist(r["deadline_misses"] for r in rs),
             "latency_p99_ms": _dist(r["latency_p99_ms"] for r in rs),
