@@ -120,8 +120,11 @@ def test_lost_radar_and_late_spat_degrade_safely_and_are_counted(scenario) -> No
     assert s.completed and s.red_light_violations == 0 and s.collisions == 0
     traffic = sil["nodes"]["traffic"]["stats"]
     lost, sent = traffic["dropped_by_fault"]["radar"], traffic["published"]["radar"]
-    # the hub sees exactly the sequence gaps of the losses the publisher drew
-    assert sil["dropped_messages"]["radar"] == lost
+    # the hub sees exactly the sequence gaps of the losses the publisher drew (those before the
+    # last message it received: a loss at the very end leaves no gap)
+    seen_until = sil["last_seq_received"]["radar"]
+    assert sil["dropped_messages"]["radar"] == sum(s < seen_until for s in traffic["dropped_seqs"]["radar"])
+    assert len(traffic["dropped_seqs"]["radar"]) == lost
     n = lost + sent
     assert abs(lost - 0.3 * n) <= 4.0 * np.sqrt(n * 0.3 * 0.7)
     assert sil["nodes"]["planner"]["starts"] == 2 and sil["nodes"]["planner"]["killed_at_s"]

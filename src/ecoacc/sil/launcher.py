@@ -322,8 +322,10 @@ def _sil_figures(options: SilOptions, dt_s: float, faults: tuple[Fault, ...], ap
     acc = node_stats.get("acc", {})
     vi = node_stats.get("vehicle-interface", {})
     dropped: dict[str, int] = {}
+    last_seq: dict[str, int | None] = {}
     for topic in RECORDED_TOPICS:  # the launcher's own subscriber sees every publication
-        dropped[topic] = hub.stats(topic).dropped
+        st = hub.stats(topic)
+        dropped[topic], last_seq[topic] = st.dropped, st.last_seq
     applied_specs = {a["spec"] for a in applied}
     for f in faults:
         if f.kind not in ("kill", "restart"):
@@ -340,6 +342,7 @@ def _sil_figures(options: SilOptions, dt_s: float, faults: tuple[Fault, ...], ap
         "acc_period_jitter_ms": acc.get("period_jitter_ms"),
         "acc_response_ms": acc.get("response_ms"),
         "dropped_messages": dropped,
+        "last_seq_received": last_seq,  # a loss after the last message received is not seen
         "faults": applied,
         "degradation": {
             "reference_sources": acc.get("reference_sources"),

@@ -136,6 +136,7 @@ class Publisher:
                 self.drop_p = f.probability
         self._rng = node_rng(node.config, f"drop:{topic}")
         self.sent = self.dropped = 0
+        self.dropped_seqs: list[int] = []  # a receiver sees a loss only below the last seq it got
         self._queue: list[tuple[float, int, Message]] = []
         self._cv = threading.Condition()
         self._worker: threading.Thread | None = None
@@ -149,6 +150,7 @@ class Publisher:
     def send(self, msg: Message) -> None:
         if self.drop_p > 0.0 and self._rng.random() < self.drop_p:
             self.dropped += 1
+            self.dropped_seqs.append(msg.seq)
             return
         self.sent += 1
         if self._worker is None:

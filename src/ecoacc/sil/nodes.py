@@ -278,6 +278,7 @@ class TrafficNode(Node):
                 "worst_slips": sorted(self.overruns, key=lambda x: -x[1])[:5],
                 "published": {t: p.sent for t, p in self.pubs.items()},
                 "dropped_by_fault": {t: p.dropped for t, p in self.pubs.items()},
+                "dropped_seqs": {t: p.dropped_seqs for t, p in self.pubs.items() if p.dropped_seqs},
                 "bus": self.bus_stats(("actuation", "reference"))}
 
 
