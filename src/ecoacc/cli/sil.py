@@ -9,6 +9,7 @@ CAN frames, candump format).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 from ecoacc.cli.logs import progress_bar
 from ecoacc.cli.options import (
@@ -118,7 +119,7 @@ def _cmd_sil(args: argparse.Namespace) -> int:
             episode = with_fuel(result.episode, scenario)
             sil = {k: v for k, v in result.sil.items() if k != "logs"}
             paths = write_run(episode, scenario, out, figures=args.figures,
-                              summary_extra={"sil": sil, "sil_options": _options_record(options)})
+                              summary_extra={"sil": sil, "sil_options": dataclasses.asdict(options)})
         except OSError as exc:
             raise ConfigError("--out", args.out, f"a writable directory ({exc.strerror or exc})") from None
         for path in paths:
@@ -130,8 +131,3 @@ def _cmd_sil(args: argparse.Namespace) -> int:
         return EXIT_TRIP_FAILED
     return EXIT_OK
 
-
-def _options_record(options) -> dict:
-    import dataclasses
-
-    return dataclasses.asdict(options)

@@ -173,9 +173,6 @@ class _Nodes:
         for log in self._logs:
             log.close()
 
-    def pids(self) -> list[int]:
-        return [p.pid for p in self.procs.values()]
-
 
 def run_sil(scenario: Scenario, options: SilOptions, *, out_dir: Path | None = None,
             progress=None) -> SilResult:
@@ -284,7 +281,7 @@ def run_sil(scenario: Scenario, options: SilOptions, *, out_dir: Path | None = N
             episode = _with_node_timings(episode, node_stats)
         if failure:
             sil["failure"] = failure
-            sil["logs"] = {k: v for k, v in logs.items()}
+            sil["logs"] = logs
         return SilResult(episode=episode, sil=sil, ok=not failure, message=failure)
     finally:
         if nodes is not None:

@@ -107,7 +107,29 @@ class Node:
         tmp.write_text(json.dumps(self.stats(), default=float), "utf-8")
         os.replace(tmp, folder / f"{self.name}.json")
 
+    def open_can(self, *, timeout_s: float | None = None, log_path: Path | None = None) -> None:
+        """``self.link`` on the run's CAN channel, and ``self.gateway`` carrying python-can's
+        in-process virtual bus over Zenoh (None on a real CAN: it needs no gateway)."""
+        from ecoacc.sil.can import DEFAULT_TIMEOUT_S, CanGateway, CanLink, CanLinkConfig
+
+        cfg = CanLinkConfig(channel=self.config.get("can_channel") or CAN_CHANNEL,
+                            interface=self.config.get("can_interface") or "virtual",
+                            timeout_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s)
+        self.link = CanLink(cfg, log_path=log_path)
+        self.gateway = CanGateway(self.bus, cfg) if cfg.interface == "virtual" else None
+
+    def observe(self, inbox: Inbox, state: EgoState, guard) -> Observation:
+        """The guarded observation of ``state``'s instant: its radar and SPaT awaited a part of a
+        step (:data:`INPUT_WAIT_FRACTION`), then what there is."""
+        inbox.wait_stamped(("radar", "spat"), state.stamp_s, INPUT_WAIT_FRACTION * self.step_wall_s)
+        return guard.filter(observation_of(self.scenario, state, inbox.at("radar", state.stamp_s),
+                                           inbox.at("spat", state.stamp_s)))
+
     def close(self) -> None:
+        if getattr(self, "gateway", None) is not None:
+            self.gateway.close()
+        if getattr(self, "link", None) is not None:
+            self.link.close()
         self.stop.set()
         self._beat.join(timeout=1.0)
         self.bus.close()
@@ -263,3 +285,10 @@ def env_options_of(traffic: str, mapping: dict | None):
     from ecoacc.envs.factory import env_options_type
 
     return None if mapping is None else from_mapping(env_options_type(traffic), mapping, "env_options")
+
+
+def torque_within_limits_nm(model, accel_mps2: float, v_mps: float, grade_rad: float) -> float:
+    """The wheel torque of ``accel_mps2`` at ``v_mps`` on ``grade_rad``, within the vehicle's
+    braking and tractive limits [N*m]."""
+    t = float(model.torque_for_accel_nm(accel_mps2, v_mps, grade_rad))
+    return float(np.clip(t, model.config.wheel_torque_min_nm, float(model.torque_max_nm(v_mps))))

@@ -62,8 +62,6 @@ from ecoacc.models.vehicle import VehicleModel
 from ecoacc.sil.messages import Command, EgoState, Heartbeat, RadarTrack, Reference, Spat
 from ecoacc.sil.node import (
     ACCEL_FRAME_LIMITS,
-    CAN_CHANNEL,
-    INPUT_WAIT_FRACTION,
     NODE_NAMES,
     TORQUE_FRAME_LIMIT_NM,
     Inbox,
@@ -71,8 +69,8 @@ from ecoacc.sil.node import (
     Publisher,
     env_options_of,
     node_rng,
-    observation_of,
     timing_ms,
+    torque_within_limits_nm,
 )
 from ecoacc.sil.vehicle_interface import VehicleInterfaceNode
 
@@ -214,10 +212,8 @@ class TrafficNode(Node):
                     self.deadline_misses += 1
                     silent += 1
                 if silent > PLANT_TIMEOUT_STEPS:  # the actuators' own timeout: nobody commands, brake
-                    v_now = max(obs.v_mps, 0.0)
-                    t_req = float(model.torque_for_accel_nm(-PLANT_TIMEOUT_DECEL_MPS2, v_now,
-                                                            sc.road.grade_rad_at(min(obs.s_m, sc.road.length_m))))
-                    torque = float(np.clip(t_req, model.config.wheel_torque_min_nm, float(model.torque_max_nm(v_now))))
+                    torque = torque_within_limits_nm(model, -PLANT_TIMEOUT_DECEL_MPS2, max(obs.v_mps, 0.0),
+                                                     sc.road.grade_rad_at(min(obs.s_m, sc.road.length_m)))
                     last_source = "watchdog"
                     self.plant_timeout_steps += 1
                 elif act is not None:
@@ -226,10 +222,8 @@ class TrafficNode(Node):
                     if cmd.wheel_torque_nm is not None:
                         torque = cmd.wheel_torque_nm
                     else:
-                        grade = sc.road.grade_rad_at(min(obs.s_m, sc.road.length_m))
-                        t_req = float(model.torque_for_accel_nm(cmd.accel_mps2, obs.v_mps, grade))
-                        torque = float(np.clip(t_req, model.config.wheel_torque_min_nm,
-                                               float(model.torque_max_nm(obs.v_mps))))
+                        torque = torque_within_limits_nm(model, cmd.accel_mps2, obs.v_mps,
+                                                         sc.road.grade_rad_at(min(obs.s_m, sc.road.length_m)))
                 ref = self.inbox.get("reference")
                 v_ref = ref.horizon_v_mps[1] if ref is not None and len(ref.horizon_v_mps) > 1 else math.nan
                 nxt = obs.next_signal()
@@ -312,9 +306,7 @@ class PlannerNode(Node):
                     continue
                 last = st.seq
                 self.t_sim = st.stamp_s
-                self.inbox.wait_stamped(("radar", "spat"), st.stamp_s, INPUT_WAIT_FRACTION * self.step_wall_s)
-                obs = guard.filter(observation_of(sc, st, self.inbox.at("radar", st.stamp_s),
-                                                  self.inbox.at("spat", st.stamp_s)))
+                obs = self.observe(self.inbox, st, guard)
                 if not controller.started:
                     controller.start(obs)
                 t_in = time.perf_counter()
@@ -364,16 +356,10 @@ class AccNode(Node):
     name = "acc"
 
     def __init__(self, config: dict) -> None:
-        from ecoacc.sil.can import CanGateway, CanLink, CanLinkConfig
-
         super().__init__(config)
         self.inbox = Inbox(self, {"state": EgoState, "radar": RadarTrack, "spat": Spat, "reference": Reference})
         self.pub = Publisher(self, "command")
-        can_cfg = CanLinkConfig(channel=config.get("can_channel") or CAN_CHANNEL,
-                                interface=config.get("can_interface") or "virtual")
-        self.link = CanLink(can_cfg)
-        # python-can's virtual bus is one process's: carried over Zenoh (a real CAN needs no gateway)
-        self.gateway = CanGateway(self.bus, can_cfg) if can_cfg.interface == "virtual" else None
+        self.open_can()
         self.bus_off_at = next((f.at_s for f in self.faults if f.kind == "bus-off"), None)
         self.can_drop = next((f.probability for f in self.faults if f.kind == "drop" and f.target == "can"), 0.0)
         self._rng = node_rng(config, "drop:can")
@@ -446,9 +432,7 @@ class AccNode(Node):
                     self.state = "running"
             last_stamp = st.stamp_s
             self.release_wall[st.stamp_s] = time.perf_counter()
-            self.inbox.wait_stamped(("radar", "spat"), st.stamp_s, INPUT_WAIT_FRACTION * self.step_wall_s)
-            obs = guard.filter(observation_of(sc, st, self.inbox.at("radar", st.stamp_s),
-                                              self.inbox.at("spat", st.stamp_s)))
+            obs = self.observe(self.inbox, st, guard)
             t_in = time.perf_counter()
             v_ref = self._reference(st, n_h)
             res = acc.step(obs, v_ref)
@@ -495,12 +479,6 @@ class AccNode(Node):
                 "reference_sources": self.ref_sources, "control_sources": self.sources, "can": self.can,
                 "bus_off_since_s": self.bus_off_since_s, "guard": dict(g.counts) if g is not None else {},
                 "bus": self.bus_stats(("state", "radar", "spat", "reference"))}
-
-    def close(self) -> None:
-        if self.gateway is not None:
-            self.gateway.close()
-        self.link.close()
-        super().close()
 
 
 NODE_TYPES: dict[str, type[Node]] = {"traffic": TrafficNode, "planner": PlannerNode, "acc": AccNode,

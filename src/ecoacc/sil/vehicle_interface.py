@@ -18,7 +18,7 @@ import numpy as np
 
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.sil.messages import Command, EgoState, RadarTrack, Spat
-from ecoacc.sil.node import ACCEL_FRAME_LIMITS, CAN_CHANNEL, INPUT_WAIT_FRACTION, Inbox, Node, Publisher
+from ecoacc.sil.node import ACCEL_FRAME_LIMITS, INPUT_WAIT_FRACTION, Inbox, Node, Publisher, torque_within_limits_nm
 
 WATCHDOG_STEPS = 3  # control steps without a valid command before the controlled stop ...
 RATE_TOL_MPS3 = 0.5  # [m/s^3] above the frame's jerk limits: a rate exceedance (the frame's 0.1 resolution and more)
@@ -29,16 +29,10 @@ class VehicleInterfaceNode(Node):
     name = "vehicle-interface"
 
     def __init__(self, config: dict) -> None:
-        from ecoacc.sil.can import CanGateway, CanLink, CanLinkConfig
-
         super().__init__(config)
         self.inbox = Inbox(self, {"state": EgoState, "radar": RadarTrack, "spat": Spat})
         self.pub = Publisher(self, "actuation")
-        can_cfg = CanLinkConfig(channel=config.get("can_channel") or CAN_CHANNEL, timeout_s=0.05,
-                                interface=config.get("can_interface") or "virtual")
-        log = Path(config["out_dir"]) / "can.log" if config.get("out_dir") else None
-        self.link = CanLink(can_cfg, log_path=log)
-        self.gateway = CanGateway(self.bus, can_cfg) if can_cfg.interface == "virtual" else None
+        self.open_can(timeout_s=0.05, log_path=Path(config["out_dir"]) / "can.log" if config.get("out_dir") else None)
         self.model = VehicleModel(self.scenario.vehicle)
         self._lock = threading.Lock()
         self._last_cmd_stamp: float | None = None  # the simulation time the last valid command came at
@@ -148,8 +142,10 @@ class VehicleInterfaceNode(Node):
                       max_decel_mps2=-self.model.max_decel_mps2, stop_line_m=line, phase=phase, time_to_red_s=ttr,
                       gap_m=gap, lead_v_mps=lead_v or 0.0)
         out = safe_stop_accel(x, going=idx is not None and idx == self._going)
-        self._going = idx if out.decision == "go" else (None if out.decision != "go" and idx != self._going
-                                                         else self._going)
+        if out.decision == "go":
+            self._going = idx
+        elif idx != self._going:  # another signal ahead now: the "go" was for the last one
+            self._going = None
         self.stop_decisions[out.decision] = self.stop_decisions.get(out.decision, 0) + 1
         self.emergency_steps += int(out.emergency)
         self.max_stop_decel = max(self.max_stop_decel, -out.accel_mps2)
@@ -159,8 +155,7 @@ class VehicleInterfaceNode(Node):
         if out.decision == "hold":  # brake hold at standstill: the braking limit keeps it there
             torque = self.model.config.wheel_torque_min_nm
         else:
-            torque = float(np.clip(self.model.torque_for_accel_nm(out.accel_mps2, st.v_mps, st.grade_rad),
-                                   self.model.config.wheel_torque_min_nm, float(self.model.torque_max_nm(st.v_mps))))
+            torque = torque_within_limits_nm(self.model, out.accel_mps2, st.v_mps, st.grade_rad)
         self.pub.send(Command(seq=self.pub.seq(), stamp_s=st.stamp_s, accel_mps2=out.accel_mps2, source="watchdog",
                               wheel_torque_nm=torque, stop_request=out.decision == "hold", enable=False))
 
@@ -170,8 +165,3 @@ class VehicleInterfaceNode(Node):
                 "emergency_steps": self.emergency_steps, "frames": self.frames,
                 "reject_reasons": self.reject_reasons, "bus": self.bus_stats(("state", "radar", "spat"))}
 
-    def close(self) -> None:
-        if self.gateway is not None:
-            self.gateway.close()
-        self.link.close()
-        super().close()
