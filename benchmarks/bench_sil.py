@@ -1,8 +1,8 @@
 """SIL benchmark ([sil]): real-time figures, equivalence and faults on the home and random corridors.
 
 Run: ``python benchmarks/bench_sil.py [--count 8] [--sumo-count 4] [--fault-count 2] [--seed 11]
-[--quick]``. Trips run one after another (each is four processes paced to the wall clock: run
-nothing else meanwhile). Three parts:
+[--clock realtime|lockstep] [--quick]``. Trips run one after another (each is four processes paced
+to the wall clock: on the real-time clock run nothing else meanwhile). Three parts:
 
 - **builtin** at ``--time-scale 10``: arcadia, then ``--count`` random corridors drawn from the
   whole scenario schema by the reliability campaign's draws (1-4 signals, fixed-time, adaptive
@@ -21,6 +21,11 @@ Targets (this 2-core machine): builtin x10 and SUMO x5: the 200 ms task's p99 ji
 0 deadline misses, SPaT->command p99 <= 20 ms; travel time within 2 %, energy within 5 %, the
 same signal windows; every fault: 0 red-light violations, 0 collisions, no comfort exceedance
 outside emergencies, no process left.
+
+``--clock lockstep`` (each step waits for its actuation; at most x50): the same draws, for the
+equivalence with the deterministic loop on the same planner and ACC settings: travel time within
+one step, energy within 1 %, the same windows, 0 deadline misses (the timing figures are then the
+chain's response, not a real-time claim); writes ``benchmarks/results/sil-lockstep.json``.
 """
 
 from __future__ import annotations
@@ -67,14 +72,22 @@ def _cpu_times() -> tuple[float, float]:
     return (f[7] if len(f) > 7 else 0.0), sum(f[:8])
 
 
+CLOCK = {"clock": "realtime"}  # main() sets it from --clock
+LOCKSTEP_SCALE = 50.0
+
+
 def trip(name: str, sc, *, traffic: str, controller: str, seed: int, scale: float, env_options=None,
          max_time_s=None, faults=(), reference=None) -> dict:
     t0 = time.perf_counter()
     steal0, total0 = _cpu_times()
-    res = run_sil(sc, SilOptions(controller=controller, traffic=traffic, seed=seed, time_scale=scale,
+    clock = CLOCK["clock"]
+    if clock == "lockstep":
+        scale = LOCKSTEP_SCALE
+    res = run_sil(sc, SilOptions(controller=controller, traffic=traffic, seed=seed, time_scale=scale, clock=clock,
                                  faults=tuple(faults), env_options=env_options, max_time_s=max_time_s))
     row = {"name": name, "traffic": traffic, "controller": controller, "seed": seed, "time_scale": scale,
-           "faults": list(faults), "ok": res.ok, "message": res.message, "wall_s": time.perf_counter() - t0}
+           "clock": clock, "faults": list(faults), "ok": res.ok, "message": res.message,
+           "wall_s": time.perf_counter() - t0}
     steal1, total1 = _cpu_times()
     # the hypervisor's share of the CPUs during the trip: a noisy host shows here, not in the code
     row["cpu_steal_pct"] = 100.0 * (steal1 - steal0) / (total1 - total0) if total1 > total0 else None
@@ -95,6 +108,8 @@ def trip(name: str, sc, *, traffic: str, controller: str, seed: int, scale: floa
                    comfort_exceedance=bool(comfort.get("comfort_exceedance", False)))
         if reference is not None:
             row["equivalence"] = compare_episodes(res.episode, reference, sc)
+            row["equivalence"]["time_diff_s"] = (row["equivalence"]["travel_time_s"]
+                                                 - row["equivalence"]["reference_travel_time_s"])
             row["reference_collisions"] = reference.summary.collisions
     print(f"  {name:<28} {traffic:<7} x{scale:g} {row['outcome']!s:<10} steal {row['cpu_steal_pct'] or 0:.0f} % "
           f"misses {row['deadline_misses']} "
@@ -128,12 +143,21 @@ def summarise(rows: list[dict]) -> dict:
             "latency_p99_ms": _dist(r["latency_p99_ms"] for r in rs),
             "abs_time_rel_pct": _dist(100 * abs(e["time_rel"]) for e in eq),
             "abs_energy_rel_pct": _dist(100 * abs(e["energy_rel"]) for e in eq),
+            "abs_time_diff_s": _dist(abs(e["time_diff_s"]) for e in eq),
             "same_windows": sum(e["same_windows"] for e in eq), "compared": len(eq),
             "red": sum(r.get("red", 0) or 0 for r in rs), "collisions": sum(r.get("collisions", 0) or 0 for r in rs),
             "avoidable_collisions": sum(r.get("avoidable_collisions", 0) or 0 for r in rs),
             "reference_collisions": sum(r.get("reference_collisions", 0) or 0 for r in rs),
         }
         d = out[part]
+        if CLOCK["clock"] == "lockstep":
+            d["meets"] = {
+                "zero_deadline_misses": d["deadline_misses"].get("max", 1e9) == 0,
+                "time_within_one_step": d["abs_time_diff_s"].get("max", 1e9) <= 0.2 + 1e-9,
+                "energy_within_1pct": d["abs_energy_rel_pct"].get("max", 1e9) <= 1.0,
+                "same_windows": d["same_windows"] == d["compared"],
+            }
+            continue
         d["meets"] = {
             "jitter_p99_le_5ms": d["jitter_p99_ms"].get("max", 1e9) <= 5.0,
             "zero_deadline_misses": d["deadline_misses"].get("max", 1e9) == 0,
@@ -169,8 +193,13 @@ def main() -> None:
     ap.add_argument("--fault-count", type=int, default=2, help="random corridors per fault")
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--quick", action="store_true", help="1 corridor of each kind, faults on 1")
-    ap.add_argument("--out", default=str(RESULTS / "sil.json"))
+    ap.add_argument("--clock", choices=("realtime", "lockstep"), default="realtime",
+                    help="the trips' clock (lockstep: equivalence at up to x50, see above)")
+    ap.add_argument("--out", default=None, help="default benchmarks/results/sil.json (sil-lockstep.json)")
     args = ap.parse_args()
+    CLOCK["clock"] = args.clock
+    if args.out is None:
+        args.out = str(RESULTS / ("sil.json" if args.clock == "realtime" else "sil-lockstep.json"))
     if args.quick:
         args.count = args.sumo_count = args.fault_count = 1
     base = load_scenario("arcadia")
@@ -218,7 +247,7 @@ def main() -> None:
     summary = summarise(rows)
     out = {"benchmark": "sil", "ecoacc_version": __version__,
            "options": {"count": args.count, "sumo_count": args.sumo_count, "fault_count": args.fault_count,
-                       "seed": args.seed, "scenario_base": "arcadia"},
+                       "seed": args.seed, "clock": args.clock, "scenario_base": "arcadia"},
            "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count()},
            "wall_s": time.perf_counter() - t0, "summary": summary, "rows": rows}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -60,6 +60,28 @@ def test_the_drop_counter_counts_injected_seq_gaps_exactly():
         assert st.latency.count == 21 and 0.0 < st.latency.p50_s < 0.02
 
 
+def test_a_restarted_publisher_is_delivered_from_seq_0_and_counted_as_a_restart():
+    """A node that starts again publishes from seq 0 in a new session: its messages are not
+    stale (a repeat within one session still is), and no loss is made up across the two lives."""
+    with SilBus.listen_local() as rx:
+        got: list[int] = []
+        rx.subscribe("state", EgoState, lambda m: got.append(m.seq))
+        with SilBus.connect_to(rx.endpoint) as first:
+            assert first.wait_for_subscribers("state", 10.0)
+            for s in range(40):
+                first.publish("state", _state(s))
+            first.publish("state", _state(39))  # a repeat within the same life: stale
+            assert _wait(lambda: rx.stats("state").stale == 1)
+        with SilBus.connect_to(rx.endpoint) as second:
+            assert second.wait_for_subscribers("state", 10.0)
+            for s in (0, 1, 2, 4):  # 3 lost in the new life
+                second.publish("state", _state(s))
+            assert _wait(lambda: rx.stats("state").received == 44)
+        st = rx.stats("state")
+        assert (st.received, st.stale, st.restarts, st.dropped, st.last_seq) == (44, 1, 1, 1, 4)
+        assert got == [*range(40), 0, 1, 2, 4]
+
+
 def test_a_session_on_a_taken_port_is_an_error_not_a_hang():
     with SilBus.listen_local() as a:
         with pytest.raises(Exception, match="cannot open the Zenoh session"):

@@ -64,6 +64,21 @@ def test_one_fault_per_node_and_per_topic() -> None:
     assert len(parse_faults(["drop:radar=10%", "delay:radar=100ms", "kill:planner@5"])) == 3
 
 
+@pytest.mark.parametrize(("kw", "field", "says"), [
+    ({"clock": "sync"}, "--clock", "one of realtime, lockstep"),
+    ({"clock": "lockstep", "step_timeout_s": 0.0}, "--step-timeout", "[0.05, 600]"),
+    ({"step_timeout_s": float("nan")}, "--step-timeout", "[0.05, 600]"),
+    ({"time_scale": 0.0}, "--time-scale", "(0, 100]"),
+])
+def test_a_bad_sil_option_names_the_field_and_what_is_allowed(kw: dict, field: str, says: str) -> None:
+    pytest.importorskip("cantools")
+    from ecoacc.sil.launcher import SilOptions
+
+    with pytest.raises(ConfigError) as e:
+        SilOptions(**kw)
+    assert field in str(e.value) and says in str(e.value)
+
+
 def drive(x0_m: float, v0_mps: float, *, line_m: float | None = None, phase: str | None = None,
           time_to_red_s: float | None = None, lead_x_m: float | None = None, lead_v_mps: float = 0.0,
           lead_decel_mps2: float = 0.0, steps: int = 400) -> dict:

@@ -1,10 +1,14 @@
 """SIL trips end to end: four node processes over Zenoh and CAN against the deterministic loop.
 
-One 500 m, two-signal corridor (``short_corridor.toml``, about a minute of driving) at time
-scales this 2-core machine holds while other tests run beside it. Each test asserts a fact with
-an independent check: the SIL trip against ``ecoacc run`` of the same seed (time 2 %, energy
-5 %, the same green windows), the losses the hub counts against those the publisher drew, the
-watchdog's stop against kinematics and the signals, no process left behind.
+One 500 m, two-signal corridor (``short_corridor.toml``, about a minute of driving). The trips
+whose subject is the nodes' logic run on the lockstep clock (each step waits for its actuation,
+so a loaded machine changes their timing, not their outcome); the real-time clock is exercised by
+the CLI trip, at a time scale that leaves each step ten times the chain's usual response; its
+figures (jitter, misses, latency) are measured by ``benchmarks/bench_sil.py``, not asserted here.
+Each test asserts a fact with an independent check: the SIL trip against ``ecoacc run`` of the
+same seed (time within a step, energy 1 %, the same green windows), the losses the hub counts
+against those the publisher drew, the watchdog's stop against kinematics and the signals, no
+process left behind.
 """
 
 from __future__ import annotations
@@ -28,14 +32,18 @@ from ecoacc.experiments.runs import run_one  # noqa: E402
 from ecoacc.models.comfort import ISO_DECEL_MPS2  # noqa: E402
 from ecoacc.sil.equivalence import compare_episodes  # noqa: E402
 from ecoacc.sil.launcher import SilOptions, run_sil  # noqa: E402
-from ecoacc.sil.recording import summarize  # noqa: E402
+from ecoacc.sil.recording import iter_messages, summarize  # noqa: E402
 from ecoacc.sil.safe_stop import COMFORT_DECEL_MPS2  # noqa: E402
 
 SCENARIO = Path(__file__).with_name("short_corridor.toml")
-EQUIVALENCE_SCALE = 4.0  # 50 ms of wall time per 200 ms step
-FAULT_SCALE = 5.0
-TIME_TOL = 0.02
-ENERGY_TOL = 0.05
+LOCKSTEP_SCALE = 20.0  # at most 20 simulated seconds a second: 10 ms of wall time per step at least
+REALTIME_SCALE = 2.0  # 100 ms of wall time per 200 ms step
+TIME_TOL_S = 0.2 + 1e-9  # one control step
+ENERGY_TOL = 0.01  # the CAN frame's torque resolution and the first instant's repeats
+
+
+def lockstep(**kw) -> SilOptions:
+    return SilOptions(time_scale=LOCKSTEP_SCALE, clock="lockstep", **kw)
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +69,7 @@ def all_pids(sil: dict) -> list[int]:
 @pytest.fixture(scope="module")
 def clean_trip(scenario, tmp_path_factory):
     out = tmp_path_factory.mktemp("sil")
-    res = run_sil(scenario, SilOptions(time_scale=EQUIVALENCE_SCALE), out_dir=out)
+    res = run_sil(scenario, lockstep(), out_dir=out)
     return res, out
 
 
@@ -71,20 +79,25 @@ def test_a_sil_trip_equals_the_deterministic_run(clean_trip, scenario) -> None:
     ref = run_one(scenario, controller="eco-acc", traffic="builtin", seed=0, fuel=False)
     c = compare_episodes(res.episode, ref, scenario)
     assert c["completed"] and c["reference_completed"]
-    # what remains: the ACC tracks the planner's horizon of the step before (shifted) and its MPC
-    # warm start differs; the plant, the seed and the signals are the same
-    assert abs(c["time_rel"]) <= TIME_TOL and abs(c["energy_rel"]) <= ENERGY_TOL, c
+    # the same planner, ACC, plant, seed and signals; what remains is the torque's CAN resolution
+    assert abs(c["travel_time_s"] - c["reference_travel_time_s"]) <= TIME_TOL_S, c
+    assert abs(c["energy_rel"]) <= ENERGY_TOL, c
     assert c["same_windows"] and None not in c["windows"], c
     assert res.episode.summary.red_light_violations == 0 and res.episode.summary.collisions == 0
+    # every step answered in time: the ACC followed the planner's reference of its own instant
+    assert res.sil["clock"] == "lockstep" and res.sil["deadline_misses"] == 0
+    src = res.sil["degradation"]["reference_sources"]
+    assert src["planner_shifted"] == 0 and src["plan"] == 0
 
 
 def test_a_sumo_sil_trip_equals_the_deterministic_run(scenario) -> None:
     pytest.importorskip("libsumo")
-    res = run_sil(scenario, SilOptions(traffic="sumo", time_scale=FAULT_SCALE))
+    res = run_sil(scenario, lockstep(traffic="sumo"))
     assert res.ok, res.message
     ref = run_one(scenario, controller="eco-acc", traffic="sumo", seed=0, fuel=False)
     c = compare_episodes(res.episode, ref, scenario)
-    assert abs(c["time_rel"]) <= TIME_TOL and abs(c["energy_rel"]) <= ENERGY_TOL, c
+    assert abs(c["travel_time_s"] - c["reference_travel_time_s"]) <= TIME_TOL_S, c
+    assert abs(c["energy_rel"]) <= ENERGY_TOL, c
     assert c["same_windows"], c
     assert all(gone(p) for p in all_pids(res.sil))
 
@@ -95,9 +108,8 @@ def test_the_trip_records_every_topic_at_its_rate(clean_trip) -> None:
     steps = res.episode.summary.steps
     for t in ("state", "radar", "spat", "reference", "command", "actuation"):
         assert topics[f"ecoacc/{t}"].count >= steps, t
-    # the state comes once per step on the wall clock: 1 / (0.2 s / time scale)
-    rate = topics["ecoacc/state"].rate_hz
-    assert rate == pytest.approx(EQUIVALENCE_SCALE / 0.2, rel=0.2)
+    # lockstep: never faster than the time scale (one state per 0.2 s / scale of wall time at most)
+    assert topics["ecoacc/state"].rate_hz <= 1.05 * LOCKSTEP_SCALE / 0.2
     for n in ("traffic", "planner", "acc", "vehicle-interface"):
         assert topics[f"ecoacc/heartbeat/{n}"].count > 0
     assert topics["ecoacc/can/vcan0"].count >= 2 * steps  # a command and a status frame per step
@@ -113,8 +125,7 @@ def test_no_node_outlives_a_trip(clean_trip) -> None:
 
 
 def test_lost_radar_and_late_spat_degrade_safely_and_are_counted(scenario) -> None:
-    res = run_sil(scenario, SilOptions(time_scale=FAULT_SCALE, seed=3,
-                                       faults=("drop:radar=30%", "delay:spat=150ms", "restart:planner@15")))
+    res = run_sil(scenario, lockstep(seed=3, faults=("drop:radar=30%", "delay:spat=150ms", "restart:planner@15")))
     assert res.ok, res.message
     s, sil = res.episode.summary, res.sil
     assert s.completed and s.red_light_violations == 0 and s.collisions == 0
@@ -128,13 +139,25 @@ def test_lost_radar_and_late_spat_degrade_safely_and_are_counted(scenario) -> No
     n = lost + sent
     assert abs(lost - 0.3 * n) <= 4.0 * np.sqrt(n * 0.3 * 0.7)
     assert sil["nodes"]["planner"]["starts"] == 2 and sil["nodes"]["planner"]["killed_at_s"]
-    assert sil["degradation"]["reference_sources"]["plan"] + sil["degradation"]["reference_sources"][
-        "planner_shifted"] > 0
+    sources = sil["degradation"]["reference_sources"]
+    assert sources["plan"] + sources["planner_shifted"] > 0  # while the planner was away
+    # the planner's second life (its sequence again from 0) is heard, not discarded as stale
+    ref_bus = sil["nodes"]["acc"]["stats"]["bus"]["reference"]
+    assert ref_bus["restarts"] == 1 and ref_bus["stale"] == 0
+    # and followed: more instants on the planner's own reference than the first life had (up to
+    # the kill, and the warm-up's repeats of the first instant)
+    kill_steps = round(sil["nodes"]["planner"]["killed_at_s"][0] / 0.2)
+    assert sil["nodes"]["planner"]["stats"]["references"] > 0
+    assert sources["planner"] > kill_steps + 20
+    # the late SPaT (of the step before: 150 ms late at a 200 ms step) is within the guard's age;
+    # only the first instant has none yet (its own goes out with the second)
+    guard = sil["nodes"]["acc"]["stats"]["guard"]
+    assert guard.get("stale_spat_red", 0) <= 1 and guard.get("stale_spat_committed", 0) == 0
     assert all(gone(p) for p in all_pids(sil))
 
 
 def test_a_dead_acc_is_a_controlled_stop_by_the_vehicle_interface(scenario) -> None:
-    res = run_sil(scenario, SilOptions(time_scale=FAULT_SCALE, faults=("kill:acc@20",)))
+    res = run_sil(scenario, lockstep(faults=("kill:acc@20",)))
     assert res.ok, res.message
     s, sil = res.episode.summary, res.sil
     deg = sil["degradation"]
@@ -155,12 +178,12 @@ def test_a_dead_acc_is_a_controlled_stop_by_the_vehicle_interface(scenario) -> N
 
 
 def test_bus_off_stops_the_car_and_a_dead_planner_leaves_the_last_plan(scenario) -> None:
-    off = run_sil(scenario, SilOptions(time_scale=FAULT_SCALE, faults=("bus-off@20",)))
+    off = run_sil(scenario, lockstep(faults=("bus-off@20",)))
     assert off.ok, off.message
     assert off.sil["outcome"] == "safe_stop" and off.sil["degradation"]["can"]["bus_off"] > 0
     assert 20.0 <= off.sil["degradation"]["safe_stop_at_s"] <= 22.0
     assert off.episode.summary.red_light_violations == 0 and off.episode.summary.collisions == 0
-    dead = run_sil(scenario, SilOptions(time_scale=FAULT_SCALE, faults=("kill:planner@10",)))
+    dead = run_sil(scenario, lockstep(faults=("kill:planner@10",)))
     assert dead.ok, dead.message
     s = dead.episode.summary
     assert s.completed and s.red_light_violations == 0 and s.collisions == 0
@@ -190,14 +213,23 @@ def test_a_killed_launcher_leaves_no_node_behind(tmp_path) -> None:
 
 def test_summary_json_of_the_cli_has_the_sil_section(tmp_path) -> None:
     out = tmp_path / "sil"
-    r = subprocess.run([sys.executable, "-m", "ecoacc", "sil", str(SCENARIO), "--time-scale", "5", "--controller",
-                        "acc-only", "--max-time", "20", "--out", str(out), "--no-figures", "-q"],
+    r = subprocess.run([sys.executable, "-m", "ecoacc", "sil", str(SCENARIO), "--time-scale", str(REALTIME_SCALE),
+                        "--controller", "acc-only", "--max-time", "20", "--out", str(out), "--no-figures", "-q"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     doc = json.loads((out / "summary.json").read_text())
-    assert doc["controller"] == "acc-only" and doc["sil_options"]["time_scale"] == 5.0
+    assert doc["controller"] == "acc-only" and doc["sil_options"]["time_scale"] == REALTIME_SCALE
+    assert doc["sil"]["clock"] == "realtime" and doc["sil_options"]["clock"] == "realtime"
     assert doc["sil"]["outcome"] == "time_limit" and doc["travel_time_s"] == pytest.approx(20.0, abs=0.21)
-    assert "SPaT->command" in r.stdout
+    assert "SPaT->command" in r.stdout and "realtime clock" in r.stdout
+    # the real-time clock: one instant per 0.2 s / time scale of wall time, whatever the nodes do
+    # (the median period: a slip on a loaded machine is one long period; the first instant repeats
+    # at its own pace until all nodes are up)
+    states = [m for t, m in iter_messages(out / "recording.mcap") if t == "ecoacc/state"]
+    t0 = states[0].stamp_s
+    walls = np.asarray([m.wall_ns for m in states if m.stamp_s > t0 + 1e-9], dtype=float)
+    assert len(walls) >= 90
+    assert float(np.median(np.diff(walls))) * 1e-9 == pytest.approx(0.2 / REALTIME_SCALE, rel=0.05)
 
 
 def test_a_bad_fault_is_one_error_line_and_no_process() -> None:

@@ -44,6 +44,14 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
                       help="seed of traffic, adaptive signals and the faults' losses (default 0)")
     add_number_option(p, "--time-scale", dest="time_scale", default=1.0, gt=0.0, le=100.0, metavar="K",
                       help="simulated seconds per wall-clock second (default 1: real time)")
+    p.add_argument("--clock", default="realtime", choices=("realtime", "lockstep"),
+                   help="realtime: the simulation runs at the time scale whatever the nodes do, a late command is a "
+                   "deadline miss (default); lockstep: each step waits for its actuation (at most --step-timeout), "
+                   "so that the trip does not depend on the machine's load: the planner re-plans in line and the "
+                   "ACC has no solve deadline, as in `ecoacc run`")
+    add_number_option(p, "--step-timeout", dest="step_timeout_s", default=2.0, ge=0.05, le=600.0, metavar="S",
+                      help="lockstep: seconds of wall time a step waits for its actuation before it goes on "
+                      "without (a deadline miss) (default 2)")
     p.add_argument("--fault", dest="faults", action="append", default=[], metavar="SPEC",
                    help="inject a fault (repeatable): kill:NODE@T, restart:NODE@T (NODE planner or acc; "
                    "T seconds of simulation after the start), delay:TOPIC=150ms (spat, radar, "
@@ -69,7 +77,8 @@ def format_sil(sil: dict) -> str:
     deg = sil.get("degradation") or {}
     dropped = {k: v for k, v in (sil.get("dropped_messages") or {}).items() if v}
     lines = [
-        f"  SIL              time scale {sil['time_scale']:g} ({sil['step_wall_ms']:.0f} ms of wall time per step), "
+        f"  SIL              {sil.get('clock', 'realtime')} clock, time scale {sil['time_scale']:g} "
+        f"({sil['step_wall_ms']:.0f} ms of wall time per step{' at least' if sil.get('clock') == 'lockstep' else ''}), "
         f"outcome {sil.get('outcome')}",
         f"  200 ms task      jitter p99 {ms(jit, 'p99')}, max {ms(jit, 'max')}; deadline misses "
         f"{sil.get('deadline_misses')}",
@@ -103,7 +112,8 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     out = out_dir_arg("--out", args.out)
     scenario = load_scenario_arg(args)
     options = SilOptions(controller=args.controller, traffic=args.traffic, seed=int(args.seed),
-                         time_scale=float(args.time_scale), faults=tuple(args.faults),
+                         time_scale=float(args.time_scale), clock=args.clock,
+                         step_timeout_s=float(args.step_timeout_s), faults=tuple(args.faults),
                          max_time_s=None if args.max_time_s is None else float(args.max_time_s),
                          can_interface=args.can_interface, can_channel=args.can_channel)
     if out is not None:

@@ -16,7 +16,12 @@ Per topic a subscriber counts
 ``dropped``
     messages missing from the sequence: a jump from ``seq`` k to k + 1 + n counts n;
 ``stale``
-    messages whose ``seq`` is not above the last one (repeated or out of order; not delivered);
+    messages whose ``seq`` is not above the last one of the same publishing session (repeated
+    or out of order; not delivered);
+``restarts``
+    messages from a new publishing session (each publication carries its session's Zenoh id as
+    the attachment): the node started again, its sequence from 0; delivered, and counted from
+    there (what was lost between the two lives is not known: not counted as dropped);
 ``malformed``
     payloads that are not a valid message of the expected type and version (:class:`WireError`;
     not delivered);
@@ -117,6 +122,7 @@ class TopicStats:
     received: int
     dropped: int
     stale: int
+    restarts: int
     malformed: int
     callback_errors: int
     last_seq: int | None
@@ -126,8 +132,9 @@ class TopicStats:
 class _Counters:
     def __init__(self, key: str) -> None:
         self.key = key
-        self.received = self.dropped = self.stale = self.malformed = self.callback_errors = 0
+        self.received = self.dropped = self.stale = self.restarts = self.malformed = self.callback_errors = 0
         self.last_seq: int | None = None
+        self.last_life: bytes | None = None  # the publishing session of last_seq
         self.latency_ns: deque[int] = deque(maxlen=LATENCY_WINDOW)
         self.last_error = ""
 
@@ -139,7 +146,7 @@ class _Counters:
             lat = LatencyStats(count=n, mean_s=sum(xs) / n * 1e-9, p50_s=xs[n // 2] * 1e-9,
                                p99_s=xs[min(n - 1, int(0.99 * n))] * 1e-9, max_s=xs[-1] * 1e-9)
         return TopicStats(key=self.key, received=self.received, dropped=self.dropped, stale=self.stale,
-                          malformed=self.malformed, callback_errors=self.callback_errors,
+                          restarts=self.restarts, malformed=self.malformed, callback_errors=self.callback_errors,
                           last_seq=self.last_seq, latency=lat)
 
 
@@ -169,6 +176,7 @@ class SilBus:
         self._subscribers: list[Any] = []
         self._counters: dict[str, _Counters] = {}
         self._closed = False
+        self._life = str(self._session.zid()).encode()  # attached to each publication (restarts)
 
     @classmethod
     def listen_local(cls, host: str = LOCALHOST) -> SilBus:
@@ -215,7 +223,7 @@ class SilBus:
         ``remote_only``: to other sessions only (not to this session's own subscribers).
         """
         self._check_open()
-        self._publisher(topic_key(topic), remote_only).put(payload)
+        self._publisher(topic_key(topic), remote_only).put(payload, attachment=self._life)
 
     def has_subscribers(self, topic: str) -> bool:
         """Another session subscribes to ``ecoacc/<topic>`` (Zenoh's matching status)."""
@@ -232,7 +240,8 @@ class SilBus:
                   remote_only: bool = False) -> None:
         """Call ``callback(msg)`` for each valid message of ``message_type`` on ``ecoacc/<topic>``.
 
-        Counted per topic (:meth:`stats`): received, dropped (seq gaps), stale, malformed, latency.
+        Counted per topic (:meth:`stats`): received, dropped (seq gaps), stale, restarts, malformed,
+        latency.
         ``remote_only``: ignore what this session publishes itself.
         """
         key = topic_key(topic)
@@ -249,12 +258,15 @@ class SilBus:
                 return
             with self._lock:
                 last = counters.last_seq
-                if last is not None and msg.seq <= last:
+                life = b"" if sample.attachment is None else sample.attachment.to_bytes()
+                if last is not None and life != counters.last_life:
+                    counters.restarts += 1  # a new life of the publisher: its sequence again from 0
+                elif last is not None and msg.seq <= last:
                     counters.stale += 1
                     return
-                if last is not None:
+                elif last is not None:
                     counters.dropped += msg.seq - last - 1
-                counters.last_seq = msg.seq
+                counters.last_seq, counters.last_life = msg.seq, life
                 counters.received += 1
                 counters.latency_ns.append(now_ns - msg.wall_ns)
             self._call(counters, callback, msg)

@@ -37,7 +37,7 @@ from ecoacc.choices import CONTROLLERS
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.sil.faults import Fault, parse_faults
-from ecoacc.sil.node import NODE_NAMES, env_options_of
+from ecoacc.sil.node import CLOCKS, NODE_NAMES, env_options_of
 
 SIL_TRAFFIC = ("builtin", "sumo", "none")
 STOP_GRACE_S = 5.0  # [s] of wall time a node gets to stop after SIGTERM
@@ -57,7 +57,12 @@ class SilOptions:
     controller: str = "eco-acc"
     traffic: str = "builtin"
     seed: int = 0
-    time_scale: float = 1.0  # simulated seconds per wall-clock second
+    time_scale: float = 1.0  # simulated seconds per wall-clock second (lockstep: at most)
+    # realtime: the simulation clock runs at the time scale whatever the nodes do (a late command
+    # is a deadline miss); lockstep: each step waits for its actuation, up to step_timeout_s of
+    # wall time, so that a trip is the same on a loaded machine (SUMO's and CARLA's synchronous mode)
+    clock: str = "realtime"
+    step_timeout_s: float = 2.0
     faults: tuple[str, ...] = ()
     max_time_s: float | None = None  # default: the scenario's eco.max_travel_time_s
     record: bool = True  # the MCAP recording (with out_dir)
@@ -73,6 +78,10 @@ class SilOptions:
             raise ConfigError("--traffic", self.traffic, "one of " + ", ".join(SIL_TRAFFIC))
         if not (0.0 < self.time_scale <= 100.0 and math.isfinite(self.time_scale)):
             raise ConfigError("--time-scale", self.time_scale, "a number in (0, 100]")
+        if self.clock not in CLOCKS:
+            raise ConfigError("--clock", self.clock, "one of " + ", ".join(CLOCKS))
+        if not (0.05 <= self.step_timeout_s <= 600.0 and math.isfinite(self.step_timeout_s)):
+            raise ConfigError("--step-timeout", self.step_timeout_s, "seconds of wall time in [0.05, 600]")
         parse_faults(self.faults)
         from ecoacc.sil.can import CanLinkConfig
 
@@ -200,7 +209,7 @@ def run_sil(scenario: Scenario, options: SilOptions, *, out_dir: Path | None = N
     try:
         if out_dir is not None and options.record:
             metadata = {"scenario": scenario.name, "controller": options.controller, "traffic": options.traffic,
-                        "seed": str(options.seed), "time_scale": repr(options.time_scale),
+                        "seed": str(options.seed), "time_scale": repr(options.time_scale), "clock": options.clock,
                         "faults": ",".join(options.faults)}
             recorder = McapRecorder(Path(out_dir) / "recording.mcap", metadata=metadata)
             for n in NODE_NAMES:
@@ -220,6 +229,7 @@ def run_sil(scenario: Scenario, options: SilOptions, *, out_dir: Path | None = N
             hub.subscribe(topic, by_topic.get(topic) or by_topic["command"], seen)
         config = {"scenario_toml": scenario_to_toml(scenario), "controller": options.controller,
                   "traffic": options.traffic, "seed": int(options.seed), "time_scale": float(options.time_scale),
+                  "clock": options.clock, "step_timeout_s": float(options.step_timeout_s),
                   "faults": list(options.faults), "endpoint": hub.endpoint, "work_dir": str(work),
                   "out_dir": str(out_dir) if out_dir is not None else "", "launcher_pid": os.getpid(),
                   "max_time_s": options.max_time_s, "env_options": options.env_options,
@@ -233,6 +243,8 @@ def run_sil(scenario: Scenario, options: SilOptions, *, out_dir: Path | None = N
         applied: list[dict] = []
         max_t = options.max_time_s or scenario.eco.max_travel_time_s
         wall_limit = START_ALLOWANCE_S + WALL_MARGIN * max_t / options.time_scale
+        if options.clock == "lockstep":  # a step may take its timeout (the ACC's and the planner's restarts)
+            wall_limit += max_t / scenario.acc.dt_s * options.step_timeout_s
         t_wall0 = time.monotonic()
         failure = ""
         expected_dead: set[str] = set()
@@ -332,6 +344,8 @@ def _sil_figures(options: SilOptions, dt_s: float, faults: tuple[Fault, ...], ap
             applied.append({**f.to_dict(), "injected_at_s": None, "note": "the trip ended before it"})
     return {
         "time_scale": options.time_scale,
+        "clock": options.clock,
+        "step_timeout_s": options.step_timeout_s if options.clock == "lockstep" else None,
         "step_wall_ms": 1e3 * dt_s / options.time_scale,
         "outcome": traffic.get("outcome"),
         "deadline_misses": traffic.get("deadline_misses"),

@@ -10,6 +10,7 @@ from __future__ import annotations
 import collections
 import heapq
 import json
+import math
 import os
 import random
 import threading
@@ -29,6 +30,8 @@ NODE_NAMES = ("traffic", "planner", "acc", "vehicle-interface")
 HEARTBEAT_S = 0.1  # [s] of wall time between heartbeats
 STATS_EVERY_BEATS = 10  # a node writes its counters this often (a killed node leaves the last ones)
 INPUT_WAIT_FRACTION = 0.3  # a consumer waits this part of a step for the inputs of its state
+LOCKSTEP_INPUT_WAIT_S = 0.02  # [s] of wall time, at least, on the lockstep clock (a fast time scale)
+CLOCKS = ("realtime", "lockstep")
 CAN_CHANNEL = "vcan0"
 TORQUE_FRAME_LIMIT_NM = 20000.0  # WHEEL_TORQUE_REQ's range in ecoacc.dbc
 ACCEL_FRAME_LIMITS = (-10.23, 10.24)  # ACCEL_REQ's range [m/s^2]
@@ -47,6 +50,13 @@ class Node:
         self.dt_s = self.scenario.acc.dt_s
         self.time_scale = float(config["time_scale"])
         self.step_wall_s = self.dt_s / self.time_scale
+        # realtime: the traffic node's clock runs at the time scale whatever the others do;
+        # lockstep: it goes on when the step's actuation is in (or step_timeout_s passed)
+        self.lockstep = config.get("clock", "realtime") == "lockstep"
+        self.step_timeout_s = float(config.get("step_timeout_s") or 2.0)
+        self.input_wait_s = INPUT_WAIT_FRACTION * self.step_wall_s
+        if self.lockstep:
+            self.input_wait_s = max(self.input_wait_s, LOCKSTEP_INPUT_WAIT_S)
         self.stop = threading.Event()
         self.state = "starting"
         self.t_sim = 0.0
@@ -56,6 +66,19 @@ class Node:
         self._seq_lock = threading.Lock()
         self._beat = threading.Thread(target=self._heartbeat, name=f"{self.name}-heartbeat", daemon=True)
         self._beat.start()
+
+    def watch(self, peers: tuple[str, ...]) -> None:
+        """Follow the heartbeats of ``peers`` (:meth:`running`)."""
+        self._beats: dict[str, tuple[float, str]] = {}
+        for n in peers:
+            self.bus.subscribe(f"heartbeat/{n}", Heartbeat,
+                               lambda hb: self._beats.__setitem__(hb.node, (time.perf_counter(), hb.state)))
+
+    def running(self, peer: str, within_s: float) -> bool:
+        """Whether a watched ``peer`` beat within the last ``within_s`` of wall time, running (a
+        node that starts again, or is gone, is not waited for)."""
+        t, state = self._beats.get(peer, (-math.inf, ""))
+        return state == "running" and time.perf_counter() - t <= within_s
 
     def next_seq(self, topic: str) -> int:
         with self._seq_lock:
@@ -96,7 +119,8 @@ class Node:
         out = {}
         for t in topics:
             st = self.bus.stats(t)
-            out[t] = {"received": st.received, "dropped": st.dropped, "stale": st.stale, "malformed": st.malformed,
+            out[t] = {"received": st.received, "dropped": st.dropped, "stale": st.stale, "restarts": st.restarts,
+                      "malformed": st.malformed,
                       "latency_ms_p99": None if st.latency is None else 1e3 * st.latency.p99_s}
         return out
 
@@ -120,8 +144,9 @@ class Node:
 
     def observe(self, inbox: Inbox, state: EgoState, guard) -> Observation:
         """The guarded observation of ``state``'s instant: its radar and SPaT awaited a part of a
-        step (:data:`INPUT_WAIT_FRACTION`), then what there is."""
-        inbox.wait_stamped(("radar", "spat"), state.stamp_s, INPUT_WAIT_FRACTION * self.step_wall_s)
+        step (:data:`INPUT_WAIT_FRACTION`; on the lockstep clock at least :data:`LOCKSTEP_INPUT_WAIT_S`),
+        then what there is."""
+        inbox.wait_stamped(("radar", "spat"), state.stamp_s, self.input_wait_s)
         return guard.filter(observation_of(self.scenario, state, inbox.at("radar", state.stamp_s),
                                            inbox.at("spat", state.stamp_s)))
 
@@ -144,16 +169,22 @@ class Publisher:
     """A node's outgoing topic: sequence numbers, and the faults of the wire (delay, drop).
 
     A dropped message still takes its sequence number (it was sent and lost: receivers count
-    it); a delayed one goes out ``delay_s / time_scale`` of wall time later, in order.
+    it); a delayed one goes out ``delay_s / time_scale`` of wall time later, in order. On the
+    lockstep clock the delay is simulation time: a message goes out with the first later one
+    stamped ``delay_s`` after it or more.
     """
 
     def __init__(self, node: Node, topic: str) -> None:
         self.node, self.topic = node, topic
         self.delay_wall_s = 0.0
+        self.delay_sim_s = 0.0
         self.drop_p = 0.0
         for f in node.faults:
             if f.target == topic and f.kind == "delay":
-                self.delay_wall_s = f.delay_s / node.time_scale
+                if node.lockstep:
+                    self.delay_sim_s = f.delay_s
+                else:
+                    self.delay_wall_s = f.delay_s / node.time_scale
             if f.target == topic and f.kind == "drop":
                 self.drop_p = f.probability
         self._rng = node_rng(node.config, f"drop:{topic}")
@@ -175,6 +206,11 @@ class Publisher:
             self.dropped_seqs.append(msg.seq)
             return
         self.sent += 1
+        if self.delay_sim_s > 0.0:  # lockstep: released by the simulation time of later messages
+            self._queue.append((msg.stamp_s + self.delay_sim_s, msg.seq, msg))
+            while self._queue and self._queue[0][0] <= msg.stamp_s + 1e-9:
+                self.node.publish(self.topic, self._queue.pop(0)[2])
+            return
         if self._worker is None:
             self.node.publish(self.topic, msg)
             return

@@ -81,6 +81,9 @@ START_TIMEOUT_S = 120.0  # [s] of wall time the traffic node waits for the other
 MAX_REFERENCE_LAG_STEPS = 5  # a horizon this many steps old is still shifted into use (1 s)
 WARMUP_STEPS = 5  # the ACC answers the first instant this often before it reports ready (compiles, caches)
 PLAN_POINTS_M = 10.0  # [m] spacing of the plan published with the reference
+# lockstep: the ACC waits this part of the step timeout for the reference of its instant (while
+# the planner beats), so that it still answers before the traffic node goes on without it
+LOCKSTEP_REFERENCE_WAIT = 0.8
 
 
 # -- traffic ----------------------------------------------------------------------------------------
@@ -91,7 +94,7 @@ class TrafficNode(Node):
     def __init__(self, config: dict) -> None:
         super().__init__(config)
         self.pubs = {t: Publisher(self, t) for t in ("state", "radar", "spat")}
-        self._act_lock = threading.Lock()
+        self._act_lock = threading.Condition()
         self._actuation: tuple[Command, int] | None = None  # (command, arrival time_ns)
         self._ready: dict[str, str] = {}
         self.bus.subscribe("actuation", Command, self._on_actuation)
@@ -110,6 +113,20 @@ class TrafficNode(Node):
     def _on_actuation(self, cmd: Command) -> None:
         with self._act_lock:
             self._actuation = (cmd, time.time_ns())
+            self._act_lock.notify_all()
+
+    def _wait_actuation(self, stamp_s: float, after_ns: int, timeout_s: float) -> tuple[Command, int] | None:
+        """Lockstep: the last actuation once one answering the instant ``stamp_s`` came in after
+        ``after_ns`` (or ``timeout_s`` of wall time passed: the last there is)."""
+        deadline = time.perf_counter() + timeout_s
+        with self._act_lock:
+            while self._actuation is None or self._actuation[0].stamp_s < stamp_s - 1e-9 \
+                    or self._actuation[1] <= after_ns:
+                left = deadline - time.perf_counter()
+                if left <= 0 or self.stop.is_set():
+                    break
+                self._act_lock.wait(min(left, 0.1))
+            return self._actuation
 
     def _on_heartbeat(self, hb: Heartbeat) -> None:
         self._ready[hb.node] = hb.state
@@ -195,17 +212,26 @@ class TrafficNode(Node):
             while not clock.over(obs) and not self.stop.is_set():
                 self.t_sim = obs.t_s
                 pub_ns = time.time_ns()
+                released = time.perf_counter()
                 self._publish_obs(obs, pub_ns)
                 k += 1
-                pause = wall0 + k * self.step_wall_s - time.perf_counter()
-                if pause > 0:
-                    time.sleep(pause)
-                elif pause < -self.step_wall_s:  # more than a step behind: the clock slips, no burst
-                    self.overruns.append((obs.t_s, -1e3 * pause))
-                    wall0 -= pause
-                with self._act_lock:
-                    act = self._actuation
-                if act is not None and act[1] > pub_ns:
+                if self.lockstep:  # the step's actuation (or the timeout), and no faster than the time scale
+                    act = self._wait_actuation(obs.t_s, pub_ns, self.step_timeout_s)
+                    fresh = act is not None and act[0].stamp_s >= obs.t_s - 1e-9 and act[1] > pub_ns
+                    pause = released + self.step_wall_s - time.perf_counter()
+                    if pause > 0:
+                        time.sleep(pause)
+                else:
+                    pause = wall0 + k * self.step_wall_s - time.perf_counter()
+                    if pause > 0:
+                        time.sleep(pause)
+                    elif pause < -self.step_wall_s:  # more than a step behind: the clock slips, no burst
+                        self.overruns.append((obs.t_s, -1e3 * pause))
+                        wall0 -= pause
+                    with self._act_lock:
+                        act = self._actuation
+                    fresh = act is not None and act[1] > pub_ns
+                if fresh:
                     self.latency_ms.append((act[1] - pub_ns) / 1e6)
                     silent = 0
                 else:
@@ -294,7 +320,8 @@ class PlannerNode(Node):
         from ecoacc.sim.eco_task import EcoTaskSettings
 
         sc, cfg = self.scenario, self.config
-        controller = make_controller(cfg["controller"], sc, EcoTaskSettings(realtime=True))
+        # lockstep: the planner re-plans in line, as `ecoacc run` does (the clock waits for it)
+        controller = make_controller(cfg["controller"], sc, EcoTaskSettings(realtime=not self.lockstep))
         self.controller = controller
         guard = ObservationGuard(sc)
         n_h = sc.acc.horizon_steps
@@ -359,6 +386,7 @@ class AccNode(Node):
         super().__init__(config)
         self.inbox = Inbox(self, {"state": EgoState, "radar": RadarTrack, "spat": Spat, "reference": Reference})
         self.pub = Publisher(self, "command")
+        self.watch(("planner",))
         self.open_can()
         self.bus_off_at = next((f.at_s for f in self.faults if f.kind == "bus-off"), None)
         self.can_drop = next((f.probability for f in self.faults if f.kind == "drop" and f.target == "can"), 0.0)
@@ -373,9 +401,16 @@ class AccNode(Node):
         self.bus_off_since_s: float | None = None
         self._plan: Reference | None = None
 
-    def _reference(self, st: EgoState, n: int) -> np.ndarray:
+    def _reference(self, st: EgoState, n: int, count: bool = True) -> np.ndarray:
         """The planner's latest horizon (of this instant, or of an earlier one shifted to this
-        one); else the last plan from here; else the cruise reference."""
+        one); else the last plan from here; else the cruise reference. ``count``: in
+        ``ref_sources`` (each instant once: not the repeats of the first before the clock starts)."""
+        src = self._reference_source(st, n)
+        if count:
+            self.ref_sources[src[0]] += 1
+        return src[1]
+
+    def _reference_source(self, st: EgoState, n: int) -> tuple[str, np.ndarray]:
         from ecoacc.sim.controllers import cruise_reference
 
         ref = self.inbox.at("reference", st.stamp_s)
@@ -384,15 +419,12 @@ class AccNode(Node):
         if ref is not None and len(ref.horizon_v_mps) == n + 1 and ref.feasible:
             lag = round((st.stamp_s - ref.stamp_s) / self.dt_s)
             if lag == 0:
-                self.ref_sources["planner"] += 1
-                return np.asarray(ref.horizon_v_mps, dtype=float)
+                return "planner", np.asarray(ref.horizon_v_mps, dtype=float)
             if 0 < lag <= MAX_REFERENCE_LAG_STEPS:
-                self.ref_sources["planner_shifted"] += 1
                 h = np.asarray(ref.horizon_v_mps, dtype=float)
-                return np.concatenate([h[lag:], np.full(lag, h[-1])])
+                return "planner_shifted", np.concatenate([h[lag:], np.full(lag, h[-1])])
         plan = self._plan
         if plan is not None and (ref is None or ref.feasible) and st.s_m < plan.s_m[-1]:
-            self.ref_sources["plan"] += 1
             s_p, v_p = np.asarray(plan.s_m), np.asarray(plan.v_ref_mps)
             out = np.empty(n + 1)
             x = st.s_m
@@ -401,18 +433,17 @@ class AccNode(Node):
                 v = float(np.interp(x, s_p, v_p))
                 out[k] = v
                 x += v * self.dt_s
-            return out
-        self.ref_sources["cruise"] += 1
+            return "plan", out
         obs = Observation(t_s=st.stamp_s, s_m=st.s_m, v_mps=st.v_mps, a_mps2=st.a_mps2, radar=None, spat=(),
                           done=False)
-        return cruise_reference(self.scenario, obs, n)
+        return "cruise", cruise_reference(self.scenario, obs, n)
 
     def run(self) -> None:
         from ecoacc.control.controller import AccController
         from ecoacc.control.guard import ObservationGuard
 
         sc = self.scenario
-        acc = AccController(sc, realtime=True)
+        acc = AccController(sc, realtime=not self.lockstep)  # lockstep: no solve deadline, as `ecoacc run`
         guard = ObservationGuard(sc)
         model = VehicleModel(sc.vehicle)
         n_h = sc.acc.horizon_steps
@@ -424,7 +455,8 @@ class AccNode(Node):
                 continue
             last = st.seq
             self.t_sim = st.stamp_s
-            if st.stamp_s <= last_stamp + 1e-9:  # the first instant again (before the clock starts): afresh
+            repeat = st.stamp_s <= last_stamp + 1e-9
+            if repeat:  # the first instant again (before the clock starts): afresh
                 acc.reset()
                 guard.reset()
                 warm += 1
@@ -433,8 +465,10 @@ class AccNode(Node):
             last_stamp = st.stamp_s
             self.release_wall[st.stamp_s] = time.perf_counter()
             obs = self.observe(self.inbox, st, guard)
+            if self.lockstep and self.running("planner", self.step_timeout_s):  # this instant's reference
+                self.inbox.wait_stamped(("reference",), st.stamp_s, LOCKSTEP_REFERENCE_WAIT * self.step_timeout_s)
             t_in = time.perf_counter()
-            v_ref = self._reference(st, n_h)
+            v_ref = self._reference(st, n_h, count=not repeat)
             res = acc.step(obs, v_ref)
             self.step_ms.append((st.stamp_s, 1e3 * (t_in - self.release_wall[st.stamp_s]),
                                  1e3 * (time.perf_counter() - t_in)))

@@ -18,7 +18,7 @@ import numpy as np
 
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.sil.messages import Command, EgoState, RadarTrack, Spat
-from ecoacc.sil.node import ACCEL_FRAME_LIMITS, INPUT_WAIT_FRACTION, Inbox, Node, Publisher, torque_within_limits_nm
+from ecoacc.sil.node import ACCEL_FRAME_LIMITS, Inbox, Node, Publisher, torque_within_limits_nm
 
 WATCHDOG_STEPS = 3  # control steps without a valid command before the controlled stop ...
 RATE_TOL_MPS3 = 0.5  # [m/s^3] above the frame's jerk limits: a rate exceedance (the frame's 0.1 resolution and more)
@@ -118,7 +118,7 @@ class VehicleInterfaceNode(Node):
         from ecoacc.sil.safe_stop import StopInput, safe_stop_accel
 
         sc = self.scenario
-        self.inbox.wait_stamped(("radar", "spat"), st.stamp_s, INPUT_WAIT_FRACTION * self.step_wall_s)
+        self.inbox.wait_stamped(("radar", "spat"), st.stamp_s, self.input_wait_s)
         radar, spat = self.inbox.at("radar", st.stamp_s), self.inbox.at("spat", st.stamp_s)
         line = phase = ttr = None
         idx = None
