@@ -52,3 +52,18 @@ def test_every_warm_started_solve_equals_a_solve_from_zero(maneuver):
         np.testing.assert_allclose(fresh.v_mps, res.v_mps, atol=SPEED_TOL_MPS)
         checked += 1
     assert checked >= 60  # 70 steps of 0.2 s, a handful may be fallbacks
+
+
+@pytest.mark.parametrize("maneuver", MANEUVERS, ids=lambda m: m.title)
+def test_a_reset_controller_replays_an_episode_as_a_fresh_one(maneuver):
+    """``reset()`` starts a new episode: after one whole maneuver and a reset, the same maneuver
+    again gives the fresh controller's torques to the bit (same QPs from the same solver state:
+    no linearisation, drag slope or OSQP step size carried over from the first episode)."""
+    sc = scenario_with_signal(maneuver.signal)
+    used = AccController(sc, realtime=False)
+    run(maneuver, controller=used)
+    used.reset()
+    again = run(maneuver, controller=used)
+    fresh = run(maneuver, controller=AccController(sc, realtime=False))
+    assert again.sources == fresh.sources
+    np.testing.assert_array_equal(again.torque_nm, fresh.torque_nm)

@@ -165,10 +165,10 @@ class AccController:
             res = self.mpc.solve(inputs)
             if res.success:
                 return self._accept(obs, stop, res, emergency=not inputs.comfort)
-            self.mpc.reset()
+            self.mpc.forget()
             return self._fallback(obs, res.status, res.message, res.solve_time_s, stop)
         except Exception as exc:  # noqa: BLE001 - the loop must keep running
-            self.mpc.reset()
+            self.mpc.forget()
             try:
                 return self._fallback(obs, "error", f"{type(exc).__name__}: {exc}", 0.0, None)
             except Exception as exc2:  # noqa: BLE001

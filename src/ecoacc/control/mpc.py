@@ -227,10 +227,12 @@ class AccMpc:
         self._iv = np.array([self._v(k) for k in range(self.N + 1)])
         self._A, tagged = self._constraint_matrix()
         self._Ax = self._A.data.copy()
+        self._Ax0 = self._A.data.copy()  # A as set up (reset)
         self._pos_travel = tagged["travel"].reshape(self.N, 2)  # the two travel rows of each step k
         self._pos_speed = tagged["speed"]
         self._P = self._cost_matrix()
         self._q, self._l, self._u = self._constant_vectors()
+        self._vectors0 = (self._q.copy(), self._l.copy(), self._u.copy())  # as set up (reset)
         self._vA = np.zeros(self.N)  # speeds whose drag slope is in A
         self._settings = dict(
             eps_abs=eps if eps is not None else acc.solver_eps,
@@ -242,8 +244,7 @@ class AccMpc:
             time_limit=acc.max_solve_ms / 1000.0 if enforce_deadline else NO_TIME_LIMIT_S,
             check_termination=5,
         )
-        self._solver = osqp.OSQP()
-        self._solver.setup(self._P, self._q, self._A, self._l, self._u, **self._settings)
+        self._solver = self._new_solver()
         self._v_prev: np.ndarray | None = None
         self._z_prev: np.ndarray | None = None  # primal and dual of the last solution
         self._y_prev: np.ndarray | None = None
@@ -389,7 +390,27 @@ class AccMpc:
 
     # ------------------------------------------------------------------------------------
     def reset(self) -> None:
-        """Forget the previous solution (linearisation trajectory and warm start)."""
+        """As set up: a new episode. The previous solution (linearisation trajectory and warm
+        start) forgotten, the drag slope of ``A`` and the solver's own state (OSQP adapts its
+        step size ``rho`` from solve to solve) as new, so that a reset controller answers as a
+        fresh one does, to the bit."""
+        self.forget()
+        self._Ax = self._Ax0.copy()
+        self._q, self._l, self._u = (x.copy() for x in self._vectors0)  # OSQP scales by them
+        self._vA = np.zeros(self.N)
+        self._solver = self._new_solver()
+
+    def _new_solver(self) -> osqp.OSQP:
+        """OSQP set up on the QP as built: its own copies of the data (its updates write the
+        matrix it was given in place, and its scaling depends on the data it is set up with)."""
+        A = self._A.copy()
+        A.data[:] = self._Ax0
+        solver = osqp.OSQP()
+        solver.setup(self._P.copy(), self._q.copy(), A, self._l.copy(), self._u.copy(), **self._settings)
+        return solver
+
+    def forget(self) -> None:
+        """Forget the previous solution (after a failed solve: the next one starts cold)."""
         self._v_prev = None
         self._z_prev = None
         self._y_prev = None
@@ -528,7 +549,7 @@ class AccMpc:
             self._fill(inp, np.asarray(vbar, dtype=float))
             short = self.gap_short_of_d_min_m() if inp.lead_speed_mps is not None else 0.0
             if short > 0.0:  # no input keeps d_min at step 1: infeasible, known without OSQP
-                self.reset()
+                self.forget()
                 return MpcResult(success=False, status="infeasible",
                                  message=f"the lead is {short:.2f} m inside d_min at step 1 even at full braking",
                                  solve_time_s=time.perf_counter() - t0)
@@ -542,7 +563,7 @@ class AccMpc:
                 self._solver.warm_start(x=np.zeros(self.n), y=np.zeros(self.m))
             res = self._solver.solve(raise_error=False)
         except Exception as exc:  # noqa: BLE001 - the solver must never take the loop down
-            self.reset()
+            self.forget()
             return MpcResult(success=False, status="solver_failed", message=f"OSQP raised {exc!r}",
                              solve_time_s=time.perf_counter() - t0)
         info = res.info
@@ -551,7 +572,7 @@ class AccMpc:
         if status == "solved" and self.enforce_deadline and wall * 1000.0 > self.acc.max_solve_ms:
             status = "late"
         if status != "solved":
-            self.reset()
+            self.forget()
             return MpcResult(success=False, status=status, message=f"OSQP: {info.status}",
                              solve_time_s=wall, solver_time_s=info.run_time, iterations=info.iter)
         z = res.x
