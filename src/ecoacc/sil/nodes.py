@@ -79,6 +79,8 @@ PLANT_TIMEOUT_DECEL_MPS2 = 2.0  # [m/s^2] ... at this deceleration: the actuator
 STANDSTILL_END_S = 2.0  # [s] a trip held at standstill by the watchdog this long is over
 START_TIMEOUT_S = 120.0  # [s] of wall time the traffic node waits for the others to be ready
 MAX_REFERENCE_LAG_STEPS = 5  # a horizon this many steps old is still shifted into use (1 s)
+REPEAT_S = 0.05  # [s] of wall time between the repeats of the first instant before the clock starts
+SETTLE_REPEATS = 3  # repeats once every node is running, before the clock starts
 WARMUP_STEPS = 5  # the ACC answers the first instant this often before it reports ready (compiles, caches)
 PLAN_POINTS_M = 10.0  # [m] spacing of the plan published with the reference
 # lockstep: the ACC waits this part of the step timeout for the reference of its instant (while
@@ -190,14 +192,19 @@ class TrafficNode(Node):
             others = SurroundingTrace(period_s=1.0)
             others.add(obs.t_s, surrounding_vehicles(env))
             spat_log = [(obs.t_s, obs.spat)]
-            # the others get the first instant until all are ready (the planner's initial plan)
+            # the others get the first instant until all are ready (the planner's initial plan),
+            # then a few times more: an answer still on its way when the clock starts is then one
+            # made with the planner's reference, as the first step's own is
             wait_end = time.perf_counter() + START_TIMEOUT_S
-            while not all(self._ready.get(n) == "running" for n in self.WAIT_FOR):
+            settle = SETTLE_REPEATS
+            while settle > 0:
+                if all(self._ready.get(n) == "running" for n in self.WAIT_FOR):
+                    settle -= 1
                 if self.stop.is_set() or time.perf_counter() > wait_end:
                     self.outcome = "not_started"
                     raise SystemExit(3)
                 self._publish_obs(obs, time.time_ns())
-                time.sleep(0.05)
+                time.sleep(REPEAT_S)
             self.state = "running"
             t0 = obs.t_s
             max_t = float(cfg.get("max_time_s") or sc.eco.max_travel_time_s)
