@@ -6,8 +6,8 @@ of travel time and wheel energy and the green window each signal was crossed in 
 red periods had ended when the ego crossed its stop line). What remains between the two: the
 ACC tracks the planner's horizon of the step before (shifted by a step) when the planner's
 answer to this step is not in yet, the planner's re-solves are published when they finish in
-wall time (not after ``eco.planner_latency_s`` of simulated time), and the MPC's warm start
-differs after the warm-up.
+wall time (not after ``eco.planner_latency_s`` of simulated time). On the lockstep clock
+neither: only the wheel torque's 1 N*m resolution in the CAN frame remains.
 """
 
 from __future__ import annotations
