@@ -164,3 +164,24 @@ def test_phase_codes_of_the_trip_view():
 
     assert [signal_state(int(p)) for p in Phase] == ["green", "yellow", "red"]
     assert signal_state("-1") == "none" and signal_state("") == "none"
+
+
+def test_coinciding_trajectories_and_runs_both_show():
+    """eco-acc and eco-offline without traffic can drive the same trip: in the comparison figure
+    the later line is narrower than the earlier one and dashed (the earlier shows at its edges),
+    and the later marker is hollow (the filled one under it shows through)."""
+    from ecoacc.plotting.trip import compare_figure
+
+    sc = _scenario()
+    same = _run()
+    overlay = {"eco-acc": same, "eco-offline": same}
+    runs = [dict(same.summary.to_dict(), controller=c) for c in overlay]
+    fig = compare_figure(runs, sc, overlay)
+    ax, ax2 = fig.axes[:2]
+    lines = {line.get_gid(): line for line in ax2.get_lines()}
+    under, over = lines["trajectory:eco-acc"], lines["trajectory:eco-offline"]
+    assert over.get_linewidth() < under.get_linewidth() and over.get_zorder() > under.get_zorder()
+    assert under.get_linestyle() == "-" and over.get_linestyle() != "-"
+    faces = {c.get_gid(): c.get_facecolors() for c in ax.collections}
+    hollow = faces["runs:eco-offline"]
+    assert faces["runs:eco-acc"][0][3] > 0.0 and (len(hollow) == 0 or hollow[0][3] == 0.0)  # no face

@@ -49,6 +49,13 @@ TIME_PAD_FRACTION = 0.03  # [-] head room after the arrival
 TRIP_SIZE_IN = (10.0, 8.0)  # [in] width, height of the trip figure
 COMPARE_SIZE_IN = (12.0, 4.8)  # [in]
 MARKERS = {"eco-acc": "o", "acc-only": "s", "eco-offline": "^", "glosa": "D"}
+# the trajectories of two controllers can coincide (eco-acc and eco-offline without traffic): each
+# has its own dash pattern, and each line drawn is narrower than the one before and above it, so
+# a line under another still shows at its edges
+FILLED = ("eco-acc", "acc-only")  # the others hollow: a run under another still shows
+LINESTYLES = {"eco-acc": "-", "acc-only": "-", "eco-offline": (0, (5, 2)), "glosa": (0, (3, 1, 1, 1))}
+TRAJECTORY_LW = 2.6  # [pt] the first trajectory's width ...
+TRAJECTORY_LW_STEP = 0.6  # [pt] ... each next one this much narrower (at least 0.8)
 LEGEND_OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 8, "frameon": False}
 
 
@@ -201,7 +208,8 @@ def compare_figure(runs: Sequence[Mapping[str, Any]], scenario: Scenario,
     for c in dict.fromkeys(r["controller"] for r in runs):
         mine = [r for r in runs if r["controller"] == c]
         ax.scatter([r["travel_time_s"] for r in mine], [r["wheel_energy_kwh_at_equal_final_speed"] for r in mine],
-                   s=28, marker=MARKERS.get(c, "o"), color=CONTROLLER_COLORS.get(c), alpha=0.8,
+                   s=28, marker=MARKERS.get(c, "o"), edgecolors=CONTROLLER_COLORS.get(c, "k"), alpha=0.8,
+                   facecolors=CONTROLLER_COLORS.get(c, "k") if c in FILLED else "none",
                    label=f"{c} (n = {len(mine)})", gid=f"runs:{c}")
     ax.set_xlabel("travel time [s]")
     ax.set_ylabel(f"{ENERGY_EQ_LABEL} [kWh]")
@@ -216,9 +224,10 @@ def compare_figure(runs: Sequence[Mapping[str, Any]], scenario: Scenario,
         t0 = min(float(res.trace.array("t_s")[0]) for res in overlay.values() if len(res.trace))
         t_max = t_end + max(t_end - t0, 1.0) * TIME_PAD_FRACTION
         draw_signal_bars(ax2, scenario, first.red_windows, t0, t_max)
-        for c, res in overlay.items():
-            ax2.plot(res.trace.array("t_s"), res.trace.array("s_m"), color=CONTROLLER_COLORS.get(c), lw=1.3,
-                     label=c, gid=f"trajectory:{c}", zorder=4)
+        for i, (c, res) in enumerate(overlay.items()):
+            ax2.plot(res.trace.array("t_s"), res.trace.array("s_m"), color=CONTROLLER_COLORS.get(c),
+                     lw=max(TRAJECTORY_LW - i * TRAJECTORY_LW_STEP, 0.8), ls=LINESTYLES.get(c, "-"),
+                     label=c, gid=f"trajectory:{c}", zorder=4 + i)
         ax2.set_xlim(t0, t_max)
         ax2.set_ylim(0.0, scenario.road.length_m)
         ax2.set_xlabel("time [s]")
