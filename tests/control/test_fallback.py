@@ -24,11 +24,11 @@ class FlakyMpc(AccMpc):
         self.fail_from = fail_from
         self.status = status
         self.calls = 0
-        self.resets = 0
+        self.forgets = 0
 
-    def reset(self):
-        self.resets += 1
-        super().reset()
+    def forget(self):  # the warm start dropped (after a failed solve)
+        self.forgets += 1
+        super().forget()
 
     def solve(self, inp):
         self.calls += 1
@@ -52,7 +52,7 @@ def test_shifted_plan_then_braking():
     first_brake = tr.sources.index("braking")
     assert all(s == "shifted" for s in tr.sources[10:first_brake])
     assert first_brake < 10 + sc.acc.horizon_steps  # the plan runs out at the latest
-    assert mpc.resets >= 1  # reset after the failure
+    assert mpc.forgets >= 1  # the warm start forgotten after the failure
     # the shifted plan applies exactly the stored torques
     assert tr.torque_nm[10] == pytest.approx(tr.results[9].predicted_torque_nm[1])
 

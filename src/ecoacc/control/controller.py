@@ -140,13 +140,16 @@ class AccController:
         self.mpc = mpc if mpc is not None else AccMpc(scenario, enforce_deadline=realtime)
         self.signal_logic = SignalLogic(scenario)
         self.log = RateLimitedLog(logger, self.acc.log_period_s)
-        self.reset()
+        self._new_episode()  # the parts above are new: nothing of theirs to forget
 
     def reset(self) -> None:
         """Forget all history (new episode)."""
         self.mpc.reset()
         self.signal_logic.reset()
         self.log.reset()
+        self._new_episode()
+
+    def _new_episode(self) -> None:
         self._plan: StoredPlan | None = None
         self._torque_prev_nm = 0.0
         self._v_last_mps = 0.0

@@ -37,7 +37,7 @@ from ecoacc.choices import CONTROLLERS
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.errors import ConfigError
 from ecoacc.sil.faults import Fault, parse_faults
-from ecoacc.sil.node import CLOCKS, NODE_NAMES, env_options_of
+from ecoacc.sil.node import CLOCKS, NODE_NAMES, STEP_TIMEOUT_S, env_options_of
 
 SIL_TRAFFIC = ("builtin", "sumo", "none")
 STOP_GRACE_S = 5.0  # [s] of wall time a node gets to stop after SIGTERM
@@ -62,7 +62,7 @@ class SilOptions:
     # is a deadline miss); lockstep: each step waits for its actuation, up to step_timeout_s of
     # wall time, so that a trip is the same on a loaded machine (SUMO's and CARLA's synchronous mode)
     clock: str = "realtime"
-    step_timeout_s: float = 2.0
+    step_timeout_s: float = STEP_TIMEOUT_S
     faults: tuple[str, ...] = ()
     max_time_s: float | None = None  # default: the scenario's eco.max_travel_time_s
     record: bool = True  # the MCAP recording (with out_dir)

@@ -32,6 +32,7 @@ STATS_EVERY_BEATS = 10  # a node writes its counters this often (a killed node l
 INPUT_WAIT_FRACTION = 0.3  # a consumer waits this part of a step for the inputs of its state
 LOCKSTEP_INPUT_WAIT_S = 0.02  # [s] of wall time, at least, on the lockstep clock (a fast time scale)
 CLOCKS = ("realtime", "lockstep")
+STEP_TIMEOUT_S = 2.0  # [s] of wall time a lockstep step waits for its actuation, by default
 CAN_CHANNEL = "vcan0"
 TORQUE_FRAME_LIMIT_NM = 20000.0  # WHEEL_TORQUE_REQ's range in ecoacc.dbc
 ACCEL_FRAME_LIMITS = (-10.23, 10.24)  # ACCEL_REQ's range [m/s^2]
@@ -53,10 +54,11 @@ class Node:
         # realtime: the traffic node's clock runs at the time scale whatever the others do;
         # lockstep: it goes on when the step's actuation is in (or step_timeout_s passed)
         self.lockstep = config.get("clock", "realtime") == "lockstep"
-        self.step_timeout_s = float(config.get("step_timeout_s") or 2.0)
+        self.step_timeout_s = float(config.get("step_timeout_s") or STEP_TIMEOUT_S)
         self.input_wait_s = INPUT_WAIT_FRACTION * self.step_wall_s
         if self.lockstep:
             self.input_wait_s = max(self.input_wait_s, LOCKSTEP_INPUT_WAIT_S)
+        self._beats: dict[str, tuple[float, str]] = {}  # watched peers: (wall time, state) of the last beat
         self.stop = threading.Event()
         self.state = "starting"
         self.t_sim = 0.0
@@ -69,7 +71,6 @@ class Node:
 
     def watch(self, peers: tuple[str, ...]) -> None:
         """Follow the heartbeats of ``peers`` (:meth:`running`)."""
-        self._beats: dict[str, tuple[float, str]] = {}
         for n in peers:
             self.bus.subscribe(f"heartbeat/{n}", Heartbeat,
                                lambda hb: self._beats.__setitem__(hb.node, (time.perf_counter(), hb.state)))
