@@ -22,7 +22,7 @@ from test_dp import tiny_scenario
 from ecoacc.config.scenario import Pmf, SignalConfig, load_scenario
 from ecoacc.errors import ConfigError
 from ecoacc.models.signals import SignalForecast
-from ecoacc.planning.dp import EcoPlanner, PlannerState
+from ecoacc.planning.dp import MAX_ESCALATIONS, PENALTY_ESCALATION, EcoPlanner, PlannerState
 
 G_MPS2 = 9.81
 J_PER_KWH = 3.6e6
@@ -275,3 +275,38 @@ def test_a_bad_planner_option_names_the_field_the_value_and_what_is_allowed(tiny
     with pytest.raises(ConfigError) as e:
         EcoPlanner(tiny, **kwargs)
     assert (e.value.field, e.value.value, e.value.allowed) == (field, value, allowed)
+
+
+def test_a_state_that_stays_infeasible_raises_the_window_slope_once_and_no_further(tiny):
+    """At 25 m, 6 m/s, t = 19 s: the red from 18 s cannot be stopped for in 5 m (3.6 m/s^2
+    needed, the brake bound 2.5), so every re-plan from there violates the window. The first
+    solve escalates the slope PENALTY_ESCALATION ** MAX_ESCALATIONS-fold, and re-plans that stay
+    infeasible raise it no further (it grew by that factor at every re-plan, to float32
+    overflow, and every later plan carried its interpolation bias)."""
+    planner = EcoPlanner(tiny)
+    slope0 = planner.penalty
+    state = PlannerState(s_m=25.0, v_mps=6.0, t_s=19.0)
+    escalations = []
+    for _ in range(3):
+        res = planner.solve(state)
+        assert not res.feasible
+        assert [v.constraint for v in res.violations] == ["window"]
+        escalations.append(res.grid_info["penalty_escalations"])
+    assert escalations == [MAX_ESCALATIONS, 0, 0]
+    assert planner.penalty == pytest.approx(slope0 * PENALTY_ESCALATION**MAX_ESCALATIONS, rel=1e-12)
+
+
+def test_a_repeated_deadline_diagnosis_equals_a_fresh_planners(tiny):
+    """The diagnosis's planner is built once per planner and re-solved: the same planner asked
+    at 30 s, then at 20 s (moved deadline), then again at 30 s names the same fastest compliant
+    arrival as a fresh planner at each deadline, to 1e-9 s."""
+    sig = SignalConfig(position_m=30.0, cycle_s=60.0, red_s=38.0, yellow_s=2.0, offset_s=40.0,
+                       queue_delay_s=Pmf(values=(0.0,), probs=(1.0,)))
+    sc = tiny.replace(signals=(sig,)).with_eco(max_travel_time_s=30.0)
+    kept = EcoPlanner(sc)
+    for t_f in (30.0, 20.0, 30.0):
+        kept._set_deadline(t_f)
+        again = kept.solve()
+        fresh = EcoPlanner(sc.with_eco(max_travel_time_s=t_f)).solve()
+        assert again.violations[0].constraint == fresh.violations[0].constraint == "deadline"
+        assert t_f + again.violations[0].amount == pytest.approx(t_f + fresh.violations[0].amount, abs=1e-9)

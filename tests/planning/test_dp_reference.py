@@ -20,6 +20,7 @@ The DP's trip must be feasible for the reference, and its cost the reference's o
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -27,7 +28,7 @@ import pytest
 
 from ecoacc.config.scenario import EcoConfig, Pmf, RoadConfig, SignalConfig, load_scenario
 from ecoacc.models.vehicle import VehicleModel
-from ecoacc.planning.dp import EcoPlanner
+from ecoacc.planning.dp import LAMBDA_FLOOR, PENALTY_PER_LAMBDA, TERMINAL_SHORTFALL_S_PER_MPS, EcoPlanner
 from ecoacc.units import NM_PER_KNM
 
 QUEUE = Pmf(values=(0.0, 2.0, 4.0, 6.0), probs=(0.4, 0.3, 0.2, 0.1))
@@ -67,8 +68,12 @@ def scenario(eta: float, offsets: tuple[float, float]):
     return load_scenario("arcadia").replace(road=RoadConfig(length_m=70.0, speed_limit_mps=6.0), signals=sigs, eco=eco)
 
 
-def reference(sc) -> tuple[float, tuple[float, ...] | None, list[float]]:
-    """(least cost, speeds after each stage, crossing times) by enumeration."""
+def reference(sc, shortfall_per_mps: float | None = None) -> tuple[float, tuple[float, ...] | None, list[float]]:
+    """(least cost, speeds after each stage, crossing times) by enumeration.
+
+    ``shortfall_per_mps`` (the relaxed terminal): the trip may end at any grid speed from
+    ``min_speed_mps`` up to the terminal speed, and each m/s short of it costs this much;
+    None: it ends at the terminal speed."""
     eco, veh = sc.eco, sc.vehicle
     model = VehicleModel(veh)
     v = np.arange(0, int(sc.road.speed_limit_mps / eco.dv_mps + 1e-9) + 1) * eco.dv_mps
@@ -78,6 +83,7 @@ def reference(sc) -> tuple[float, tuple[float, ...] | None, list[float]]:
              for sig in sc.signals}
     j_end = int(round(sc.final_speed_mps / eco.dv_mps))
     choices = [j for j in range(len(v)) if v[j] >= eco.min_speed_mps - 1e-9]
+    ends = [j_end] if shortfall_per_mps is None else [j for j in choices if j <= j_end]
     best: list = [math.inf, None, None]
 
     def stage(vi: float, vj: float):
@@ -97,14 +103,16 @@ def reference(sc) -> tuple[float, tuple[float, ...] | None, list[float]]:
         if cost >= best[0]:
             return
         if k == n:
-            if j == j_end and t <= eco.max_travel_time_s:
+            if t <= eco.max_travel_time_s:
                 best[:] = [cost, speeds, crossings]
             return
-        for jj in (choices if k + 1 < n else [j_end]):
+        for jj in (choices if k + 1 < n else ends):
             st = stage(v[j], v[jj])
             if st is None:
                 continue
             dt, c = st
+            if k + 1 == n and shortfall_per_mps is not None:
+                c += shortfall_per_mps * (v[j_end] - v[jj])
             cr = crossings
             if k + 1 in lines:
                 if not any(a0 <= t + dt <= b0 for a0, b0 in lines[k + 1]):
@@ -143,3 +151,32 @@ def test_the_chance_constraint_changes_the_optimum():
     w1 = windows(scenario(0.75, (6.0, 2.0)).signals[0], 0.75, 1.0, 120.0)
     assert not all(any(a <= t <= b for a, b in w1) for t in cross0[:1])
     assert EcoPlanner(scenario(0.75, (6.0, 2.0))).solve().cost > EcoPlanner(scenario(0.0, (6.0, 2.0))).solve().cost
+
+
+@pytest.mark.parametrize(("eta", "offsets"), [(0.0, (6.0, 2.0)), (0.75, (6.0, 2.0))])
+def test_an_unreachable_terminal_speed_gives_the_reference_optimum_of_the_relaxed_terminal(eta, offsets):
+    """With the acceleration bound at 0.5 m/s^2 no trip of the grid gets from 3 to 4.5 m/s in a
+    stage (0.56 needed): the terminal speed is out of reach and no exact trip exists (checked by
+    the enumeration). The planner then returns the relaxed terminal's plan (module docstring of
+    the planner: every speed from v_min to 4.5 m/s may end it, each m/s short costs
+    ``TERMINAL_SHORTFALL_S_PER_MPS`` seconds at the initial window slope): feasible, and its
+    cost, shortfall included, is the enumeration's optimum of that problem to 0.1 %."""
+    sc = scenario(eta, offsets)
+    sc = sc.replace(vehicle=dataclasses.replace(sc.vehicle, accel_max_mps2=0.5))
+    assert reference(sc)[1] is None  # no trip ends at the terminal speed
+    price = TERMINAL_SHORTFALL_S_PER_MPS * PENALTY_PER_LAMBDA * max(sc.eco.lam, LAMBDA_FLOOR)
+    best, speeds, crossings = reference(sc, shortfall_per_mps=price)
+    assert speeds is not None, "the relaxed reference problem must be feasible"
+    res = EcoPlanner(sc).solve()
+    assert res.feasible, res.message
+    assert res.terminal == "relaxed"
+    assert res.target_final_speed_mps == pytest.approx(sc.final_speed_mps)
+    assert res.final_speed_mps == pytest.approx(speeds[-1], abs=1e-9)
+    assert res.final_speed_mps < sc.final_speed_mps
+    realised = res.torque_cost + sc.eco.lam * res.time_cost_s2 + price * (sc.final_speed_mps - res.final_speed_mps)
+    assert realised >= best * (1 - 1e-9)
+    assert realised == pytest.approx(best, rel=1e-3)
+    for c, sig in zip(res.crossings, sc.signals, strict=True):
+        w = windows(sig, sc.eco.reliability, sc.eco.yellow_margin_s, 120.0)
+        assert any(a - 1e-9 <= c.time_s <= b + 1e-9 for a, b in w), (c, w)
+    assert "short of the terminal speed" in res.message

@@ -7,6 +7,19 @@ Problem
               t(N) <= t_f (eq. 8), and at every stop line i the crossing time lies in
               [green onset + q_eta(alpha_i), green end] of some cycle (eq. 9-11),
               v(N) = v_end (the speed limit at the road end unless configured).
+Terminal speed
+    ``v(N) = v_end`` is a boundary condition, not a safety rule, and it can be out of reach: a
+    lower speed zone or a stop at the last signal too close to the road end, or a re-plan
+    from the last stages of the road, where no admissible acceleration gets there in time.
+    Then no plan of the exact DP is admissible. Such a solve is repeated by a second planner
+    with the *relaxed* terminal (built on first use, :data:`~ecoacc.planning.grid.TERMINALS`):
+    every speed from ``eco.min_speed_mps`` to ``v_end`` may end the plan and a speed ``v``
+    short of it costs ``TERMINAL_SHORTFALL_S_PER_MPS * (v_end - v)`` seconds at the initial
+    window-penalty slope (a metre per second short as a second outside a window, so the plan
+    ends as fast as it can without giving up a crossing window; escalation raises only the
+    window slope). The exact plan is kept whenever it is feasible, so a reachable terminal
+    speed is met exactly as before; a relaxed plan says so (``PlanResult.terminal``,
+    ``final_speed_mps``).
 
 Method
     Backward DP over space stages on a (v, t) grid (:mod:`ecoacc.planning.kernel`), with moves
@@ -20,7 +33,9 @@ Method
     60 % higher at dt = 0.25 s). So the slope starts small, ``PENALTY_PER_LAMBDA *
     max(lambda, LAMBDA_FLOOR)``, and is escalated (x ``PENALTY_ESCALATION``, full re-solve)
     whenever the re-simulated plan still violates: past the constraint's multiplier the
-    penalised optimum is the constrained optimum. The optimal trajectory is re-simulated with
+    penalised optimum is the constrained optimum. The raised slope is kept for later re-solves,
+    up to ``PENALTY_ESCALATION ** MAX_ESCALATIONS`` times the initial one over the planner's
+    life. The optimal trajectory is re-simulated with
     *exact* times and every constraint is checked on it: a plan that still violates is
     reported infeasible with the constraint, the position and the amount, never raised.
 
@@ -59,13 +74,13 @@ from ecoacc.models.signals import SignalForecast
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.planning import kernel, plan_kernels
 from ecoacc.planning.budget import check_planner_size
-from ecoacc.planning.grid import J_PER_KJ, StageGrid, build_grid, kernel_params
+from ecoacc.planning.grid import J_PER_KJ, TERMINALS, StageGrid, build_grid, kernel_params
 from ecoacc.units import J_PER_KWH
 
 PENALTY_PER_LAMBDA = 200.0  # [1/s] initial exact-penalty slope per unit of lambda
 LAMBDA_FLOOR = 10.0  # [-] lambda used for the initial slope when lambda is smaller
 PENALTY_ESCALATION = 4.0  # [-] factor applied to the slope when a plan still violates
-MAX_ESCALATIONS = 5  # [-] after this many the plan is reported infeasible
+MAX_ESCALATIONS = 5  # [-] escalations of the slope in a planner's life; then a violating plan is infeasible
 WINDOW_TOL_S = 1e-6  # [s] tolerance of the exact window check on the re-simulated plan
 WINDOW_MEMO_SIZE = 256  # [-] remembered crossing-window sets per planner (cleared when full)
 RANGE_MARGIN_CELLS = 2  # [-] extra time cells around the forward-reachable range
@@ -76,6 +91,7 @@ COARSE_DT_FACTOR = 4  # [-] time step of the bounding pre-solve, in fine time st
 WINDOW_HORIZON_PAD_S = 300.0  # [s] windows are listed up to t_f + this
 LAMBDA_FASTEST = 1000.0  # [-] lambda of the time budget's fastest pass (the largest a user may set)
 BUDGET_TOL_S = 1.0  # [s] a time budget closer than this to the fastest arrival is widened
+TERMINAL_SHORTFALL_S_PER_MPS = 1.0  # [s/(m/s)] relaxed terminal: a m/s short costs as a second outside a window
 
 
 @dataclass(frozen=True)
@@ -204,6 +220,9 @@ class PlanResult:
     trade_off: str = "lambda"  # "time-budget" | "lambda" (eco.trade_off)
     deadline_s: float = math.nan  # the arrival deadline of this solve [s] (absolute time)
     fastest_travel_time_s: float = math.nan  # time-budget: the fastest pass's travel time [s]
+    terminal: str = "exact"  # "exact": the plan ends at target_final_speed_mps; "relaxed": at most at it
+    final_speed_mps: float = math.nan  # the plan's speed at the road end [m/s]
+    target_final_speed_mps: float = math.nan  # the terminal speed of the grid (v_end) [m/s]
 
     def raise_for_status(self) -> None:
         """Raise :class:`InfeasibleError` if the plan is infeasible."""
@@ -232,10 +251,12 @@ class EcoPlanner:
 
     def __init__(self, scenario: Scenario, *, lam: float | None = None, reliability: float | None = None,
                  dt_s: float | None = None, penalty_per_s: float | None = None, prune: bool = True,
-                 trade_off: str | None = None) -> None:
+                 trade_off: str | None = None, terminal: str = "exact") -> None:
         eco = scenario.eco
         if trade_off is not None and trade_off not in TRADE_OFFS:
             raise ConfigError("trade_off", trade_off, "one of " + ", ".join(map(repr, TRADE_OFFS)))
+        if terminal not in TERMINALS:
+            raise ConfigError("terminal", terminal, "one of " + ", ".join(map(repr, TERMINALS)))
         if lam is not None and not (0.0 <= lam <= 1000.0) or (lam is not None and not math.isfinite(lam)):
             raise ConfigError("lambda", lam, "a number in [0, 1000]")
         if reliability is not None and not (0.0 <= reliability <= 1.0):
@@ -254,7 +275,10 @@ class EcoPlanner:
         self.yellow_margin_s = eco.yellow_margin_s
         self._fastest: EcoPlanner | None = None  # the time budget's fastest pass (built on first use)
         self._budget_deadline_s: float | None = None  # the time budget's deadline (absolute) [s]
-        self.grid: StageGrid = build_grid(scenario, self.lam)
+        self.terminal = terminal
+        self._relaxed: EcoPlanner | None = None  # the relaxed-terminal planner (built on first use)
+        self._probe: EcoPlanner | None = None  # the deadline diagnosis's planner (built on first use)
+        self.grid: StageGrid = build_grid(scenario, self.lam, terminal)
         g = self.grid
         n, n_v = g.n_stages, len(g.v_mps)
         # per stage, the least and largest finite stage time (0 for a stage without one: numpy's
@@ -268,11 +292,17 @@ class EcoPlanner:
         veh = scenario.vehicle
         dt_max = float(np.max(self._dt_max))
         self.penalty = PENALTY_PER_LAMBDA * max(self.lam, LAMBDA_FLOOR)
+        # the relaxed terminal's price of a m/s short of v_end (fixed: escalation raises windows only)
+        self._shortfall_per_mps = self.penalty * TERMINAL_SHORTFALL_S_PER_MPS if terminal == "relaxed" else 0.0
         self._escalate = penalty_per_s is None
         self._use_bound = prune
         self._coarse: EcoPlanner | None | bool = None
         if penalty_per_s is not None:
             self.penalty = float(penalty_per_s)
+        # the highest slope escalation may reach, over the planner's life (a state that stays
+        # infeasible, e.g. at a red, must not raise it at every re-plan: the slope grew by 4^5 per
+        # re-plan, to float32 overflow, and every later plan carried its interpolation bias)
+        self._penalty_cap = self.penalty * PENALTY_ESCALATION**MAX_ESCALATIONS
         self._max_shift = int(math.ceil(dt_max / self.dt_grid)) + 2
         self._n_t = int(math.ceil((self.t_f + dt_max) / self.dt_grid)) + self._max_shift + 2 * RANGE_MARGIN_CELLS + 4
         self._base = np.zeros(n + 1, dtype=np.int64)
@@ -326,7 +356,7 @@ class EcoPlanner:
         g = self.grid
         ws, we, wp, _ = self._windows
         return (g.signal_at, ws, we, wp, self._lo, self._hi, self.dt_grid, self.penalty, self.lam,
-                self._params, self._grade, self.scenario.eco.min_speed_mps, g.v_max_mps, g.terminal_j,
+                self._params, self._grade, self.scenario.eco.min_speed_mps, g.v_max_mps, g.terminal_lo_j, g.terminal_j,
                 g.move_stages_max, self.scenario.eco.energy_weight / J_PER_KJ)
 
     def _ranges(self, k0: int, t0: float, bound: float | None = None):
@@ -361,8 +391,15 @@ class EcoPlanner:
 
     # ------------------------------------------------------------------------------------
     def solve(self, state: PlannerState | None = None,
-              forecasts: Sequence[SignalForecast] | None = None) -> PlanResult:
+              forecasts: Sequence[SignalForecast] | None = None, *, diagnose: bool = True,
+              relax: bool = True) -> PlanResult:
         """Solve from ``state`` (default: start of the road at rest at t = 0).
+
+        ``diagnose``: an infeasible plan whose windows are violated is checked for whether the
+        deadline is what rules them out (:meth:`_diagnose_deadline`, a solve of its own).
+        ``relax``: an infeasible plan of the exact terminal is solved again with the relaxed
+        one (module docstring: Terminal speed). The internal passes (the time budget's fastest
+        pass, the relaxed planner itself) do neither: the solve that runs them does.
 
         ``forecasts`` (one per signal, default: the scenario's programs) carry what SPaT has
         revealed; stages beyond the last signal whose windows changed are reused.
@@ -382,21 +419,35 @@ class EcoPlanner:
             self._valid_from = self.grid.n_stages + 2
             result = self._solve_once(state, forecasts, None)
         escalations = 0
-        while not result.feasible and self._escalate and escalations < MAX_ESCALATIONS and any(
+        while not result.feasible and self._escalate and self.penalty < self._penalty_cap * (1.0 - 1e-12) and any(
             v.constraint in ("window", "deadline") for v in result.violations
         ):
-            self.penalty *= PENALTY_ESCALATION
+            self.penalty = min(self.penalty * PENALTY_ESCALATION, self._penalty_cap)
             self._valid_from = self.grid.n_stages + 2  # every stored value used the old slope
             escalations += 1
             result = self._solve_once(state, forecasts, None)
         info = {**result.grid_info, "penalty_escalations": escalations}
-        if not result.feasible and any(v.constraint == "window" for v in result.violations):
-            result = self._diagnose_deadline(result, state or PlannerState())
         if fastest is not None:
             info["fastest_pass_s"] = fastest.solve_time_s
-        return dataclasses.replace(
-            result, solve_time_s=time.perf_counter() - t_start, grid_info=info, trade_off=self.trade_off,
-            deadline_s=self.t_f, fastest_travel_time_s=fastest.travel_time_s if fastest is not None else math.nan)
+        result = dataclasses.replace(
+            result, grid_info=info, trade_off=self.trade_off, deadline_s=self.t_f,
+            fastest_travel_time_s=fastest.travel_time_s if fastest is not None else math.nan)
+        if relax and not result.feasible and self.terminal == "exact":
+            relaxed = self._relaxed_planner().solve(state, forecasts, diagnose=False)
+            if relaxed.feasible:  # the terminal speed was out of reach (module docstring)
+                result = relaxed
+        if diagnose and not result.feasible and any(v.constraint == "window" for v in result.violations):
+            result = self._diagnose_deadline(result, state or PlannerState())
+        return dataclasses.replace(result, solve_time_s=time.perf_counter() - t_start)
+
+    def _relaxed_planner(self) -> EcoPlanner:
+        """The planner with the relaxed terminal that takes over a solve the exact one finds
+        infeasible (module docstring: Terminal speed), built on first use."""
+        if self._relaxed is None:
+            self._relaxed = EcoPlanner(self.scenario, lam=self.lam, reliability=self.reliability, dt_s=self.dt_grid,
+                                       prune=self._use_bound, trade_off=self.trade_off, terminal="relaxed")
+            self._relaxed._set_deadline(self.t_f)  # a moved deadline holds for it too (the time budget sets its own)
+        return self._relaxed
 
     def _apply_time_budget(self, state: PlannerState, forecasts) -> PlanResult | None:
         """Time budget: solve the fastest pass from ``state`` and set this solve's deadline.
@@ -412,8 +463,8 @@ class EcoPlanner:
             return None
         if self._fastest is None:
             self._fastest = EcoPlanner(self.scenario, lam=LAMBDA_FASTEST, reliability=self.reliability,
-                                       dt_s=self.dt_grid, trade_off="lambda")
-        fast = self._fastest.solve(state, forecasts)
+                                       dt_s=self.dt_grid, trade_off="lambda", terminal=self.terminal)
+        fast = self._fastest.solve(state, forecasts, diagnose=False, relax=False)
         max_tf = self.scenario.eco.max_travel_time_s
         if not fast.feasible:
             deadline = max_tf
@@ -440,15 +491,21 @@ class EcoPlanner:
         self._valid_from = self.grid.n_stages + 2
         if isinstance(self._coarse, EcoPlanner):
             self._coarse._set_deadline(t_f)
+        if self._relaxed is not None:
+            self._relaxed._set_deadline(t_f)
 
     def _diagnose_deadline(self, result: PlanResult, state: PlannerState) -> PlanResult:
         """When windows are violated, tell whether the deadline is what makes them impossible:
         solve again with a generous deadline at the largest lambda (the fastest compliant plan)."""
         relaxed_tf = max(3.0 * self.t_f, self.t_f + 600.0)
         try:
-            probe = EcoPlanner(self.scenario.with_eco(max_travel_time_s=relaxed_tf), lam=1000.0,
-                               reliability=self.reliability, dt_s=self.dt_grid, trade_off="lambda")
-            probe = probe._solve_once(state, self._forecasts)
+            if self._probe is None or self._probe.scenario.eco.max_travel_time_s < relaxed_tf:
+                # built once (re-plans that stay infeasible ask again), with a horizon to spare
+                self._probe = EcoPlanner(self.scenario.with_eco(max_travel_time_s=relaxed_tf), lam=1000.0,
+                                         reliability=self.reliability, dt_s=self.dt_grid, trade_off="lambda",
+                                         terminal=self.terminal)
+            self._probe._set_deadline(relaxed_tf)
+            probe = self._probe._solve_once(state, self._forecasts)
         except ConfigError:  # pragma: no cover - the relaxed scenario is valid by construction
             return result
         if not probe.feasible:
@@ -463,9 +520,12 @@ class EcoPlanner:
                                    message=f"infeasible: {v.detail}; " + result.message.removeprefix("infeasible: "))
 
     def _realised(self, result: PlanResult) -> float:
-        """Cost of the re-simulated plan (eq. 4 and the energy term, without penalties)."""
+        """Cost of the re-simulated plan (eq. 4, the energy term and a relaxed terminal's
+        shortfall, without window and deadline penalties)."""
         energy_kj = result.wheel_energy_kwh * J_PER_KWH / J_PER_KJ
-        return result.torque_cost + self.lam * result.time_cost_s2 + self.scenario.eco.energy_weight * energy_kj
+        short = max(result.target_final_speed_mps - result.final_speed_mps, 0.0) if self._shortfall_per_mps else 0.0
+        return (result.torque_cost + self.lam * result.time_cost_s2 + self.scenario.eco.energy_weight * energy_kj
+                + self._shortfall_per_mps * short)
 
     def _cost_bound(self, state: PlannerState | None, forecasts) -> float | None:
         """An upper bound on the optimal cost from ``state`` for the range pruning, or None.
@@ -502,7 +562,7 @@ class EcoPlanner:
                 return None
             self._coarse = EcoPlanner(sc, lam=self.lam, reliability=self.reliability,
                                       dt_s=self.dt_grid * COARSE_DT_FACTOR, penalty_per_s=self.penalty,
-                                      prune=False, trade_off="lambda")
+                                      prune=False, trade_off="lambda", terminal=self.terminal)
             self._coarse._set_deadline(self.t_f)
         return self._coarse
 
@@ -551,8 +611,8 @@ class EcoPlanner:
             terminal_computed = valid_from > n
             if terminal_computed:
                 self._set_range(n, lo, hi, fill_lo, fill_hi)
-                kernel.terminal_row(self._V, self._base[n], n, g.terminal_j, fill_lo[n], fill_hi[n], self.dt_grid,
-                                    self.t_f, self.penalty)
+                kernel.terminal_row(self._V, self._base[n], n, g.terminal_lo_j, g.terminal_j, fill_lo[n], fill_hi[n],
+                                    self.dt_grid, self.t_f, self.penalty, g.v_mps, self._shortfall_per_mps)
                 valid_from = n
             top = valid_from  # recompute stages k0 .. valid_from-1
             for k in range(k0, top):
@@ -616,8 +676,12 @@ class EcoPlanner:
                 f"arrival at {t:.1f} s > {self._deadline_name()} = {self.t_f:.1f} s",
                 float(t - self.t_f)))
         feasible = not violations
+        v_end = float(g.v_mps[g.terminal_j])
         if feasible:
             message = f"optimal: {t - state.t_s:.1f} s, {energy_j / J_PER_KWH:.4f} kWh"
+            if v < v_end - 1e-9:
+                message += (f"; ends at {v:.2f} m/s, short of the terminal speed {v_end:.2f} m/s "
+                            f"(out of reach with the exact terminal)")
         else:
             message = "infeasible: " + "; ".join(x.detail for x in violations)
         traj = Trajectory(np.asarray(s_l), np.asarray(t_l), np.asarray(v_l), np.asarray(T_l))
@@ -627,7 +691,8 @@ class EcoPlanner:
             time_cost_s2=float(time_sq), travel_time_s=float(t - state.t_s),
             wheel_energy_kwh=energy_j / J_PER_KWH, solve_time_s=solve_time, reused_stages=reused,
             computed_stages=computed, trajectory=traj, crossings=tuple(crossings), policy=policy,
-            lam=self.lam, reliability=self.reliability,
+            lam=self.lam, reliability=self.reliability, terminal=self.terminal, final_speed_mps=v,
+            target_final_speed_mps=v_end,
             grid_info={"ds_m": self.scenario.eco.ds_m, "dv_mps": self.scenario.eco.dv_mps, "dt_s": self.dt_grid,
                        "n_stages": g.n_stages, "n_speeds": len(g.v_mps), "n_times": self._n_t,
                        "penalty_per_s": self.penalty, "value_function_mb": self._V.nbytes / 1e6},

@@ -77,6 +77,10 @@ class StageGrid:
     m_dt_s : (N, J, M - 1, 2) time of that move [s]
     grade_rad : (N + 1,) grade of every stage at its midpoint [rad] (0 after the last)
     move_stages_max : M, the longest move [stages]
+    terminal_j : index of the terminal speed (the plan's target speed at the road end)
+    terminal_lo_j : lowest terminal speed index admitted at the road end: ``terminal_j`` with
+        the exact terminal (``terminal="exact"``), the lowest speed >= ``eco.min_speed_mps``
+        with the relaxed one (``"relaxed"``, whose value function charges the shortfall)
     """
 
     s_m: np.ndarray
@@ -95,6 +99,7 @@ class StageGrid:
     move_stages_max: int
     terminal_j: int
     lam: float
+    terminal_lo_j: int
 
     @property
     def n_stages(self) -> int:
@@ -198,25 +203,28 @@ class _StageTables:
         return ok, torque_part, energy_part, dt, torque
 
 
-def _geometry_key(scenario: Scenario) -> tuple:
+TERMINALS = ("exact", "relaxed")  # the plan ends at the terminal speed / at most at it
+
+
+def _geometry_key(scenario: Scenario, terminal: str) -> tuple:
     """What the lambda-free tables depend on (and nothing else)."""
     eco = scenario.eco
     return (scenario.road, scenario.vehicle, tuple(sg.position_m for sg in scenario.signals), eco.ds_m,
-            eco.dv_mps, eco.min_speed_mps, eco.energy_weight, scenario.final_speed_mps)
+            eco.dv_mps, eco.min_speed_mps, eco.energy_weight, scenario.final_speed_mps, terminal)
 
 
-def _stage_geometry(scenario: Scenario) -> dict:
+def _stage_geometry(scenario: Scenario, terminal: str = "exact") -> dict:
     """The lambda-free part of the grid, remembered for the last ``GEOMETRY_MEMO_SIZE``
     scenarios: a planner, the fastest pass of its time budget and their coarse pre-solves
     differ only in lambda (or in the speed step), and every trip of a campaign on one corridor
     builds the same stages."""
-    key = _geometry_key(scenario)
+    key = _geometry_key(scenario, terminal)
     with _GEOMETRY_LOCK:
         hit = _GEOMETRY_MEMO.get(key)
         if hit is not None:
             _GEOMETRY_MEMO.move_to_end(key)
             return hit
-    geo = _build_geometry(scenario)
+    geo = _build_geometry(scenario, terminal)
     with _GEOMETRY_LOCK:
         _GEOMETRY_MEMO[key] = geo
         while len(_GEOMETRY_MEMO) > GEOMETRY_MEMO_SIZE:
@@ -224,7 +232,7 @@ def _stage_geometry(scenario: Scenario) -> dict:
     return geo
 
 
-def _build_geometry(scenario: Scenario) -> dict:
+def _build_geometry(scenario: Scenario, terminal: str = "exact") -> dict:
     eco, veh, road = scenario.eco, scenario.vehicle, scenario.road
     model = VehicleModel(veh)
     s = stage_boundaries(road.length_m, [sg.position_m for sg in scenario.signals], eco.ds_m)
@@ -249,6 +257,12 @@ def _build_geometry(scenario: Scenario) -> dict:
     allowed[0, :] = v <= v_max[0] + SPEED_EPS  # the start may be at rest
     allowed[-1, :] = False
     allowed[-1, terminal_j] = True
+    terminal_lo_j = terminal_j
+    if terminal == "relaxed":  # any speed from v_min up to the terminal speed may end the plan
+        ends = np.flatnonzero((v >= eco.min_speed_mps - SPEED_EPS) & (np.arange(n_v) <= terminal_j))
+        if len(ends):
+            terminal_lo_j = int(ends[0])
+            allowed[-1, terminal_lo_j:terminal_j + 1] = True
 
     grade_rad = np.array([road.grade_rad_at(0.5 * (s[k] + s[k + 1])) for k in range(n)] + [0.0])
     tables = _StageTables(s, v, allowed, grade_rad, veh, model, eco.energy_weight)
@@ -277,16 +291,18 @@ def _build_geometry(scenario: Scenario) -> dict:
         energy_t[k0:k1] = np.where(good, np.take_along_axis(energy_part, jc, axis=2), np.inf)
         dt_t[k0:k1] = np.where(good, np.take_along_axis(dt, jc, axis=2), np.inf)
         trq_t[k0:k1] = np.where(good, np.take_along_axis(torque, jc, axis=2), 0.0)
-    return {"s": s, "v": v, "signal_at": signal_at, "v_max": v_max, "terminal_j": terminal_j, "allowed": allowed,
+    return {"s": s, "v": v, "signal_at": signal_at, "v_max": v_max, "terminal_j": terminal_j,
+            "terminal_lo_j": terminal_lo_j, "allowed": allowed,
             "grade_rad": grade_rad, "lo": lo, "hi": hi, "torque_cost": torque_t, "energy_cost": energy_t,
             "dt": dt_t, "torque": trq_t, "good": np.isfinite(dt_t)}
 
 
-def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
-    """Transition tables of the DP for ``scenario`` (``lam`` overrides ``eco.lambda``)."""
+def build_grid(scenario: Scenario, lam: float | None = None, terminal: str = "exact") -> StageGrid:
+    """Transition tables of the DP for ``scenario`` (``lam`` overrides ``eco.lambda``;
+    ``terminal``: one of :data:`TERMINALS`)."""
     eco, veh = scenario.eco, scenario.vehicle
     lam = eco.lam if lam is None else lam
-    geo = _stage_geometry(scenario)
+    geo = _stage_geometry(scenario, terminal)
     # copies: the grid's arrays are its own (the remembered tables are only read here)
     s, v, signal_at, v_max, allowed, grade_rad = (geo[k].copy() for k in ("s", "v", "signal_at", "v_max", "allowed",
                                                                           "grade_rad"))
@@ -313,4 +329,5 @@ def build_grid(scenario: Scenario, lam: float | None = None) -> StageGrid:
         s_m=s, v_mps=v, signal_at=signal_at, v_max_mps=v_max, j_lo=lo, j_hi=hi,
         cost=cost_t, dt_s=dt_t, torque_nm=trq_t, m_ok=m_ok, m_cost=m_cost, m_dt_s=m_dt, grade_rad=grade_rad,
         move_stages_max=int(eco.move_stages_max), terminal_j=terminal_j, lam=float(lam),
+        terminal_lo_j=int(geo["terminal_lo_j"]),
     )

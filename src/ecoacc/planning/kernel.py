@@ -336,14 +336,19 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost,
 
 
 @njit(cache=True, nogil=True, fastmath=True)
-def terminal_row(V, base_n, n_stage, terminal_j, fill_lo, fill_hi, dt_grid, t_f, penalty):
-    """``V[N, j_end, t] = penalty * max(0, t - t_f)``; every other terminal speed is excluded."""
+def terminal_row(V, base_n, n_stage, terminal_lo_j, terminal_j, fill_lo, fill_hi, dt_grid, t_f, penalty,
+                 v_grid, shortfall_per_mps):
+    """``V[N, j, t] = penalty * max(0, t - t_f) + shortfall_per_mps * (v_end - v_j)`` for the
+    admitted terminal speeds ``terminal_lo_j <= j <= terminal_j`` (``v_end = v_grid[terminal_j]``;
+    with the exact terminal the range is ``j_end`` alone); every other terminal speed is excluded."""
     for i in range(V.shape[1]):
         for m in range(fill_lo, fill_hi + 1):
             V[n_stage, i, m - base_n] = BIG
-    for m in range(fill_lo, fill_hi + 1):
-        late = m * dt_grid - t_f
-        V[n_stage, terminal_j, m - base_n] = np.float32(penalty * late) if late > 0.0 else np.float32(0.0)
+    for j in range(terminal_lo_j, terminal_j + 1):
+        short = shortfall_per_mps * (v_grid[terminal_j] - v_grid[j])
+        for m in range(fill_lo, fill_hi + 1):
+            late = m * dt_grid - t_f
+            V[n_stage, j, m - base_n] = np.float32(penalty * late + short) if late > 0.0 else np.float32(short)
 
 
 @njit(cache=True, nogil=True, fastmath=True)
@@ -362,7 +367,7 @@ def _interp(row, b, t, dt_grid, lo_cell, hi_cell, penalty):
 
 @njit(cache=True, nogil=True, fastmath=True)
 def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_ptr, lo_cell, hi_cell,
-              dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_j, m_max, w_energy):
+              dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_lo_j, terminal_j, m_max, w_energy):
     """Best admissible move from a continuous state (s, v, t) to a grid speed at a boundary.
 
     The nearest target boundary is ``k+1``, or ``k+2`` when less than half of stage ``k``
@@ -411,7 +416,7 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
                 continue
             vj = v_grid[j]
             if tk == n_stage:
-                if j != terminal_j:
+                if j < terminal_lo_j or j > terminal_j:
                     continue
             elif vj < v_min - 1e-9 or vj > v_max_b[tk] + 1e-9:
                 continue
@@ -444,8 +449,8 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
 
 @njit(cache=True, nogil=True, fastmath=True)
 def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_at, w_start, w_end, w_ptr,
-                 lo_cell, hi_cell, dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_j, m_max,
-                 w_energy):
+                 lo_cell, hi_cell, dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_lo_j, terminal_j,
+                 m_max, w_energy):
     """Forward-simulate the policy in time steps of ``ctrl_dt`` (the MPC reference, Fig. 1).
 
     Returns speeds at the n_steps + 1 prediction instants (the first is v0).
@@ -468,7 +473,8 @@ def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_a
             k = 0
         j, val, a, dtm, T, tk, tc, dt2, e = lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start,
                                                       w_end, w_ptr, lo_cell, hi_cell, dt_grid, penalty, lam,
-                                                      params, grade, v_min, v_max_b, terminal_j, m_max, w_energy)
+                                                      params, grade, v_min, v_max_b, terminal_lo_j, terminal_j,
+                                                      m_max, w_energy)
         if j < 0:
             if tk == n_stage:
                 # too little road left to reach the terminal speed within the bounds (e.g. the

@@ -51,7 +51,8 @@ def time_ranges(k0, t0, t_hi0, dt_min, dt_max, rem_min, t_f, bound, lam, dtg, ma
 
 @njit(cache=True)
 def evaluate_plan(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_ptr, lo_cell, hi_cell,
-                  dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_j, m_max, w_energy, window_tol,
+                  dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_lo_j, terminal_j, m_max, w_energy,
+                  window_tol,
                   out_s, out_t, out_v, out_torque, cr_sig, cr_s, cr_t, cr_v, cr_win, cr_dist):
     """Re-simulate the policy from ``(s, v, t)`` in stage ``k`` to the road end (the loop of
     ``EcoPlanner._evaluate``): each move of :func:`lookahead`, the boundaries a move over
@@ -80,7 +81,8 @@ def evaluate_plan(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end
     while s < length - 1e-9:
         j, val, a, dt, T, tk, tc, dt2, e_j = lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start,
                                                       w_end, w_ptr, lo_cell, hi_cell, dt_grid, penalty, lam,
-                                                      params, grade, v_min, v_max_b, terminal_j, m_max, w_energy)
+                                                      params, grade, v_min, v_max_b, terminal_lo_j, terminal_j,
+                                                      m_max, w_energy)
         if j < 0:
             stuck = True
             break

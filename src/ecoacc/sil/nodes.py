@@ -382,6 +382,7 @@ class PlannerNode(Node):
                 "planner_solves": 0 if ps is None else len(ps.solve_times_s),
                 "planner_solve_ms": timing_ms([1e3 * x for x in ps.solve_times_s]) if ps is not None else None,
                 "infeasible_steps": 0 if ps is None else ps.infeasible_steps,
+                "relaxed_terminal_plans": 0 if ps is None else ps.relaxed_terminal_plans,
                 "bus": self.bus_stats(("state", "radar", "spat"))}
 
 

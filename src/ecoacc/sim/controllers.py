@@ -124,6 +124,7 @@ class _EcoController:
         eco = self.eco
         return PlannerStats(
             solve_times_s=tuple(eco.solve_times_s), infeasible_steps=self.cruise_steps,
+            relaxed_terminal_plans=eco.relaxed_terminal_plans,
             reused_stages=tuple(eco.reused), computed_stages=tuple(eco.computed),
             initial_plan_feasible=self.initial_plan.feasible if self.initial_plan is not None else None,
         )

@@ -124,6 +124,7 @@ class EcoTask:
         self.solve_times_s: list[float] = []
         self.reused: list[int] = []
         self.computed: list[int] = []
+        self.relaxed_terminal_plans = 0  # published plans of the relaxed terminal (PlanResult.terminal)
         self.version = 0
         self._pending: tuple[float, PlannerState, list[SignalForecast]] | None = None
         self._last_request_s = -math.inf
@@ -145,6 +146,7 @@ class EcoTask:
         self.solve_times_s.append(res.solve_time_s)
         self.reused.append(res.reused_stages)
         self.computed.append(res.computed_stages)
+        self.relaxed_terminal_plans += int(res.feasible and res.terminal == "relaxed")
 
     def on_step(self, obs: Observation) -> None:
         """Advance the task to ``obs.t_s``: maybe request a solve, maybe publish one."""
