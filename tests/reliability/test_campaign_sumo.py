@@ -33,7 +33,7 @@ REQUIRED = (
     "comfort_exceedances",
     "min_time_gap_s",
 )
-SEED = 1244  # its first two runs: acc-only, fixed-time programs, light demand (about 5-8 s each); run 1 with faults
+SEED = 377  # its first two runs: acc-only on drawn roads of 161 and 198 m, fixed-time programs; run 1 with faults
 SUMMARY_KEYS = ("completed", "travel_time_s", "stops", "collisions", "red_light_violations", "fallback_steps",
                 "control_sources", "min_gap_m", "steps")
 
