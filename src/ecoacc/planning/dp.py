@@ -433,19 +433,25 @@ class EcoPlanner:
             result, grid_info=info, trade_off=self.trade_off, deadline_s=self.t_f,
             fastest_travel_time_s=fastest.travel_time_s if fastest is not None else math.nan)
         if relax and not result.feasible and self.terminal == "exact":
-            relaxed = self._relaxed_planner().solve(state, forecasts, diagnose=False)
-            if relaxed.feasible:  # the terminal speed was out of reach (module docstring)
+            planner = self._relaxed_planner()
+            relaxed = planner.solve(state, forecasts, diagnose=False) if planner is not None else None
+            if relaxed is not None and relaxed.feasible:  # the terminal speed was out of reach (module docstring)
                 result = relaxed
         if diagnose and not result.feasible and any(v.constraint == "window" for v in result.violations):
             result = self._diagnose_deadline(result, state or PlannerState())
         return dataclasses.replace(result, solve_time_s=time.perf_counter() - t_start)
 
-    def _relaxed_planner(self) -> EcoPlanner:
+    def _relaxed_planner(self) -> EcoPlanner | None:
         """The planner with the relaxed terminal that takes over a solve the exact one finds
-        infeasible (module docstring: Terminal speed), built on first use."""
+        infeasible (module docstring: Terminal speed), built on first use; None when it cannot
+        be built (then the exact result stands: a solve never raises in the control loop)."""
         if self._relaxed is None:
-            self._relaxed = EcoPlanner(self.scenario, lam=self.lam, reliability=self.reliability, dt_s=self.dt_grid,
-                                       prune=self._use_bound, trade_off=self.trade_off, terminal="relaxed")
+            try:
+                self._relaxed = EcoPlanner(self.scenario, lam=self.lam, reliability=self.reliability,
+                                           dt_s=self.dt_grid, prune=self._use_bound, trade_off=self.trade_off,
+                                           terminal="relaxed")
+            except ConfigError:  # pragma: no cover - the same grid as this planner's, which was built
+                return None
             self._relaxed._set_deadline(self.t_f)  # a moved deadline holds for it too (the time budget sets its own)
         return self._relaxed
 
