@@ -38,6 +38,7 @@ fresh timer). Yellow and the clearance after a side green are exact.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -242,3 +243,180 @@ class ActuatedTimeline:
         rate = a["side_flow_vph"] / S_PER_H
         likely = min(max(u + expected_gap_out_s(rate, p, u - last), lo), c.s_max_end)
         return lo + clr - t_s, c.s_max_end + clr - t_s, likely + clr - t_s
+
+
+# -- what the planner learns of an actuated signal: its history and its live SPaT ----------------
+HISTORY_SEED = 20190603  # [-] the seed of the learned history (the same for every run: runs are reproducible)
+HISTORY_S = 7200.0  # [s] the length of the learned history (two hours, as the atspm sample)
+HISTORY_STEP_S = 0.5  # [s] how often the history's SPaT is sampled for the end-time excess
+EXACT_TOL_S = 1e-9  # [s] min and max end this close: the broadcast end is exact
+
+
+def lower_quantile(sorted_s: np.ndarray, eta: float) -> float:
+    """The largest sample ``x`` with ``P(D >= x) >= eta`` (empirical, ``sorted_s`` ascending):
+    a duration at least this long with probability at least ``eta`` (0 samples: 0)."""
+    n = len(sorted_s)
+    if n == 0:
+        return 0.0
+    i = int(math.floor(n * (1.0 - eta) + 1e-9))
+    return float(sorted_s[min(max(i, 0), n - 1)])
+
+
+def upper_quantile(sorted_s: np.ndarray, eta: float) -> float:
+    """The smallest sample ``x`` with ``P(D <= x) >= eta`` (empirical; 0 samples: 0)."""
+    n = len(sorted_s)
+    if n == 0:
+        return 0.0
+    i = int(math.ceil(n * eta - 1e-9)) - 1
+    return float(sorted_s[min(max(i, 0), n - 1)])
+
+
+@dataclass(frozen=True, eq=False)
+class ActuatedHistory:
+    """The empirical timing of one actuated signal, learned from its history (sorted samples).
+
+    ``green_s`` and ``red_s`` are the durations of its main greens and reds (red onset to the
+    next green onset); the three ``excess`` arrays are what the true end of the current phase
+    came after the broadcast ``minEndTime``, over every non-exact broadcast of the history: a
+    main green without a conflicting call (``maxEndTime`` unknown), a main green with one, and
+    a main red (the side green: its end plus the clearance).
+    """
+
+    green_s: np.ndarray
+    red_s: np.ndarray
+    excess_green_resting_s: np.ndarray
+    excess_green_called_s: np.ndarray
+    excess_red_s: np.ndarray
+    seed: int = HISTORY_SEED
+    horizon_s: float = HISTORY_S
+
+    def excess(self, phase: Phase, max_known: bool) -> np.ndarray:
+        if phase == Phase.GREEN:
+            return self.excess_green_called_s if max_known else self.excess_green_resting_s
+        return self.excess_red_s
+
+    @staticmethod
+    def mean(samples: np.ndarray) -> float:
+        return float(np.mean(samples)) if len(samples) else 0.0
+
+    def crossing_windows(self, config: SignalConfig, live: LiveTiming, t0_s: float, t1_s: float, eta: float,
+                         q_queue_s: float, yellow_usable_s: float) -> np.ndarray:
+        """:func:`live_crossing_windows` of this history (what ``SignalForecast`` calls)."""
+        return live_crossing_windows(config, self, live, t0_s, t1_s, eta, q_queue_s, yellow_usable_s)
+
+
+def _history_key(config: SignalConfig) -> SignalConfig:
+    """The parts of a signal's config its timing depends on (not where it stands or its label)."""
+    import dataclasses
+
+    return dataclasses.replace(config, position_m=1.0, name="", source="")
+
+
+@functools.lru_cache(maxsize=256)
+def _learn(config: SignalConfig, seed: int, horizon_s: float) -> ActuatedHistory:
+    tl = ActuatedTimeline.sample(config, np.random.default_rng(seed), 0.0, horizon_s)
+    Y = config.yellow_s
+    cycles = [c for c in tl.cycles if math.isfinite(c.g_end) and c.g_on >= 0.0 and c.next_g_on <= horizon_s]
+    green = np.sort([c.g_end - c.g_on for c in cycles])
+    red = np.sort([c.next_g_on - c.g_end - Y for c in cycles])
+    rest, called, side = [], [], []
+    last = tl.cycles[-1].g_on
+    for t in np.arange(0.0, min(horizon_s, last), HISTORY_STEP_S):
+        ph = tl.phase_at(t)
+        if ph == Phase.YELLOW:
+            continue
+        lo, hi, _ = tl.spat_timing(t)
+        if math.isfinite(hi) and hi - lo <= EXACT_TOL_S:
+            continue  # exact: nothing to learn
+        true = tl.time_to_change_s(t)
+        if ph == Phase.RED:
+            side.append(true - lo)
+        elif math.isfinite(true):
+            (called if math.isfinite(hi) else rest).append(true - lo)
+    arr = lambda xs: np.sort(np.asarray(xs, dtype=float))  # noqa: E731
+    return ActuatedHistory(arr(green), arr(red), arr(rest), arr(called), arr(side), seed, horizon_s)
+
+
+def learn_actuated_history(config: SignalConfig, *, seed: int = HISTORY_SEED,
+                           horizon_s: float = HISTORY_S) -> ActuatedHistory:
+    """The timing of ``config``'s actuated controller over ``horizon_s`` of its own history
+    (the built-in controller run with actuations drawn from ``seed``, not the episode's), cached
+    per timing (signals that differ only in position share it)."""
+    if config.control not in ("actuated", "coordinated"):
+        raise ValueError(f"learn_actuated_history needs an actuated signal, not control {config.control!r}")
+    return _learn(_history_key(config), int(seed), float(horizon_s))
+
+
+def signal_histories(signals) -> tuple | None:
+    """``learn_actuated_history`` of every actuated signal of ``signals`` (None for the others),
+    or None when none is actuated: what the built-in environment tells the planner."""
+    if all(sg.control == "fixed" for sg in signals):
+        return None
+    return tuple(learn_actuated_history(sg) if sg.control != "fixed" else None for sg in signals)
+
+
+@dataclass(frozen=True)
+class LiveTiming:
+    """The latest SPaT of one signal as the planner keeps it: absolute times [s]."""
+
+    t_s: float  # when it was heard
+    phase: Phase
+    min_end_s: float  # minEndTime
+    max_end_s: float | None  # maxEndTime (None: not broadcast)
+
+    @property
+    def exact(self) -> bool:
+        return self.max_end_s is not None and self.max_end_s - self.min_end_s <= EXACT_TOL_S
+
+
+def live_crossing_windows(config: SignalConfig, history: ActuatedHistory, live: LiveTiming, t0_s: float,
+                          t1_s: float, eta: float, q_queue_s: float, yellow_usable_s: float) -> np.ndarray:
+    """Crossing windows ``[start, end]`` overlapping ``[t0_s, t1_s]`` of an actuated signal from its
+    live SPaT and its learned history: the chance constraint (reliability ``eta``) wherever the
+    broadcast and the history bound the timing, and no window claimed where they do not.
+
+    The end of the current phase lies in ``[min, max]``; the learned excess of the true end over
+    ``min``, for that kind of broadcast, gives its ``eta`` bounds ``[E_lo, E_hi]``.
+
+    - A green with a known end (a conflicting call: ``max`` broadcast, or exact): the stop line
+      may be crossed until ``E_lo`` (+ the usable yellow), and again from ``O_hi + q_queue``,
+      where ``O_hi = E_hi + yellow + R_hi`` bounds the next green onset (``R_hi``: the learned
+      red duration not exceeded with probability ``eta``).
+    - A yellow: its end is exact; crossing from ``O_hi + q_queue`` (``O_hi`` = red onset + ``R_hi``).
+    - A red: crossing from ``O_hi + q_queue`` with ``O_hi = E_hi`` (the side green's end plus its
+      clearance, bounded by ``max``).
+    - A green resting without a conflicting call: no bound at all (it ends a side call and a
+      gap-out after now, both memoryless): no window is claimed, ``[now, t1]``.
+
+    After the next green onset nothing is claimed either: whether that green has ended when the
+    vehicle arrives depends on side calls still to come, and over the learned history the
+    probability of green there settles near the share of green in the cycle, below any useful
+    ``eta``. Windows that moved back with every message while the green kept resting (the vehicle
+    crawled towards a green it never reached) were the price of claiming them. The ACC obeys the
+    lights whatever the plan, and the planner re-plans on every change of phase or bound.
+    """
+    h = history
+    r_hi = upper_quantile(h.red_s, eta)
+    open_end = t1_s + 1.0
+    start_now = min(live.t_s, t0_s)
+    if live.exact:
+        e_lo = e_hi = live.min_end_s
+    elif live.phase == Phase.GREEN and live.max_end_s is None:
+        return np.asarray([(start_now, open_end)], dtype=float)
+    else:
+        ex = h.excess(live.phase, live.max_end_s is not None)
+        e_lo, e_hi = live.min_end_s + lower_quantile(ex, eta), live.min_end_s + upper_quantile(ex, eta)
+        if live.max_end_s is not None:
+            e_lo, e_hi = min(e_lo, live.max_end_s), min(e_hi, live.max_end_s)
+    out: list[tuple[float, float]] = []
+    if live.phase == Phase.RED:
+        onset_hi = e_hi
+    elif live.phase == Phase.GREEN:
+        if e_lo + yellow_usable_s > start_now:
+            out.append((start_now, e_lo + yellow_usable_s))
+        onset_hi = e_hi + config.yellow_s + r_hi
+    else:  # yellow: its end, the red onset, is exact
+        onset_hi = e_hi + r_hi
+    out.append((onset_hi + q_queue_s, open_end))
+    w = np.asarray(out, dtype=float).reshape(-1, 2)
+    return w[(w[:, 1] > t0_s) & (w[:, 0] < t1_s)]

@@ -215,6 +215,11 @@ class SignalForecast:
 
     config: SignalConfig
     known_onsets_s: tuple[tuple[int, float], ...] = ()
+    # an actuated signal heard live: its latest SPaT (``ecoacc.models.actuated.LiveTiming``) and
+    # the learned history of its controller (``ActuatedHistory``); with both, the windows come
+    # from them (``ActuatedHistory.crossing_windows``) instead of the timing sheet
+    live: object | None = None
+    history: object | None = field(default=None, compare=False)
 
     def crossing_windows(self, t0_s: float, t1_s: float, eta: float,
                          yellow_margin_s: float | None = None) -> np.ndarray:
@@ -229,6 +234,8 @@ class SignalForecast:
         q_unknown = pmf_quantile(c.alpha_pmf(), eta)  # extension (if adaptive) still random
         q_known = pmf_quantile(c.queue_delay_s, eta)
         yellow = 0.0 if yellow_margin_s is None else max(c.yellow_s - yellow_margin_s, 0.0)
+        if self.live is not None and self.history is not None:
+            return self.history.crossing_windows(c, self.live, t0_s, t1_s, eta, q_known, yellow)
         if c.stretches_cycle and known:
             return self._stretch_windows(known, t0_s, t1_s, q_known, q_unknown, yellow)
         nominal = SignalTimeline(c)
