@@ -271,6 +271,15 @@ class BuiltinCorridorEnv:
         return self._spat.receive(self._stops, clock.phases, lo, ep.s_m, ep.t_s,
                                   max_time_to_change_s=hi, likely_time_to_change_s=likely)
 
+    def signal_histories(self) -> tuple | None:
+        """The learned history of each actuated signal's controller (``None`` for a fixed or
+        adaptive one; ``None`` in all when no signal is actuated), for the planner's live
+        forecasts (``ecoacc.models.actuated.learn_actuated_history``: the same controller model
+        with actuations of its own seed, never the episode's)."""
+        from ecoacc.models.actuated import signal_histories
+
+        return signal_histories(self.scenario.signals)
+
     def red_windows(self, signal_index: int, t0_s: float, t1_s: float) -> np.ndarray:
         """True red intervals of signal ``signal_index`` overlapping ``[t0_s, t1_s]``, (n, 2)."""
         if self._ep is None:

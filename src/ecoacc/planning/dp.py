@@ -338,7 +338,7 @@ class EcoPlanner:
     def _signal_windows(self, idx: int, fc: SignalForecast, t1: float) -> tuple[np.ndarray, bytes]:
         """Crossing windows of signal ``idx`` up to ``t1`` and their signature, remembered: a
         re-solve asks again for every signal, and most have learnt nothing new since."""
-        key = (idx, fc.known_onsets_s, t1)
+        key = (idx, fc.known_onsets_s, fc.live, id(fc.history), t1)
         hit = self._window_memo.get(key)
         if hit is not None and hit[0] is fc.config:
             return hit[1], hit[2]
@@ -461,7 +461,10 @@ class EcoPlanner:
         The first solve sets ``deadline = t0 + (1 + max_delay_pct / 100) * fastest``; a re-solve
         keeps it while the fastest arrival from the new state is at least ``BUDGET_TOL_S``
         earlier, and otherwise (a delay in traffic, a later green) moves it to the same budget
-        from the new state. The fastest plan is itself a plan of this grid, so the energy pass
+        from the new state. With a live actuated signal (``SignalForecast.live``) it is set from
+        every new state: the fastest arrival moves by whole cycles both ways as the broadcast
+        changes, and a kept deadline would ratchet up to the latest pessimistic forecast and stay
+        there. The fastest plan is itself a plan of this grid, so the energy pass
         always has a feasible schedule. Returns the fastest pass (None in ``lambda`` mode or
         when the fastest pass is infeasible: then the scenario's deadline applies).
         """
@@ -477,10 +480,13 @@ class EcoPlanner:
         else:
             earliest = state.t_s + fast.travel_time_s
             deadline = self._budget_deadline_s
-            if deadline is None or deadline < earliest + BUDGET_TOL_S:
-                deadline = state.t_s + max(fast.travel_time_s * (1.0 + self.max_delay_pct / 100.0),
-                                           fast.travel_time_s + BUDGET_TOL_S)
-                self._budget_deadline_s = deadline
+            live = forecasts is not None and any(fc.live is not None and fc.history is not None for fc in forecasts)
+            if live or deadline is None or deadline < earliest + BUDGET_TOL_S:
+                new = state.t_s + max(fast.travel_time_s * (1.0 + self.max_delay_pct / 100.0),
+                                      fast.travel_time_s + BUDGET_TOL_S)
+                if not (live and deadline is not None and earliest + BUDGET_TOL_S <= deadline
+                        and abs(new - deadline) <= BUDGET_TOL_S):  # (live: within a second is kept)
+                    deadline = self._budget_deadline_s = new
             deadline = min(deadline, max_tf)
         self._set_deadline(deadline)
         return fast if fast.feasible else None

@@ -157,6 +157,10 @@ class FaultyEnv:
     def red_windows(self, signal_index: int, t0_s: float, t1_s: float):
         return self.env.red_windows(signal_index, t0_s, t1_s)
 
+    def signal_histories(self) -> tuple | None:
+        histories = getattr(self.env, "signal_histories", None)
+        return histories() if callable(histories) else None
+
     def diagnostics(self) -> dict:
         return self.env.diagnostics()
 

@@ -323,12 +323,17 @@ class PlannerNode(Node):
 
     def run(self) -> None:
         from ecoacc.control.guard import ObservationGuard
+        from ecoacc.models.actuated import signal_histories
         from ecoacc.sim.controllers import make_controller
         from ecoacc.sim.eco_task import EcoTaskSettings
 
         sc, cfg = self.scenario, self.config
         # lockstep: the planner re-plans in line, as `ecoacc run` does (the clock waits for it)
-        controller = make_controller(cfg["controller"], sc, EcoTaskSettings(realtime=not self.lockstep))
+        # the built-in environment's actuated controllers are planned on their learned history
+        # and live SPaT, as in `ecoacc run` (SUMO's actuated programs: on their sheets)
+        histories = signal_histories(sc.signals) if cfg["traffic"] != "sumo" else None
+        controller = make_controller(cfg["controller"], sc, EcoTaskSettings(realtime=not self.lockstep,
+                                                                            signal_histories=histories))
         self.controller = controller
         guard = ObservationGuard(sc)
         n_h = sc.acc.horizon_steps

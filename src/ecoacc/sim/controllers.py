@@ -114,7 +114,7 @@ class _EcoController:
         return self.initial_plan is not None
 
     def start(self, obs: Observation) -> None:
-        self.initial_plan = self.eco.initial(PlannerState(obs.s_m, obs.v_mps, obs.t_s))
+        self.initial_plan = self.eco.initial(PlannerState(obs.s_m, obs.v_mps, obs.t_s), obs)
 
     @property
     def planner_version(self) -> int:

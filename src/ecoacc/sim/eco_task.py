@@ -20,16 +20,18 @@ from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ecoacc.config.scenario import Scenario
+from ecoacc.models.actuated import LiveTiming
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalForecast, SignalTimeline
 from ecoacc.planning.dp import EcoPlanner, PlannerState, PlanResult
 
 ONSET_TOL_S = 1e-6  # [s] an observed onset this close to the program is not news
+LIVE_REPLAN_TOL_S = 1.0  # [s] an actuated signal's broadcast end moving less than this is not news
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -40,23 +42,62 @@ class EcoTaskSettings:
     lam: float | None = None
     reliability: float | None = None
     realtime: bool = False
+    # the learned history of each actuated signal (``ActuatedHistory``, None: plan it on its
+    # timing sheet), given by an environment that knows its controllers
+    # (``BuiltinCorridorEnv.signal_histories``)
+    signal_histories: tuple | None = field(default=None, compare=False)
 
 
 class SpatTracker:
-    """Turns V2I SPaT into planner forecasts: observed green onsets of the coming cycles."""
+    """Turns V2I SPaT into planner forecasts: observed green onsets of the coming cycles, and
+    for an actuated signal with a learned history its latest broadcast (``LiveTiming``).
 
-    def __init__(self, scenario: Scenario) -> None:
+    A live signal's broadcast is news (the planner re-solves at once) when its phase changes or
+    its ``minEndTime`` / ``maxEndTime`` moves by more than ``LIVE_REPLAN_TOL_S`` from the one
+    last planned on; every solve (the periodic ones too) plans on the latest broadcasts.
+    """
+
+    def __init__(self, scenario: Scenario, histories: tuple | None = None) -> None:
         self._nominal = [SignalTimeline(sg) for sg in scenario.signals]
         self._configs = scenario.signals
         self._known: list[dict[int, float]] = [{} for _ in scenario.signals]
+        if histories is not None and len(histories) != len(scenario.signals):
+            raise ValueError(f"{len(histories)} signal histories for {len(scenario.signals)} signals")
+        self._histories = histories or (None,) * len(scenario.signals)
+        self._live: list[LiveTiming | None] = [None] * len(scenario.signals)  # the latest broadcast
+        self._planned: list[LiveTiming | None] = [None] * len(scenario.signals)  # the one last planned on
 
-    def update(self, obs: Observation) -> bool:
-        """Record what ``obs`` reveals; True when a forecast changed."""
+    def _update_live(self, msg) -> bool:
+        """Keep ``msg`` as its signal's latest broadcast; True when it is news against the one
+        planned on: another phase, a ``maxEndTime`` that appears, goes or moves, or a
+        ``minEndTime`` that moves while a ``maxEndTime`` is known (in a green resting without a
+        call ``minEndTime`` only follows the clock: the periodic re-plan takes it)."""
+        hi = msg.max_time_to_change_s
+        new = LiveTiming(msg.timestamp_s, msg.phase, msg.timestamp_s + msg.time_to_change_s,
+                         None if hi is None or not math.isfinite(hi) else msg.timestamp_s + hi)
+        i = msg.signal_index
+        self._live[i] = new
+        old = self._planned[i]
+        if old is None or old.phase != new.phase or (old.max_end_s is None) != (new.max_end_s is None):
+            return True
+        if new.max_end_s is None:
+            return False
+        return abs(old.max_end_s - new.max_end_s) > LIVE_REPLAN_TOL_S or \
+            abs(old.min_end_s - new.min_end_s) > LIVE_REPLAN_TOL_S
+
+    def update(self, obs: Observation, *, live_only: bool = False) -> bool:
+        """Record what ``obs`` reveals; True when a forecast changed. ``live_only``: only the
+        live signals' broadcasts (the initial plan's; the others' onsets come with the first step)."""
         changed = False
         for msg in obs.spat:
             if msg.synthetic or not math.isfinite(msg.time_to_change_s):
                 continue  # a guard's "treat as red" reveals nothing about the program
             cfg = self._configs[msg.signal_index]
+            if self._histories[msg.signal_index] is not None:
+                changed |= self._update_live(msg)
+                continue
+            if live_only:
+                continue
             if cfg.stretches_cycle:
                 changed |= self._update_stretch(msg, cfg)
                 continue
@@ -106,8 +147,12 @@ class SpatTracker:
         return True
 
     def forecasts(self) -> list[SignalForecast]:
-        pairs = zip(self._configs, self._known, strict=True)
-        return [SignalForecast(cfg, tuple(sorted(known.items()))) for cfg, known in pairs]
+        """The forecasts to plan on now (a live signal's: its latest broadcast, from now on the one
+        that news is measured against)."""
+        self._planned = list(self._live)
+        rows = zip(self._configs, self._known, self._live, self._histories, strict=True)
+        return [SignalForecast(cfg, tuple(sorted(known.items())), live if hist is not None else None, hist)
+                for cfg, known, live, hist in rows]
 
 
 class EcoTask:
@@ -116,7 +161,7 @@ class EcoTask:
     def __init__(self, scenario: Scenario, settings: EcoTaskSettings) -> None:
         self.scenario = scenario
         self.options = settings
-        self.tracker = SpatTracker(scenario)
+        self.tracker = SpatTracker(scenario, settings.signal_histories)
         make = lambda: EcoPlanner(scenario, lam=settings.lam, reliability=settings.reliability)  # noqa: E731
         self._planners = [make()] + ([make()] if settings.realtime else [])
         self._active = 0
@@ -132,7 +177,11 @@ class EcoTask:
         self._worker_result: PlanResult | None = None
 
     # -- deterministic mode -------------------------------------------------------------------
-    def initial(self, state: PlannerState) -> PlanResult:
+    def initial(self, state: PlannerState, obs: Observation | None = None) -> PlanResult:
+        """The first plan, from ``state``; the live signals of ``obs`` (actuated, with a learned
+        history) are planned on what they broadcast at the start."""
+        if obs is not None:
+            self.tracker.update(obs, live_only=True)
         res = self._planners[self._active].solve(state, self.tracker.forecasts())
         if self.options.realtime:
             self._planners[1].solve(state, self.tracker.forecasts())  # warm the second buffer
