@@ -185,3 +185,24 @@ def test_coinciding_trajectories_and_runs_both_show():
     faces = {c.get_gid(): c.get_facecolors() for c in ax.collections}
     hollow = faces["runs:eco-offline"]
     assert faces["runs:eco-acc"][0][3] > 0.0 and (len(hollow) == 0 or hollow[0][3] == 0.0)  # no face
+
+
+def test_crossing_windows_are_drawn_for_the_sheets_signals_only():
+    """A fixed-time signal's windows come from its sheet and are drawn at its stop line; an
+    actuated one's come from its live SPaT, so none is drawn for it."""
+    import dataclasses
+
+    import matplotlib.pyplot as plt
+
+    from ecoacc.plotting.trip import GID_WINDOW, draw_crossing_windows
+
+    sc = _scenario()
+    mixed = dataclasses.replace(sc, signals=tuple(
+        dataclasses.replace(s, control="actuated") if i % 2 else s for i, s in enumerate(sc.signals)))
+    fig, ax = plt.subplots()
+    try:
+        draw_crossing_windows(ax, mixed, 0.9, 0.0, 300.0)
+        drawn = {float(seg[0][1]) for seg in _segments(ax, GID_WINDOW)}
+    finally:
+        plt.close(fig)
+    assert drawn == {s.position_m for s in mixed.signals if s.control == "fixed"}

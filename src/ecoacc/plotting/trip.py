@@ -83,9 +83,12 @@ def draw_signal_bars(ax, scenario: Scenario, red_windows: Sequence[np.ndarray], 
 
 
 def draw_crossing_windows(ax, scenario: Scenario, eta: float, t_min_s: float, t_max_s: float) -> None:
-    """The nominal forecast's crossing windows ``[onset + q_eta, green end]`` (light green)."""
+    """The nominal forecast's crossing windows ``[onset + q_eta, green end]`` (light green); none for
+    an actuated signal, whose windows come from its live SPaT, not from its sheet."""
     label = f"crossing window (nominal forecast, eta = {eta:g})"
     for cfg in scenario.signals:
+        if cfg.control != "fixed":
+            continue
         w = SignalForecast(cfg).crossing_windows(t_min_s, t_max_s, eta, scenario.eco.yellow_margin_s)
         if len(w):
             ax.hlines(np.full(len(w), cfg.position_m), np.maximum(w[:, 0], t_min_s),
