@@ -90,6 +90,24 @@ def test_a_sil_trip_equals_the_deterministic_run(clean_trip, scenario) -> None:
     assert src["planner_shifted"] == 0 and src["plan"] == 0
 
 
+def test_an_actuated_sil_trip_plans_on_the_live_spat_as_the_deterministic_run() -> None:
+    """The SIL planner node plans the built-in actuated controllers on their learned history and
+    live SPaT, as ``ecoacc run`` does: the same trip within the CAN tolerances."""
+    import dataclasses
+
+    sc = load_scenario("arcadia")
+    sc = dataclasses.replace(sc, signals=tuple(dataclasses.replace(s, control="actuated") for s in sc.signals[:3]),
+                             road=dataclasses.replace(sc.road, length_m=800.0))
+    res = run_sil(sc, lockstep(traffic="none"))
+    assert res.ok, res.message
+    ref = run_one(sc, controller="eco-acc", traffic="none", seed=0, fuel=False)
+    c = compare_episodes(res.episode, ref, sc)
+    assert c["completed"] and c["reference_completed"]
+    assert abs(c["travel_time_s"] - c["reference_travel_time_s"]) <= TIME_TOL_S, c
+    assert abs(c["energy_rel"]) <= ENERGY_TOL, c
+    assert res.episode.summary.red_light_violations == 0
+
+
 def test_a_sumo_sil_trip_equals_the_deterministic_run(scenario) -> None:
     pytest.importorskip("libsumo")
     res = run_sil(scenario, lockstep(traffic="sumo"))
