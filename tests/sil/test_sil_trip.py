@@ -73,15 +73,22 @@ def clean_trip(scenario, tmp_path_factory):
     return res, out
 
 
-def test_a_sil_trip_equals_the_deterministic_run(clean_trip, scenario) -> None:
-    res, _ = clean_trip
+def _equals_deterministic_run(res, scenario, traffic: str) -> dict:
+    """The SIL trip ``res`` against ``ecoacc run`` of the same scenario, seed 0 and traffic: the
+    same planner, ACC, plant, seed and signals; what remains is the torque's CAN resolution.
+    Returns the comparison for the caller's own checks."""
     assert res.ok, res.message
-    ref = run_one(scenario, controller="eco-acc", traffic="builtin", seed=0, fuel=False)
+    ref = run_one(scenario, controller="eco-acc", traffic=traffic, seed=0, fuel=False)
     c = compare_episodes(res.episode, ref, scenario)
-    assert c["completed"] and c["reference_completed"]
-    # the same planner, ACC, plant, seed and signals; what remains is the torque's CAN resolution
     assert abs(c["travel_time_s"] - c["reference_travel_time_s"]) <= TIME_TOL_S, c
     assert abs(c["energy_rel"]) <= ENERGY_TOL, c
+    return c
+
+
+def test_a_sil_trip_equals_the_deterministic_run(clean_trip, scenario) -> None:
+    res, _ = clean_trip
+    c = _equals_deterministic_run(res, scenario, "builtin")
+    assert c["completed"] and c["reference_completed"]
     assert c["same_windows"] and None not in c["windows"], c
     assert res.episode.summary.red_light_violations == 0 and res.episode.summary.collisions == 0
     # every step answered in time: the ACC followed the planner's reference of its own instant
@@ -99,23 +106,15 @@ def test_an_actuated_sil_trip_plans_on_the_live_spat_as_the_deterministic_run() 
     sc = dataclasses.replace(sc, signals=tuple(dataclasses.replace(s, control="actuated") for s in sc.signals[:3]),
                              road=dataclasses.replace(sc.road, length_m=800.0))
     res = run_sil(sc, lockstep(traffic="none"))
-    assert res.ok, res.message
-    ref = run_one(sc, controller="eco-acc", traffic="none", seed=0, fuel=False)
-    c = compare_episodes(res.episode, ref, sc)
+    c = _equals_deterministic_run(res, sc, "none")
     assert c["completed"] and c["reference_completed"]
-    assert abs(c["travel_time_s"] - c["reference_travel_time_s"]) <= TIME_TOL_S, c
-    assert abs(c["energy_rel"]) <= ENERGY_TOL, c
     assert res.episode.summary.red_light_violations == 0
 
 
 def test_a_sumo_sil_trip_equals_the_deterministic_run(scenario) -> None:
     pytest.importorskip("libsumo")
     res = run_sil(scenario, lockstep(traffic="sumo"))
-    assert res.ok, res.message
-    ref = run_one(scenario, controller="eco-acc", traffic="sumo", seed=0, fuel=False)
-    c = compare_episodes(res.episode, ref, scenario)
-    assert abs(c["travel_time_s"] - c["reference_travel_time_s"]) <= TIME_TOL_S, c
-    assert abs(c["energy_rel"]) <= ENERGY_TOL, c
+    c = _equals_deterministic_run(res, scenario, "sumo")
     assert c["same_windows"], c
     assert all(gone(p) for p in all_pids(res.sil))
 

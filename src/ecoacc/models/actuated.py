@@ -38,6 +38,7 @@ fresh timer). Yellow and the clearance after a side green are exact.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -295,10 +296,6 @@ class ActuatedHistory:
             return self.excess_green_called_s if max_known else self.excess_green_resting_s
         return self.excess_red_s
 
-    @staticmethod
-    def mean(samples: np.ndarray) -> float:
-        return float(np.mean(samples)) if len(samples) else 0.0
-
     def crossing_windows(self, config: SignalConfig, live: LiveTiming, t0_s: float, t1_s: float, eta: float,
                          q_queue_s: float, yellow_usable_s: float) -> np.ndarray:
         """:func:`live_crossing_windows` of this history (what ``SignalForecast`` calls)."""
@@ -307,8 +304,6 @@ class ActuatedHistory:
 
 def _history_key(config: SignalConfig) -> SignalConfig:
     """The parts of a signal's config its timing depends on (not where it stands or its label)."""
-    import dataclasses
-
     return dataclasses.replace(config, position_m=1.0, name="", source="")
 
 

@@ -221,6 +221,11 @@ class SignalForecast:
     live: object | None = None
     history: object | None = field(default=None, compare=False)
 
+    @property
+    def is_live(self) -> bool:
+        """Its windows come from the live SPaT and the history, not from the timing sheet."""
+        return self.live is not None and self.history is not None
+
     def crossing_windows(self, t0_s: float, t1_s: float, eta: float,
                          yellow_margin_s: float | None = None) -> np.ndarray:
         """Intervals ``[onset + q_eta, end]`` of positive length overlapping ``[t0_s, t1_s]`` for a
@@ -234,7 +239,7 @@ class SignalForecast:
         q_unknown = pmf_quantile(c.alpha_pmf(), eta)  # extension (if adaptive) still random
         q_known = pmf_quantile(c.queue_delay_s, eta)
         yellow = 0.0 if yellow_margin_s is None else max(c.yellow_s - yellow_margin_s, 0.0)
-        if self.live is not None and self.history is not None:
+        if self.is_live:
             return self.history.crossing_windows(c, self.live, t0_s, t1_s, eta, q_known, yellow)
         if c.stretches_cycle and known:
             return self._stretch_windows(known, t0_s, t1_s, q_known, q_unknown, yellow)

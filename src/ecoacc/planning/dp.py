@@ -480,13 +480,13 @@ class EcoPlanner:
         else:
             earliest = state.t_s + fast.travel_time_s
             deadline = self._budget_deadline_s
-            live = forecasts is not None and any(fc.live is not None and fc.history is not None for fc in forecasts)
-            if live or deadline is None or deadline < earliest + BUDGET_TOL_S:
-                new = state.t_s + max(fast.travel_time_s * (1.0 + self.max_delay_pct / 100.0),
-                                      fast.travel_time_s + BUDGET_TOL_S)
-                if not (live and deadline is not None and earliest + BUDGET_TOL_S <= deadline
-                        and abs(new - deadline) <= BUDGET_TOL_S):  # (live: within a second is kept)
-                    deadline = self._budget_deadline_s = new
+            live = forecasts is not None and any(fc.is_live for fc in forecasts)
+            new = state.t_s + max(fast.travel_time_s * (1.0 + self.max_delay_pct / 100.0),
+                                  fast.travel_time_s + BUDGET_TOL_S)
+            keep = deadline is not None and deadline >= earliest + BUDGET_TOL_S and (
+                not live or abs(new - deadline) <= BUDGET_TOL_S)  # live: kept only within a second
+            if not keep:
+                deadline = self._budget_deadline_s = new
             deadline = min(deadline, max_tf)
         self._set_deadline(deadline)
         return fast if fast.feasible else None
