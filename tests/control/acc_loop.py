@@ -77,7 +77,7 @@ class Trace:
 
 def run(m: Maneuver, controller: AccController | None = None, v_ref_mps: float | None = None) -> Trace:
     sc = scenario_with_signal(m.signal, **m.acc)
-    ctrl = controller or AccController(sc)
+    ctrl = controller or AccController(sc, realtime=False)  # host speed must not change a maneuver
     plant = VehicleModel(sc.vehicle)
     N = sc.acc.horizon_steps
     timeline = SignalTimeline(m.signal) if m.signal is not None else None
