@@ -135,3 +135,60 @@ def test_a_fixed_signal_is_never_planned_live():
         learn_actuated_history(cfg)
     sheet = SignalForecast(cfg).crossing_windows(0.0, 300.0, ETA)
     assert np.array_equal(SignalForecast(cfg, live=None).crossing_windows(0.0, 300.0, ETA), sheet)
+
+
+def _fixed_green_history(green_s=30.0, reds_s=(20.0, 21.0, 22.0, 23.0, 24.0, 25.0, 25.0, 25.0, 25.0, 25.0)):
+    from ecoacc.models.actuated import history_from_broadcasts
+
+    red = list(reds_s)
+    # red broadcasts: the true end came 0..5 s after minEndTime (the red less 20 s)
+    reds = [(Phase.RED, 10.0, 25.0, 10.0 + x - 20.0) for x in red]
+    return history_from_broadcasts(reds + [(Phase.GREEN, 5.0, 5.0, 5.0)], [green_s] * len(red), red,
+                                   seed=1, horizon_s=100.0)
+
+
+def test_a_history_learns_durations_and_excess_from_its_broadcasts():
+    from ecoacc.models.actuated import history_from_broadcasts
+
+    h = history_from_broadcasts([
+        (Phase.RED, 10.0, 25.0, 13.0),  # excess 3
+        (Phase.RED, 10.0, 25.0, math.inf),  # its end never came: skipped
+        (Phase.GREEN, 5.0, 5.0, 5.0),  # exact: skipped
+        (Phase.GREEN, 4.0, math.nan, 9.0),  # resting: excess 5
+        (Phase.GREEN, 4.0, 20.0, 6.0),  # called: excess 2
+        (Phase.YELLOW, 3.0, 3.0, 3.0),  # skipped
+    ], [31.0, 30.0], [22.0], seed=7, horizon_s=50.0)
+    assert h.red_s.tolist() == [22.0] and h.green_s.tolist() == [30.0, 31.0]
+    assert h.excess_red_s.tolist() == [3.0]
+    assert h.excess_green_resting_s.tolist() == [5.0] and h.excess_green_called_s.tolist() == [2.0]
+    assert (h.seed, h.horizon_s) == (7, 50.0)
+    assert not h.fixed_green and _fixed_green_history().fixed_green
+
+
+def test_a_fixed_green_carries_the_onset_bounds_over_the_next_cycles():
+    """Greens that all last G = 30 s, reds of 20-25 s: from a green ending at 10 (yellow 4),
+    the next onset lies in [10 + 4 + R_lo, 10 + 4 + R_hi], its green is claimed from the upper
+    bound + the queue delay to the lower bound + G (+ the usable yellow), and so on while the
+    spread leaves a window."""
+    cfg = _signal("actuated")
+    h = _fixed_green_history()
+    r_lo, r_hi = lower_quantile(h.red_s, ETA), upper_quantile(h.red_s, ETA)
+    assert (r_lo, r_hi) == (21.0, 25.0)  # 9 of 10 reds >= 21 s, 9 of 10 <= 25 s
+    q, yu, Y = 2.0, 1.0, cfg.yellow_s
+    w = live_crossing_windows(cfg, h, LiveTiming(0.0, Phase.GREEN, 10.0, 10.0), 0.0, 200.0, ETA, q, yu)
+    lo, hi, want = 10.0 + Y + r_lo, 10.0 + Y + r_hi, [(0.0, 10.0 + yu)]
+    while hi + q < 200.0 and lo + 30.0 + yu > hi + q:
+        want.append((hi + q, lo + 30.0 + yu))
+        lo, hi = lo + 30.0 + Y + r_lo, hi + 30.0 + Y + r_hi
+    want.append((hi + q, 201.0))
+    want = [ab for ab in want if ab[0] < 200.0]  # what starts beyond the horizon is not planned on
+    assert len(want) == 4  # the green now and three more (the spread grows 4 s a cycle)
+    assert np.allclose(w, want)
+    # a red now: the onset from min + the excess bounds (1 and 5 s here)
+    w = live_crossing_windows(cfg, h, LiveTiming(0.0, Phase.RED, 12.0, 27.0), 0.0, 60.0, ETA, q, yu)
+    assert np.allclose(w[0], [12.0 + 5.0 + q, 12.0 + 1.0 + 30.0 + yu])
+    # greens of the built-in controller vary: nothing is claimed after the next onset
+    hv = learn_actuated_history(cfg)
+    assert not hv.fixed_green
+    w = live_crossing_windows(cfg, hv, LiveTiming(0.0, Phase.GREEN, 10.0, 10.0), 0.0, 200.0, ETA, q, yu)
+    assert len(w) == 2 and w[-1, 1] == 201.0

@@ -251,6 +251,7 @@ HISTORY_SEED = 20190603  # [-] the seed of the learned history (the same for eve
 HISTORY_S = 7200.0  # [s] the length of the learned history (two hours, as the atspm sample)
 HISTORY_STEP_S = 0.5  # [s] how often the history's SPaT is sampled for the end-time excess
 EXACT_TOL_S = 1e-9  # [s] min and max end this close: the broadcast end is exact
+FIXED_GREEN_TOL_S = 0.5  # [s] greens of a history within this of each other: a fixed green
 
 
 def lower_quantile(sorted_s: np.ndarray, eta: float) -> float:
@@ -291,6 +292,13 @@ class ActuatedHistory:
     seed: int = HISTORY_SEED
     horizon_s: float = HISTORY_S
 
+    @property
+    def fixed_green(self) -> bool:
+        """Every green of the history lasted the same (within ``FIXED_GREEN_TOL_S``): a controller
+        that only stretches its reds (SUMO's actuated programs), whose greens after the next
+        onset are bounded by the onset's bounds."""
+        return len(self.green_s) > 0 and float(self.green_s[-1] - self.green_s[0]) <= FIXED_GREEN_TOL_S
+
     def excess(self, phase: Phase, max_known: bool) -> np.ndarray:
         if phase == Phase.GREEN:
             return self.excess_green_called_s if max_known else self.excess_green_resting_s
@@ -307,29 +315,38 @@ def _history_key(config: SignalConfig) -> SignalConfig:
     return dataclasses.replace(config, position_m=1.0, name="", source="")
 
 
+def history_from_broadcasts(broadcasts, green_s, red_s, *, seed: int, horizon_s: float) -> ActuatedHistory:
+    """An :class:`ActuatedHistory` from a recorded history: ``broadcasts`` of ``(phase, min, max,
+    true)``, each the time from one broadcast to the broadcast ``minEndTime`` and ``maxEndTime``
+    (NaN: not broadcast) of the current phase and to its true end; ``green_s`` / ``red_s`` the
+    realised main green and red durations. Yellow and exact broadcasts teach nothing and are
+    skipped, as a phase whose end never came within the history."""
+    rest, called, side = [], [], []
+    for ph, lo, hi, true in broadcasts:
+        if ph == Phase.YELLOW or (math.isfinite(hi) and hi - lo <= EXACT_TOL_S) or not math.isfinite(true):
+            continue
+        if ph == Phase.RED:
+            side.append(true - lo)
+        else:
+            (called if math.isfinite(hi) else rest).append(true - lo)
+    arr = lambda xs: np.sort(np.asarray(xs, dtype=float))  # noqa: E731
+    return ActuatedHistory(arr(green_s), arr(red_s), arr(rest), arr(called), arr(side), seed, horizon_s)
+
+
 @functools.lru_cache(maxsize=256)
 def _learn(config: SignalConfig, seed: int, horizon_s: float) -> ActuatedHistory:
     tl = ActuatedTimeline.sample(config, np.random.default_rng(seed), 0.0, horizon_s)
     Y = config.yellow_s
     cycles = [c for c in tl.cycles if math.isfinite(c.g_end) and c.g_on >= 0.0 and c.next_g_on <= horizon_s]
-    green = np.sort([c.g_end - c.g_on for c in cycles])
-    red = np.sort([c.next_g_on - c.g_end - Y for c in cycles])
-    rest, called, side = [], [], []
     last = tl.cycles[-1].g_on
-    for t in np.arange(0.0, min(horizon_s, last), HISTORY_STEP_S):
-        ph = tl.phase_at(t)
-        if ph == Phase.YELLOW:
-            continue
-        lo, hi, _ = tl.spat_timing(t)
-        if math.isfinite(hi) and hi - lo <= EXACT_TOL_S:
-            continue  # exact: nothing to learn
-        true = tl.time_to_change_s(t)
-        if ph == Phase.RED:
-            side.append(true - lo)
-        elif math.isfinite(true):
-            (called if math.isfinite(hi) else rest).append(true - lo)
-    arr = lambda xs: np.sort(np.asarray(xs, dtype=float))  # noqa: E731
-    return ActuatedHistory(arr(green), arr(red), arr(rest), arr(called), arr(side), seed, horizon_s)
+
+    def broadcasts():
+        for t in np.arange(0.0, min(horizon_s, last), HISTORY_STEP_S):
+            lo, hi, _ = tl.spat_timing(t)
+            yield tl.phase_at(t), lo, hi, tl.time_to_change_s(t)
+
+    return history_from_broadcasts(broadcasts(), [c.g_end - c.g_on for c in cycles],
+                                   [c.next_g_on - c.g_end - Y for c in cycles], seed=seed, horizon_s=horizon_s)
 
 
 def learn_actuated_history(config: SignalConfig, *, seed: int = HISTORY_SEED,
@@ -383,11 +400,17 @@ def live_crossing_windows(config: SignalConfig, history: ActuatedHistory, live: 
     - A green resting without a conflicting call: no bound at all (it ends a side call and a
       gap-out after now, both memoryless): no window is claimed, ``[now, t1]``.
 
-    After the next green onset nothing is claimed either: whether that green has ended when the
-    vehicle arrives depends on side calls still to come, and over the learned history the
-    probability of green there settles near the share of green in the cycle, below any useful
-    ``eta``. Windows that moved back with every message while the green kept resting (the vehicle
-    crawled towards a green it never reached) were the price of claiming them. The ACC obeys the
+    After the next green onset nothing is claimed either, unless every green of the history
+    lasted the same ``G`` (:attr:`ActuatedHistory.fixed_green`: a controller that only stretches
+    its reds). Where greens vary, whether that green has ended when the vehicle arrives depends
+    on side calls still to come, and over the learned history the probability of green there
+    settles near the share of green in the cycle, below any useful ``eta``. Windows that moved
+    back with every message while the green kept resting (the vehicle crawled towards a green it
+    never reached) were the price of claiming them. With a fixed green the onset bounds carry
+    over: the green from ``[O_lo, O_hi]`` may be crossed in ``[O_hi + q_queue, O_lo + G]`` (+ the
+    usable yellow), and the next onset lies in ``[O_lo + G + yellow + R_lo, O_hi + G + yellow +
+    R_hi]`` (``R_lo``: the learned red exceeded with probability ``eta``); cycle after cycle while
+    the window stays open, the spread growing by ``R_hi - R_lo`` each time. The ACC obeys the
     lights whatever the plan, and the planner re-plans on every change of phase or bound.
     """
     h = history
@@ -403,15 +426,22 @@ def live_crossing_windows(config: SignalConfig, history: ActuatedHistory, live: 
         e_lo, e_hi = live.min_end_s + lower_quantile(ex, eta), live.min_end_s + upper_quantile(ex, eta)
         if live.max_end_s is not None:
             e_lo, e_hi = min(e_lo, live.max_end_s), min(e_hi, live.max_end_s)
+    r_lo = lower_quantile(h.red_s, eta)
     out: list[tuple[float, float]] = []
     if live.phase == Phase.RED:
-        onset_hi = e_hi
+        onset_lo, onset_hi = e_lo, e_hi
     elif live.phase == Phase.GREEN:
         if e_lo + yellow_usable_s > start_now:
             out.append((start_now, e_lo + yellow_usable_s))
-        onset_hi = e_hi + config.yellow_s + r_hi
+        onset_lo, onset_hi = e_lo + config.yellow_s + r_lo, e_hi + config.yellow_s + r_hi
     else:  # yellow: its end, the red onset, is exact
-        onset_hi = e_hi + r_hi
+        onset_lo, onset_hi = e_lo + r_lo, e_hi + r_hi
+    if h.fixed_green:  # each green from its onset bounds: a window per cycle while they overlap
+        g = float(h.green_s[0])
+        while onset_hi + q_queue_s < t1_s and onset_lo + g + yellow_usable_s > onset_hi + q_queue_s:
+            out.append((onset_hi + q_queue_s, onset_lo + g + yellow_usable_s))
+            onset_lo += g + config.yellow_s + r_lo
+            onset_hi += g + config.yellow_s + r_hi
     out.append((onset_hi + q_queue_s, open_end))
     w = np.asarray(out, dtype=float).reshape(-1, 2)
     return w[(w[:, 1] > t0_s) & (w[:, 0] < t1_s)]
