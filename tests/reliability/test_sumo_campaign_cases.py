@@ -63,11 +63,17 @@ def _longest_run_s(mask: np.ndarray, dt_s: float) -> float:
     return best * dt_s
 
 
-def test_eco_acc_follows_a_drifting_actuated_corridor_without_crawling():
+def test_eco_acc_follows_a_drifting_actuated_corridor_without_crawling(monkeypatch):
+    import ecoacc.sim.controllers as controllers
+
     spec = _spec(23)
     assert spec["env_options"]["signals"] == "actuated" and spec["controller"] == "eco-acc"
     sc, _ = spec_parts(spec)
     assert all(s.red_extension_model == "stretch" for s in sc.signals)
+    infeasible_t = []  # when the plan was infeasible and the cruise reference drove
+    cruise = controllers.cruise_reference
+    monkeypatch.setattr(controllers, "cruise_reference",
+                        lambda scenario, obs, n: infeasible_t.append(obs.t_s) or cruise(scenario, obs, n))
     res = run_spec(spec).result
     s, tr = res.summary.to_dict(), res.trace
     assert s["completed"], (s["travel_time_s"], spec["max_time_s"])
@@ -76,8 +82,14 @@ def test_eco_acc_follows_a_drifting_actuated_corridor_without_crawling():
     crawl = (tr.array("v_mps") < CRAWL_SPEED_MPS) & (gap > FREE_ROAD_M) & (
         tr.array("next_signal_state") == int(Phase.GREEN))
     assert _longest_run_s(crawl, sc.acc.dt_s) <= MAX_CRAWL_S
-    # the planner's forecast was feasible throughout (it was infeasible for 550 steps before)
-    assert s["planner_infeasible_steps"] == 0
+    # the planner's forecast was feasible throughout (it was infeasible for 550 steps under the
+    # fixed-cycle forecast), except around a stop line the ACC crossed on yellow (legal), after
+    # the plan's window (green + the usable yellow) had closed: 2 s on SUMO's live timing
+    assert s["planner_infeasible_steps"] == len(infeasible_t) <= 15
+    t, d, state = tr.array("t_s"), tr.array("next_signal_m"), tr.array("next_signal_state")
+    crossed = np.flatnonzero(np.diff(d) > 0.0)  # the next stop line moved on: one was crossed
+    on_yellow = t[crossed[state[crossed] == int(Phase.YELLOW)]]
+    assert all(np.any((on_yellow - 3.0 <= x) & (x <= on_yellow + 2.0)) for x in infeasible_t), (infeasible_t, on_yellow)
 
 
 def test_ego_insertion_blocked_by_a_lane_changer_is_redone_with_every_lane_cleared():

@@ -323,15 +323,21 @@ class PlannerNode(Node):
 
     def run(self) -> None:
         from ecoacc.control.guard import ObservationGuard
-        from ecoacc.models.actuated import signal_histories
+        from ecoacc.envs.factory import make_env
         from ecoacc.sim.controllers import make_controller
         from ecoacc.sim.eco_task import EcoTaskSettings
 
         sc, cfg = self.scenario, self.config
         # lockstep: the planner re-plans in line, as `ecoacc run` does (the clock waits for it)
-        # the built-in environment's actuated controllers are planned on their learned history
-        # and live SPaT, as in `ecoacc run` (SUMO's actuated programs: on their sheets)
-        histories = signal_histories(sc.signals) if cfg["traffic"] != "sumo" else None
+        # actuated signals are planned on their learned history and live SPaT, as in `ecoacc
+        # run`: the history the environment gives (built-in: its controller model; SUMO: the
+        # corridor's programs run without the ego, cached on disk; this process holds no other
+        # SUMO instance)
+        env = make_env(sc, cfg["traffic"], env_options_of(cfg["traffic"], cfg.get("env_options")))
+        try:
+            histories = env.signal_histories() if hasattr(env, "signal_histories") else None
+        finally:
+            env.close()
         controller = make_controller(cfg["controller"], sc, EcoTaskSettings(realtime=not self.lockstep,
                                                                             signal_histories=histories))
         self.controller = controller

@@ -207,3 +207,55 @@ def test_fixed_programs_play_an_adaptive_signals_red_extensions(tmp_path, monkey
     assert len(seen) > 1000 and all(ph == drawn[i].phase_at(t) for t, i, ph in seen)
     longer = [r[1] - r[0] - s.red_s for i, s in enumerate(sc.signals) for r in reds[i] if 0.0 < r[0] and r[1] < t_end]
     assert max(longer) > 5.0 and min(longer) >= -1e-6
+
+
+def test_the_learned_sumo_history_holds_on_a_run_it_never_saw(tmp_path, monkeypatch):
+    """The history of SUMO's actuated programs (``learn_sumo_actuated_history``, 20 min here):
+    every green lasts the sheet's green (SUMO extends only the side street), every red the
+    sheet's red to 15 s more; on an episode of another seed the true end of a red is reached
+    by ``minEndTime`` + the learned excess's eta bound in at least eta of the broadcasts; the
+    second learn is read back from the disk cache, equal to the array. (The earliest end alone
+    is reached in fewer: the check tells the learned excess from none.)"""
+    from ecoacc.envs.sumo import actuated_history as ah
+    from ecoacc.envs.sumo.network import ACTUATED_MAX_EXTENSION_S
+    from ecoacc.models.actuated import upper_quantile
+
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(ah, "_memory", {})
+    eta, sc = 0.9, _arcadia()
+    env = SumoCorridorEnv(sc, options=SumoOptions(signals="actuated"))
+    try:
+        hs = ah.learn_sumo_actuated_history(env, duration_s=1200.0)
+        tol = env.dt_s + 1e-3  # a change is seen at the first step after it; SUMO's 1 ms clock
+        for h, sig in zip(hs, sc.signals, strict=True):
+            assert h.fixed_green and abs(h.green_s[0] - sig.green_s) <= tol, (sig.name, h.green_s)
+            assert len(h.red_s) >= 5 and sig.red_s - tol <= h.red_s[0]
+            assert h.red_s[-1] <= sig.red_s + ACTUATED_MAX_EXTENSION_S + tol
+            assert len(h.excess_red_s) > 100 and h.excess_red_s[0] >= -tol
+            assert len(h.excess_green_called_s) == len(h.excess_green_resting_s) == 0  # greens exact
+        monkeypatch.setattr(ah, "_memory", {})
+        monkeypatch.setattr(ah, "_record", lambda *a, **k: pytest.fail("learned again, not read from the cache"))
+        again = ah.learn_sumo_actuated_history(env, duration_s=1200.0)
+        assert all(np.array_equal(a.excess_red_s, b.excess_red_s) and np.array_equal(a.red_s, b.red_s)
+                   for a, b in zip(hs, again, strict=True))
+        sent = []
+        obs = env.reset(11)
+        for _ in range(int(900.0 / env.dt_s)):
+            sent.extend((obs.t_s, m) for m in obs.spat if m.phase == Phase.RED)
+            obs, _ = env.step(sc.vehicle.wheel_torque_min_nm)  # stand still: every signal ahead
+        reds = [env.red_windows(i, 0.0, obs.t_s) for i in range(len(sc.signals))]
+    finally:
+        env.close()
+    hits, at_min = [], []
+    for t, m in sent:
+        w = reds[m.signal_index]
+        (k,) = np.flatnonzero((w[:, 0] <= t + 1e-6) & (w[:, 1] > t))
+        if w[k, 1] >= obs.t_s:
+            continue  # still red at the end
+        bound = t + m.min_time_to_change_s + upper_quantile(hs[m.signal_index].excess_red_s, eta)
+        hits.append(w[k, 1] <= bound + 1e-6)
+        at_min.append(w[k, 1] <= t + m.min_time_to_change_s + tol)
+    n_eff = len(hits) / (40.0 / env.dt_s)  # broadcasts within one red are correlated: ~ 40 s reds
+    floor = eta - 3.0 * np.sqrt(eta * (1 - eta) / n_eff)
+    assert len(hits) > 10000 and np.mean(hits) >= floor
+    assert np.mean(at_min) < floor  # the earliest end alone would not keep the chance constraint

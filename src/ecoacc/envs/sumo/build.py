@@ -99,7 +99,7 @@ def cache_root() -> Path:
     return base / "ecoacc" / "sumo"
 
 
-def _sumo_version() -> str:
+def sumo_version() -> str:
     from importlib import metadata
 
     try:
@@ -113,7 +113,7 @@ def network_inputs(scenario: Scenario) -> dict:
     road = scenario.road
     return {
         "generator": GENERATOR_VERSION,
-        "sumo": _sumo_version(),
+        "sumo": sumo_version(),
         "stop_lines_m": [round(sg.position_m, 3) for sg in scenario.signals],
         "length_m": round(road.length_m, 3),
         "speed_limit_mps": road.speed_limit_mps,

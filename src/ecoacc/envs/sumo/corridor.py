@@ -170,7 +170,7 @@ class SumoCorridor:
                     "built-in environment")
             self.options = dataclasses.replace(self.options, signals="actuated")
         opt = self.options
-        net_file, self._route_file = sumo_build.corridor_files(scenario, opt.net_file, opt.route_file)
+        net_file, self.route_file = sumo_build.corridor_files(scenario, opt.net_file, opt.route_file)
         self.net = sn.load_corridor(net_file)
         sn.check_scenario_fits(self.net, scenario)
         self._radar = Radar(opt.radar_range_m, opt.radar_gap_noise_std_m,
@@ -222,7 +222,7 @@ class SumoCorridor:
         # a vehicle changing into the cleared slot from the next lane can block the insertion:
         # then the same (deterministic) start is redone with the slot cleared on every lane
         for every_lane in (False, True):
-            sim = SumoProcess(self.backend, id(self), self._command(sumo_seed, t0))
+            sim = SumoProcess(self.backend, id(self), self.sumo_command(sumo_seed, t0))
             try:
                 self._ep = self._start_episode(sim, t0, np.random.default_rng(sensor_ss),
                                                every_lane=every_lane)
@@ -316,7 +316,9 @@ class SumoCorridor:
         """How far (env time) the programs play drawn red extensions: twice the trip's time limit."""
         return 2.0 * self.scenario.eco.max_travel_time_s
 
-    def _command(self, sumo_seed: int, t0_sumo_s: float) -> list[str]:
+    def sumo_command(self, sumo_seed: int, t0_sumo_s: float) -> list[str]:
+        """SUMO's command line for a run of this corridor with ``--seed sumo_seed`` whose
+        environment time 0 is SUMO time ``t0_sumo_s`` (the programs written for it)."""
         opt = self.options
         tls_file = self._tmp / f"signals_{opt.signals}.add.xml"
         # a switch SUMO schedules at time T is applied in the step that *starts* at T, so its
@@ -325,7 +327,7 @@ class SumoCorridor:
         sn.write_signal_programs(self.scenario, self.net, opt.signals, t0_sumo_s - self.dt_s,
                                  tls_file, timelines=self._timelines, horizon_s=self._horizon_s())
         return [
-            "-n", str(self.net.path), "-r", str(self._route_file), "-a", str(tls_file),
+            "-n", str(self.net.path), "-r", str(self.route_file), "-a", str(tls_file),
             "--step-length", f"{self.dt_s}", "--seed", str(sumo_seed),
             "--scale", f"{opt.demand_scale}",
             "--collision.action", "warn", "--collision.mingap-factor", "0",
@@ -339,16 +341,7 @@ class SumoCorridor:
                        every_lane: bool = False) -> SumoEpisode:
         api, dt = sim.api, self.dt_s
         net = self.net
-        for links in net.tls:
-            sim.call(api.trafficlight.setProgram, links.tls_id, sn.PROGRAM_ID)
-            logic = next(lg for lg in sim.call(api.trafficlight.getAllProgramLogics, links.tls_id)
-                         if lg.programID == sn.PROGRAM_ID)
-            actuated = self.options.signals == "actuated"
-            self._programs[links.tls_id] = [
-                (ph.state, float(ph.minDur if actuated else ph.duration),
-                 float(ph.maxDur if actuated else ph.duration))
-                for ph in logic.phases
-            ]
+        self.load_programs(sim)
         if t0 - dt > 0.0:
             sim.call(api.simulationStep, t0 - dt)
         while sim.call(api.simulation.getTime) < t0 - dt - CLOCK_TOL_S:
@@ -375,6 +368,17 @@ class SumoCorridor:
                          sensor_rng=sensor_rng)
         self._read_signals(ep)
         return ep
+
+    def load_programs(self, sim: SumoProcess) -> None:
+        """Switch every traffic light to the scenario's program and keep its phases'
+        ``(state, min duration, max duration)`` [s] (for :meth:`tls_timing`)."""
+        api, actuated = sim.api, self.options.signals == "actuated"
+        for links in self.net.tls:
+            sim.call(api.trafficlight.setProgram, links.tls_id, sn.PROGRAM_ID)
+            logic = next(lg for lg in sim.call(api.trafficlight.getAllProgramLogics, links.tls_id)
+                         if lg.programID == sn.PROGRAM_ID)
+            self._programs[links.tls_id] = [(ph.state, float(ph.minDur if actuated else ph.duration),
+                                             float(ph.maxDur if actuated else ph.duration)) for ph in logic.phases]
 
     def _clear_start(self, sim: SumoProcess, *, every_lane: bool = False) -> None:
         """Remove the vehicles where the standing ego is inserted (deterministic): on the ego's
@@ -510,38 +514,37 @@ class SumoCorridor:
         return front > ego_rear and front - length < ep.s_m
 
     def _read_signals(self, ep: SumoEpisode) -> None:
-        api, sim = ep.sim.api, ep.sim
         now = self._t(ep)
-        t_sumo = float(sim.call(api.simulation.getTime))
+        t_sumo = float(ep.sim.call(ep.sim.api.simulation.getTime))
         for i, links in enumerate(self.net.tls):
-            state = sim.call(api.trafficlight.getRedYellowGreenState, links.tls_id)
-            ph = link_phase(state[links.ego_link])
-            k = sim.call(api.trafficlight.getPhase, links.tls_id)
-            next_switch = float(sim.call(api.trafficlight.getNextSwitch, links.tls_id))
-            # the program runs dt ahead; SUMO's clock has a 1 ms resolution
-            remaining = next_switch - t_sumo + self.dt_s
-            remaining = round(remaining / SUMO_TIME_RES_S) * SUMO_TIME_RES_S
-            prog = self._programs[links.tls_id]
-            latest = remaining  # fixed programs: min = max
-            if self.options.signals == "actuated":
-                # the current phase at its maxDur (it began `spent` ago, on the same dt-ahead
-                # clock as next_switch), never before the earliest
-                spent = float(sim.call(api.trafficlight.getSpentDuration, links.tls_id))
-                latest = max(remaining, round((prog[k][2] - spent + self.dt_s) / SUMO_TIME_RES_S) * SUMO_TIME_RES_S)
-            for j in range(1, len(prog)):
-                st, d_min, d_max = prog[(k + j) % len(prog)]
-                if link_phase(st[links.ego_link]) != ph:
-                    break
-                remaining += d_min
-                latest += d_max
+            ph, remaining, latest = self.tls_timing(ep.sim, links, t_sumo)
             log = ep.red_log[i]
             if ph == Phase.RED and (not log or not math.isnan(log[-1][1])):
                 log.append([now, math.nan])
             elif ph != Phase.RED and log and math.isnan(log[-1][1]):
                 log[-1][1] = now
-            ep.phases[i] = ph
-            ep.ttc_s[i] = remaining
-            ep.ttc_max_s[i] = latest
+            ep.phases[i], ep.ttc_s[i], ep.ttc_max_s[i] = ph, remaining, latest
+
+    def tls_timing(self, sim: SumoProcess, links, t_sumo: float) -> tuple[Phase, float, float]:
+        """The ego link's phase at a traffic light, the earliest and latest time to its change [s]."""
+        api, tls = sim.api, links.tls_id
+        state = sim.call(api.trafficlight.getRedYellowGreenState, tls)
+        ph = link_phase(state[links.ego_link])
+        k, next_switch = sim.call(api.trafficlight.getPhase, tls), float(sim.call(api.trafficlight.getNextSwitch, tls))
+        # the program runs dt ahead; SUMO's clock has a 1 ms resolution
+        remaining = round((next_switch - t_sumo + self.dt_s) / SUMO_TIME_RES_S) * SUMO_TIME_RES_S
+        prog, latest = self._programs[tls], remaining  # fixed programs: min = max
+        if self.options.signals == "actuated":
+            # the current phase at its maxDur (begun `spent` ago on next_switch's clock), >= the earliest
+            spent = float(sim.call(api.trafficlight.getSpentDuration, tls))
+            latest = max(remaining, round((prog[k][2] - spent + self.dt_s) / SUMO_TIME_RES_S) * SUMO_TIME_RES_S)
+        for j in range(1, len(prog)):
+            st, d_min, d_max = prog[(k + j) % len(prog)]
+            if link_phase(st[links.ego_link]) != ph:
+                break
+            remaining += d_min
+            latest += d_max
+        return ph, remaining, latest
 
     def _crossings(self, ep: SumoEpisode, phases_before, t0, s0, v0, ds, v1) -> tuple[SignalCrossing, ...]:
         """Stop lines passed in ``(s0, s0 + ds]``; times at constant acceleration."""

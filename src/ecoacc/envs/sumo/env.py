@@ -49,6 +49,18 @@ class SumoCorridorEnv(SumoCorridor):
         super().__init__(scenario, options=options)
         self.plant = EgoPlant(scenario.vehicle, self.options, self.dt_s)
 
+    def signal_histories(self) -> tuple | None:
+        """With actuated programs, the learned history of every traffic light
+        (:func:`~ecoacc.envs.sumo.actuated_history.learn_sumo_actuated_history`: the corridor
+        run without the ego on a seed of its own; learned once, cached), for the planner's live
+        forecasts; ``None`` with fixed programs (the timing sheet is exact). Learning ends the
+        current episode, as :meth:`reset` does."""
+        if self.options.signals != "actuated":
+            return None
+        from ecoacc.envs.sumo.actuated_history import learn_sumo_actuated_history
+
+        return learn_sumo_actuated_history(self)
+
     # -- the ego: a passive shell that follows our plant --------------------------------------------
     def _ego_vtype(self, api) -> list[tuple[Any, float]]:
         veh = self.scenario.vehicle
