@@ -259,3 +259,26 @@ def test_the_learned_sumo_history_holds_on_a_run_it_never_saw(tmp_path, monkeypa
     floor = eta - 3.0 * np.sqrt(eta * (1 - eta) / n_eff)
     assert len(hits) > 10000 and np.mean(hits) >= floor
     assert np.mean(at_min) < floor  # the earliest end alone would not keep the chance constraint
+
+
+def test_the_history_cache_key_names_what_the_history_depends_on():
+    """The disk cache of a SUMO history is keyed by what it depends on: the same corridor and
+    options give the same key; another demand, warm-up, seed, length or signal timing another."""
+    import dataclasses
+
+    from ecoacc.envs.sumo.actuated_history import history_key
+
+    sc = _arcadia()
+    def key(scenario=sc, seed=1, duration_s=3600.0, **options):
+        env = SumoCorridorEnv(scenario, options=SumoOptions(signals="actuated", **options))
+        try:
+            return history_key(env, seed, duration_s)
+        finally:
+            env.close()
+
+    base = key()
+    assert key() == base
+    retimed = sc.replace(signals=(dataclasses.replace(sc.signals[0], red_s=sc.signals[0].red_s + 1.0),
+                                  *sc.signals[1:]))
+    others = [key(demand_scale=0.5), key(warmup_s=120.0), key(seed=2), key(duration_s=1800.0), key(scenario=retimed)]
+    assert base not in others and len(set(others)) == len(others)
