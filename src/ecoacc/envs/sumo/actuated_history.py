@@ -25,13 +25,13 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ecoacc.envs.sumo.backend import SumoProcess
+from ecoacc.io import atomic_write_files
 from ecoacc.models.actuated import HISTORY_SEED, HISTORY_STEP_S, ActuatedHistory, history_from_broadcasts
 from ecoacc.models.signals import Phase
 
@@ -77,15 +77,7 @@ def _cache_path(key: str) -> Path:
 def _save(path: Path, histories: tuple[ActuatedHistory, ...]) -> None:
     arrays = {f"{k}_{name}": getattr(h, name) for k, h in enumerate(histories) for name in _ARRAYS}
     arrays["meta"] = np.array([len(histories), histories[0].seed, histories[0].horizon_s])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")  # written whole, then renamed
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_files(path.parent, [(path.name, lambda fh: np.savez(fh, **arrays))])  # whole, then renamed
 
 
 def _load(path: Path) -> tuple[ActuatedHistory, ...] | None:
