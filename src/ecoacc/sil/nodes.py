@@ -335,11 +335,10 @@ class PlannerNode(Node):
         # SUMO instance)
         env = make_env(sc, cfg["traffic"], env_options_of(cfg["traffic"], cfg.get("env_options")))
         try:
-            histories = env.signal_histories() if hasattr(env, "signal_histories") else None
+            controller = make_controller(cfg["controller"], sc, EcoTaskSettings(
+                realtime=not self.lockstep, signal_histories=getattr(env, "signal_histories", None)))
         finally:
             env.close()
-        controller = make_controller(cfg["controller"], sc, EcoTaskSettings(realtime=not self.lockstep,
-                                                                            signal_histories=histories))
         self.controller = controller
         guard = ObservationGuard(sc)
         n_h = sc.acc.horizon_steps

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,9 +44,10 @@ class EcoTaskSettings:
     reliability: float | None = None
     realtime: bool = False
     # the learned history of each actuated signal (``ActuatedHistory``, None: plan it on its
-    # timing sheet), given by an environment that knows its controllers
-    # (``BuiltinCorridorEnv.signal_histories``)
-    signal_histories: tuple | None = field(default=None, compare=False)
+    # timing sheet), given by an environment that knows its controllers: the tuple, or the
+    # environment's ``signal_histories`` itself, called only by a controller that plans (a SUMO
+    # history is learned on first use)
+    signal_histories: tuple | Callable[[], tuple | None] | None = field(default=None, compare=False)
 
 
 class SpatTracker:
@@ -161,7 +163,8 @@ class EcoTask:
     def __init__(self, scenario: Scenario, settings: EcoTaskSettings) -> None:
         self.scenario = scenario
         self.options = settings
-        self.tracker = SpatTracker(scenario, settings.signal_histories)
+        histories = settings.signal_histories
+        self.tracker = SpatTracker(scenario, histories() if callable(histories) else histories)
         make = lambda: EcoPlanner(scenario, lam=settings.lam, reliability=settings.reliability)  # noqa: E731
         self._planners = [make()] + ([make()] if settings.realtime else [])
         self._active = 0

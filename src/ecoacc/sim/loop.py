@@ -151,10 +151,9 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
     guard = guard if guard is not None else ObservationGuard(scenario)
     guard.reset()
     see = _guarded(guard) if options.guard else (lambda o: o)  # what the controllers get
-    histories = getattr(env, "signal_histories", None)
     controller = make_controller(options.controller, scenario, EcoTaskSettings(
         lam=options.lam, reliability=options.reliability, realtime=options.realtime,
-        signal_histories=histories() if callable(histories) else None))
+        signal_histories=getattr(env, "signal_histories", None)))  # asked for by a planning controller
     recorder = EpisodeRecorder(
         scenario, controller=options.controller, traffic=traffic, seed=seed,
         lam=options.lam if options.lam is not None else scenario.eco.lam,
