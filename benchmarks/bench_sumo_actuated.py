@@ -21,19 +21,16 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing as mp
-import os
-import platform
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
+from calibration import RESULTS, machine
 
 from ecoacc import __version__
 from ecoacc.config.scenario import load_scenario, scenario_to_toml
 from ecoacc.reliability.draws import random_sumo_corridor
 
-RESULTS = Path(__file__).resolve().parent / "results"
 CONTROLLERS = ("eco-acc", "acc-only", "glosa")
 
 
@@ -91,10 +88,9 @@ def main() -> None:
         recs = sorted(pool.map(evaluate, jobs, chunksize=1), key=lambda r: r["corridor"])
     summary = summarise(recs)
     doc = {"summary": summary, "corridors": recs, "options": vars(args), "ecoacc": __version__,
-           "wall_s": time.perf_counter() - t0,
-           "machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": sys.version.split()[0]}}
+           "wall_s": time.perf_counter() - t0, "machine": machine()}
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "sumo_actuated.json").write_text(json.dumps(doc, indent=1), "utf-8")
+    (RESULTS / "sumo_actuated.json").write_text(json.dumps(doc, indent=1), "utf-8")  # not printed: long
     for other in ("acc-only", "glosa"):
         s = summary[f"vs_{other}"]
         sv, dt = s["saving_pct"], s["time_change_pct"]
