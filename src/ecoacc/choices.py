@@ -14,6 +14,7 @@ BUILTIN_TRAFFIC_MODES = ("builtin", "none")  # of the built-in environment (ecoa
 CAMPAIGN_TRAFFIC_MODES = ("builtin", "none", "sumo")  # the reliability campaign: built-in environment or SUMO
 PROCESS_EXCLUSIVE_TRAFFIC = ("sumo",)  # a run needs a process of its own (libsumo: one simulation per process)
 TRADE_OFFS = ("time-budget", "lambda")  # how the planner trades travel time for energy (ecoacc.planning.dp)
+SEE_QUEUES = ("shorter", "all", "off")  # how the planner uses the queue its radar sees (eco.see_queues)
 RED_EXTENSION_MODELS = ("fixed-cycle", "stretch")  # how an adaptive signal's red extension moves its schedule
 SIGNAL_CONTROLS = ("fixed", "actuated", "coordinated")  # how a signal decides its phases (built-in environment)
 SUMO_SIGNAL_MODES = ("fixed", "actuated")  # SUMO signal programs (ecoacc.envs.sumo.network)

@@ -32,7 +32,7 @@ from typing import Any
 
 import tomli_w
 
-from ecoacc.choices import RED_EXTENSION_MODELS, SIGNAL_CONTROLS, TRADE_OFFS
+from ecoacc.choices import RED_EXTENSION_MODELS, SEE_QUEUES, SIGNAL_CONTROLS, TRADE_OFFS
 from ecoacc.config.extends import resolve_extends
 from ecoacc.config.schema import field, from_mapping, to_mapping
 from ecoacc.errors import ConfigError
@@ -363,6 +363,13 @@ class EcoConfig:
             "yellow when it clears the line half this margin before red [s]",
         ge=0.0, le=10.0)
     reliability: float = field(0.9, doc="chance-constraint reliability eta: P(can cross) >= eta", ge=0.0, le=1.0)
+    see_queues: str = field(
+        "shorter",
+        doc="condition the next signal's queue delay on the ego's radar (an empty lane up to the "
+            "stop line: none, a standing queue: the discharge of its length; never less than "
+            "acc.green_margin_s): shorter: only where that is shorter than the learned delay; "
+            "all: both ways; off: the learned delay alone (also at every other signal and cycle)",
+        choices=SEE_QUEUES)
     ds_m: float = field(
         10.0,
         doc="max space step of the DP [m] (stages also break at every stop line)",

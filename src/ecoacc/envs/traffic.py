@@ -39,6 +39,7 @@ Vehicles are updated simultaneously with the ballistic scheme of Treiber & Kanag
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -383,6 +384,63 @@ class CorridorTraffic:
             if rear_in - x_f < need:
                 return False
         return True
+
+
+# -- queue discharge ----------------------------------------------------------------------------
+DISCHARGE_QUEUE_VEH = 24  # [veh] positions measured (more than a 150 m radar sees standing)
+DISCHARGE_STOP_LINE_M = 1000.0  # [m] where the measured queue stands (room for it upstream)
+DISCHARGE_APPROACH_S = 240.0  # [s] longest wait, after the last arrival, for the queue to stand still
+DISCHARGE_MAX_S = 300.0  # [s] longest discharge waited for
+
+
+def discharge_of(config: TrafficConfig, dt_s: float):
+    """How a standing queue of this model clears (``ecoacc.models.queue.QueueDischarge``),
+    measured by driving it: ``DISCHARGE_QUEUE_VEH`` vehicles at their mean desired speed, without
+    entries or turns, queue up at a red stop line, then it turns green and each one's crossing
+    delay after the onset is recorded (at the step's resolution, the environment's ``dt_s``).
+    Deterministic; remembered per model and step."""
+    keep = ("time_headway_s", "min_gap_m", "accel_mps2", "comfort_decel_mps2", "coolness",
+            "vehicle_length_m", "startup_delay_s", "accel_exponent", "desired_speed_mps")
+    return _discharge(tuple((k, float(getattr(config, k))) for k in keep), float(dt_s))
+
+
+@functools.lru_cache(maxsize=16)
+def _discharge(params: tuple[tuple[str, float], ...], dt_s: float):
+    import dataclasses
+
+    from ecoacc.models.queue import QueueDischarge
+
+    p = dict(params)
+    cfg = dataclasses.replace(TrafficConfig(), **p, side_inflow_veh_per_h=0.0, turn_prob=0.0,
+                              desired_speed_std_mps=0.0)
+    stop = DISCHARGE_STOP_LINE_M
+    traffic = CorridorTraffic(cfg, [stop], 2.0 * stop, np.random.default_rng(0))
+    spacing = cfg.vehicle_length_m + cfg.min_gap_m + cfg.desired_speed_mps * cfg.time_headway_s
+    for k in range(DISCHARGE_QUEUE_VEH):  # in free flow, far enough apart to arrive one by one
+        traffic.add_vehicle(stop - 200.0 - k * spacing, cfg.desired_speed_mps, cfg.desired_speed_mps)
+    t, red, green = 0.0, [int(Phase.RED)], [int(Phase.GREEN)]
+    st = traffic.snapshot()
+    while np.any(st.v_mps > V_STOPPED_MPS):  # until the whole queue stands
+        if t > DISCHARGE_APPROACH_S + DISCHARGE_QUEUE_VEH * spacing / cfg.desired_speed_mps:
+            raise RuntimeError("the measured queue did not come to a standstill")  # a model that never stops
+        traffic.step(t, dt_s, red)
+        t += dt_s
+        st = traffic.snapshot()
+    order = np.argsort(-st.x_m)
+    rears = stop - (st.x_m[order] - st.length_m[order])
+    ids = st.vehicle_id[order]
+    crossed: dict[int, float] = {}
+    t0 = t
+    while len(crossed) < len(ids) and t - t0 < DISCHARGE_MAX_S:
+        traffic.step(t, dt_s, green)
+        t += dt_s
+        now = traffic.snapshot()
+        for vid, x in zip(now.vehicle_id, now.x_m, strict=True):
+            if x >= stop and int(vid) not in crossed:
+                crossed[int(vid)] = t - t0
+    clear = tuple(round(crossed[int(v)], 9) for v in ids if int(v) in crossed)
+    return QueueDischarge(clear_s=clear, first_rear_m=float(rears[0]),
+                          jam_spacing_m=float(np.mean(np.diff(rears))), headway_s=clear[-1] - clear[-2])
 
 
 # -- compiled step (numba); the same equations as the vectorised reference functions above ----

@@ -305,9 +305,9 @@ class ActuatedHistory:
         return self.excess_red_s
 
     def crossing_windows(self, config: SignalConfig, live: LiveTiming, t0_s: float, t1_s: float, eta: float,
-                         q_queue_s: float, yellow_usable_s: float) -> np.ndarray:
+                         q_queue_s: float, yellow_usable_s: float, *, q_next_s: float | None = None) -> np.ndarray:
         """:func:`live_crossing_windows` of this history (what ``SignalForecast`` calls)."""
-        return live_crossing_windows(config, self, live, t0_s, t1_s, eta, q_queue_s, yellow_usable_s)
+        return live_crossing_windows(config, self, live, t0_s, t1_s, eta, q_queue_s, yellow_usable_s, q_next_s=q_next_s)
 
 
 def _history_key(config: SignalConfig) -> SignalConfig:
@@ -382,7 +382,8 @@ class LiveTiming:
 
 
 def live_crossing_windows(config: SignalConfig, history: ActuatedHistory, live: LiveTiming, t0_s: float,
-                          t1_s: float, eta: float, q_queue_s: float, yellow_usable_s: float) -> np.ndarray:
+                          t1_s: float, eta: float, q_queue_s: float, yellow_usable_s: float, *,
+                          q_next_s: float | None = None) -> np.ndarray:
     """Crossing windows ``[start, end]`` overlapping ``[t0_s, t1_s]`` of an actuated signal from its
     live SPaT and its learned history: the chance constraint (reliability ``eta``) wherever the
     broadcast and the history bound the timing, and no window claimed where they do not.
@@ -412,6 +413,10 @@ def live_crossing_windows(config: SignalConfig, history: ActuatedHistory, live: 
     R_hi]`` (``R_lo``: the learned red exceeded with probability ``eta``); cycle after cycle while
     the window stays open, the spread growing by ``R_hi - R_lo`` each time. The ACC obeys the
     lights whatever the plan, and the planner re-plans on every change of phase or bound.
+
+    ``q_next_s`` (the queue the ego's radar shows, ``ecoacc.models.queue``) replaces
+    ``q_queue_s`` at the next green onset of a red or yellow broadcast; the current green of a
+    green broadcast may be crossed from now anyway, and later onsets keep ``q_queue_s``.
     """
     h = history
     r_hi = upper_quantile(h.red_s, eta)
@@ -436,12 +441,14 @@ def live_crossing_windows(config: SignalConfig, history: ActuatedHistory, live: 
         onset_lo, onset_hi = e_lo + config.yellow_s + r_lo, e_hi + config.yellow_s + r_hi
     else:  # yellow: its end, the red onset, is exact
         onset_lo, onset_hi = e_lo + r_lo, e_hi + r_hi
+    q = q_queue_s if q_next_s is None or live.phase == Phase.GREEN else q_next_s  # at the next onset
     if h.fixed_green:  # each green from its onset bounds: a window per cycle while they overlap
         g = float(h.green_s[0])
-        while onset_hi + q_queue_s < t1_s and onset_lo + g + yellow_usable_s > onset_hi + q_queue_s:
-            out.append((onset_hi + q_queue_s, onset_lo + g + yellow_usable_s))
+        while onset_hi + q < t1_s and onset_lo + g + yellow_usable_s > onset_hi + q:
+            out.append((onset_hi + q, onset_lo + g + yellow_usable_s))
             onset_lo += g + config.yellow_s + r_lo
             onset_hi += g + config.yellow_s + r_hi
-    out.append((onset_hi + q_queue_s, open_end))
+            q = q_queue_s
+    out.append((onset_hi + q, open_end))
     w = np.asarray(out, dtype=float).reshape(-1, 2)
     return w[(w[:, 1] > t0_s) & (w[:, 0] < t1_s)]

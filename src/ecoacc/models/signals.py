@@ -220,6 +220,11 @@ class SignalForecast:
     # from them (``ActuatedHistory.crossing_windows``) instead of the timing sheet
     live: object | None = None
     history: object | None = field(default=None, compare=False)
+    # the queue delay alpha the ego's radar showed at ``seen_at_s`` (``ecoacc.models.queue``:
+    # 0 for an empty lane, a standing queue's discharge), which replaces the learned one at the
+    # green it concerns: the current one if the signal was green then, else the coming one
+    seen_queue_s: float | None = None
+    seen_at_s: float = 0.0
 
     @property
     def is_live(self) -> bool:
@@ -239,38 +244,55 @@ class SignalForecast:
         q_unknown = pmf_quantile(c.alpha_pmf(), eta)  # extension (if adaptive) still random
         q_known = pmf_quantile(c.queue_delay_s, eta)
         yellow = 0.0 if yellow_margin_s is None else max(c.yellow_s - yellow_margin_s, 0.0)
+        seen = self.seen_queue_s
+        # the seen queue with the extension still random (an adaptive signal's onset not yet heard)
+        q_seen_unknown = None if seen is None else seen + (pmf_quantile(c.red_extension_s, eta) if c.adaptive else 0.0)
         if self.is_live:
-            return self.history.crossing_windows(c, self.live, t0_s, t1_s, eta, q_known, yellow)
+            return self.history.crossing_windows(c, self.live, t0_s, t1_s, eta, q_known, yellow, q_next_s=seen)
         if c.stretches_cycle and known:
-            return self._stretch_windows(known, t0_s, t1_s, q_known, q_unknown, yellow)
+            return self._stretch_windows(known, t0_s, t1_s, q_known, q_unknown, yellow, seen, q_seen_unknown)
         nominal = SignalTimeline(c)
         n0 = nominal.cycle_index(t0_s) - 1
         n1 = nominal.cycle_index(t1_s) + 1
         out = []
         for n in range(n0, n1 + 1):
             end = nominal.green_end_s(n) + yellow
-            start = known[n] + q_known if n in known else nominal.green_onset_s(n) + q_unknown
+            if seen is not None and nominal.green_end_s(n) > self.seen_at_s:  # the green the queue was seen before
+                start = known[n] + seen if n in known else nominal.green_onset_s(n) + q_seen_unknown
+                seen = None
+            else:
+                start = known[n] + q_known if n in known else nominal.green_onset_s(n) + q_unknown
             if end > start and end > t0_s and start < t1_s:
                 out.append((start, end))
         return np.asarray(out, dtype=float).reshape(-1, 2)
 
-    def _stretch_windows(self, known: dict[int, float], t0_s: float, t1_s: float,
-                         q_known: float, q_unknown: float, yellow_s: float = 0.0) -> np.ndarray:
+    def _stretch_windows(self, known: dict[int, float], t0_s: float, t1_s: float, q_known: float,
+                         q_unknown: float, yellow_s: float = 0.0, seen: float | None = None,
+                         seen_unknown: float | None = None) -> np.ndarray:
         c = self.config
         green = c.green_s + yellow_s  # the usable part of the yellow counts like green
         mean_x = float(np.dot(c.red_extension_s.values, c.red_extension_s.probs))
+
+        def queue(onset: float, q: float, q_seen: float | None) -> float:
+            nonlocal seen
+            if seen is not None and onset + c.green_s > self.seen_at_s:  # the green the queue was seen before
+                seen = None
+                return q_seen
+            return q
+
         out = []
         for n in sorted(known):
-            start, end = known[n] + q_known, known[n] + green
+            start, end = known[n] + queue(known[n], q_known, seen), known[n] + green
             if end > start and end > t0_s and start < t1_s:
                 out.append((start, end))
         last = known[max(known)]
         k = 1
         while True:
             onset = last + k * c.cycle_s + (k - 1) * mean_x
-            if onset + q_unknown >= t1_s:
+            q = queue(onset, q_unknown, seen_unknown)
+            if onset + q >= t1_s:
                 break
-            start, end = onset + q_unknown, onset + green
+            start, end = onset + q, onset + green
             if end > start and end > t0_s:
                 out.append((start, end))
             k += 1

@@ -315,7 +315,7 @@ class EcoPlanner:
         self._fill_hi = np.zeros(n + 1, dtype=np.int64)
         self._valid_from = n + 2  # stages >= this hold a valid value function
         self._win_sig: list[bytes | None] = [None] * len(scenario.signals)
-        self._window_memo: dict[tuple, tuple] = {}  # (signal, known onsets, t1) -> (config, windows, signature)
+        self._window_memo: dict[tuple, tuple] = {}  # (signal, what is known of it, t1) -> (config, windows, signature)
         self._windows = self._pack_windows([SignalForecast(sg) for sg in scenario.signals])
         self._params = kernel_params(veh)
         self._grade = g.grade_rad
@@ -338,7 +338,7 @@ class EcoPlanner:
     def _signal_windows(self, idx: int, fc: SignalForecast, t1: float) -> tuple[np.ndarray, bytes]:
         """Crossing windows of signal ``idx`` up to ``t1`` and their signature, remembered: a
         re-solve asks again for every signal, and most have learnt nothing new since."""
-        key = (idx, fc.known_onsets_s, fc.live, id(fc.history), t1)
+        key = (idx, fc.known_onsets_s, fc.live, id(fc.history), fc.seen_queue_s, fc.seen_at_s, t1)
         hit = self._window_memo.get(key)
         if hit is not None and hit[0] is fc.config:
             return hit[1], hit[2]

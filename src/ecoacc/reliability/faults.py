@@ -161,6 +161,10 @@ class FaultyEnv:
         histories = getattr(self.env, "signal_histories", None)
         return histories() if callable(histories) else None
 
+    def queue_view(self):
+        view = getattr(self.env, "queue_view", None)
+        return view() if callable(view) else None
+
     def diagnostics(self) -> dict:
         return self.env.diagnostics()
 

@@ -336,7 +336,8 @@ class PlannerNode(Node):
         env = make_env(sc, cfg["traffic"], env_options_of(cfg["traffic"], cfg.get("env_options")))
         try:
             controller = make_controller(cfg["controller"], sc, EcoTaskSettings(
-                realtime=not self.lockstep, signal_histories=getattr(env, "signal_histories", None)))
+                realtime=not self.lockstep, signal_histories=getattr(env, "signal_histories", None),
+                queue_view=getattr(env, "queue_view", None)))
         finally:
             env.close()
         self.controller = controller

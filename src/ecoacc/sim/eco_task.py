@@ -18,6 +18,7 @@ as a function of time).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 from collections.abc import Callable
@@ -28,11 +29,13 @@ import numpy as np
 from ecoacc.config.scenario import Scenario
 from ecoacc.models.actuated import LiveTiming
 from ecoacc.models.observation import Observation
-from ecoacc.models.signals import Phase, SignalForecast, SignalTimeline
+from ecoacc.models.queue import QueueView, seen_queue_delay_s
+from ecoacc.models.signals import Phase, SignalForecast, SignalTimeline, pmf_quantile
 from ecoacc.planning.dp import EcoPlanner, PlannerState, PlanResult
 
 ONSET_TOL_S = 1e-6  # [s] an observed onset this close to the program is not news
 LIVE_REPLAN_TOL_S = 1.0  # [s] an actuated signal's broadcast end moving less than this is not news
+QUEUE_REPLAN_TOL_S = 1.0  # [s] a seen queue delay moving less than this is not news
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,6 +51,10 @@ class EcoTaskSettings:
     # environment's ``signal_histories`` itself, called only by a controller that plans (a SUMO
     # history is learned on first use)
     signal_histories: tuple | Callable[[], tuple | None] | None = field(default=None, compare=False)
+    # what the ego's radar shows of the queue at the next stop line (``ecoacc.models.queue.QueueView``:
+    # its range and the traffic's discharge), given by the environment: the view, or the
+    # environment's ``queue_view`` itself; None, or ``eco.see_queues = "off"``: the learned queue delay only
+    queue_view: QueueView | Callable[[], QueueView | None] | None = field(default=None, compare=False)
 
 
 class SpatTracker:
@@ -57,9 +64,21 @@ class SpatTracker:
     A live signal's broadcast is news (the planner re-solves at once) when its phase changes or
     its ``minEndTime`` / ``maxEndTime`` moves by more than ``LIVE_REPLAN_TOL_S`` from the one
     last planned on; every solve (the periodic ones too) plans on the latest broadcasts.
+
+    With a ``queue_view`` it also keeps the queue delay the radar shows at the next signal
+    (:func:`ecoacc.models.queue.seen_queue_delay_s`). A standing queue's delay is kept while it
+    discharges (the lead moves off, and who is ahead of it is hidden again) until that signal's
+    next red; otherwise what is seen now counts. A seen delay that appears, goes or moves by
+    more than ``QUEUE_REPLAN_TOL_S`` is news. It is never below ``acc.green_margin_s``: approaching
+    a red, the ACC holds the line that long after the broadcast onset, so an empty lane opens the
+    green from there (a plan crossing earlier would make the ACC brake for it). With
+    ``eco.see_queues = "shorter"`` (the default) only a seen delay shorter than the learned
+    ``eta`` quantile is kept (the green opens earlier, never later); with ``"all"`` a long queue
+    also delays it; ``"off"``: the learned delay alone.
     """
 
-    def __init__(self, scenario: Scenario, histories: tuple | None = None) -> None:
+    def __init__(self, scenario: Scenario, histories: tuple | None = None,
+                 queue_view: QueueView | None = None, *, reliability: float | None = None) -> None:
         self._nominal = [SignalTimeline(sg) for sg in scenario.signals]
         self._configs = scenario.signals
         self._known: list[dict[int, float]] = [{} for _ in scenario.signals]
@@ -68,6 +87,15 @@ class SpatTracker:
         self._histories = histories or (None,) * len(scenario.signals)
         self._live: list[LiveTiming | None] = [None] * len(scenario.signals)  # the latest broadcast
         self._planned: list[LiveTiming | None] = [None] * len(scenario.signals)  # the one last planned on
+        self._view = queue_view if scenario.eco.see_queues != "off" else None
+        self._queue_mode = scenario.eco.see_queues
+        self._hold_s = scenario.acc.green_margin_s
+        eta = scenario.eco.reliability if reliability is None else reliability
+        self._learned_s = [pmf_quantile(cfg.queue_delay_s, eta) for cfg in scenario.signals]  # the chance constraint's
+        # the seen queue: (signal, delay [s], seen at [s], a standing queue) and the one planned on
+        self._queue: tuple[int, float, float, bool] | None = None
+        self._queue_planned: tuple[int, float, float, bool] | None = None
+        self._queue_phase: Phase | None = None  # the next signal's phase at the last step
 
     def _update_live(self, msg) -> bool:
         """Keep ``msg`` as its signal's latest broadcast; True when it is news against the one
@@ -87,10 +115,31 @@ class SpatTracker:
         return abs(old.max_end_s - new.max_end_s) > LIVE_REPLAN_TOL_S or \
             abs(old.min_end_s - new.min_end_s) > LIVE_REPLAN_TOL_S
 
+    def _update_queue(self, obs: Observation) -> bool:
+        """Keep the queue delay ``obs`` shows at the next signal; True when it is news."""
+        nxt = obs.next_signal()
+        if nxt is None or nxt.synthetic:
+            self._queue = None
+        else:
+            i, q = nxt.signal_index, seen_queue_delay_s(obs, self._view)
+            kept = self._queue
+            new_cycle = nxt.phase == Phase.RED and self._queue_phase not in (None, Phase.RED)
+            self._queue_phase = nxt.phase
+            if q is not None:  # the ACC holds a red line green_margin_s past the onset, whatever the queue
+                standing, q = q > 0.0, max(q, self._hold_s)
+                long_queue = self._queue_mode == "shorter" and q >= self._learned_s[i]
+                self._queue = None if long_queue else (i, q, obs.t_s, standing)  # "shorter": never later
+            elif kept is None or kept[0] != i or not kept[3] or new_cycle:
+                self._queue = None  # unknown now, and no standing queue of this cycle to keep
+        old, new = self._queue_planned, self._queue
+        if (old is None) != (new is None):
+            return True
+        return new is not None and (old[0] != new[0] or abs(old[1] - new[1]) > QUEUE_REPLAN_TOL_S)
+
     def update(self, obs: Observation, *, live_only: bool = False) -> bool:
         """Record what ``obs`` reveals; True when a forecast changed. ``live_only``: only the
         live signals' broadcasts (the initial plan's; the others' onsets come with the first step)."""
-        changed = False
+        changed = self._update_queue(obs) if self._view is not None else False
         for msg in obs.spat:
             if msg.synthetic or not math.isfinite(msg.time_to_change_s):
                 continue  # a guard's "treat as red" reveals nothing about the program
@@ -152,9 +201,14 @@ class SpatTracker:
         """The forecasts to plan on now (a live signal's: its latest broadcast, from now on the one
         that news is measured against)."""
         self._planned = list(self._live)
+        self._queue_planned = q = self._queue
         rows = zip(self._configs, self._known, self._live, self._histories, strict=True)
-        return [SignalForecast(cfg, tuple(sorted(known.items())), live if hist is not None else None, hist)
-                for cfg, known, live, hist in rows]
+        out = [SignalForecast(cfg, tuple(sorted(known.items())), live if hist is not None else None, hist)
+               for cfg, known, live, hist in rows]
+        if q is not None:
+            i, delay, t_seen, _ = q
+            out[i] = dataclasses.replace(out[i], seen_queue_s=delay, seen_at_s=t_seen)
+        return out
 
 
 class EcoTask:
@@ -163,8 +217,10 @@ class EcoTask:
     def __init__(self, scenario: Scenario, settings: EcoTaskSettings) -> None:
         self.scenario = scenario
         self.options = settings
-        histories = settings.signal_histories
-        self.tracker = SpatTracker(scenario, histories() if callable(histories) else histories)
+        histories, view = settings.signal_histories, settings.queue_view
+        view = (view() if callable(view) else view) if scenario.eco.see_queues != "off" else None
+        self.tracker = SpatTracker(scenario, histories() if callable(histories) else histories, view,
+                                   reliability=settings.reliability)
         make = lambda: EcoPlanner(scenario, lam=settings.lam, reliability=settings.reliability)  # noqa: E731
         self._planners = [make()] + ([make()] if settings.realtime else [])
         self._active = 0

@@ -153,7 +153,8 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
     see = _guarded(guard) if options.guard else (lambda o: o)  # what the controllers get
     controller = make_controller(options.controller, scenario, EcoTaskSettings(
         lam=options.lam, reliability=options.reliability, realtime=options.realtime,
-        signal_histories=getattr(env, "signal_histories", None)))  # asked for by a planning controller
+        signal_histories=getattr(env, "signal_histories", None),  # asked for by a planning controller
+        queue_view=getattr(env, "queue_view", None)))
     recorder = EpisodeRecorder(
         scenario, controller=options.controller, traffic=traffic, seed=seed,
         lam=options.lam if options.lam is not None else scenario.eco.lam,

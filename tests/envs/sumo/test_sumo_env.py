@@ -282,3 +282,29 @@ def test_the_history_cache_key_names_what_the_history_depends_on():
                                   *sc.signals[1:]))
     others = [key(demand_scale=0.5), key(warmup_s=120.0), key(seed=2), key(duration_s=1800.0), key(scenario=retimed)]
     assert base not in others and len(set(others)) == len(others)
+
+
+def test_the_sumo_discharge_table_holds_on_queues_of_another_seed():
+    """``SUMO_DISCHARGE`` (measured on seed 7) against 20 minutes of fixed programs on seed 11:
+    every standing vehicle's position is read from its rear (``vehicles_ahead``), each
+    position's crossing delay is within the table's in at least eta of its discharges (3
+    standard errors), and the table is not loose: each position's median is at most 1 s below it.
+    The planner's seen queue delay is this table at the position behind the radar's lead."""
+    from ecoacc.envs.sumo.discharge import measure_sumo_discharge
+    from ecoacc.envs.sumo.env import SUMO_DISCHARGE as table
+
+    eta = 0.9
+    env = SumoCorridorEnv(_arcadia())
+    try:
+        s = measure_sumo_discharge(env, seed=11, duration_s=1200.0)
+    finally:
+        env.close()
+    assert s.position.size > 300 and s.position.max() >= 8
+    read = np.array([table.vehicles_ahead(r) for r in s.rear_m])
+    assert np.mean(read == s.position) >= 0.99
+    within = s.delay_s <= np.array([table.delay_s(k - 1) if k > 1 else table.clear_s[0] for k in s.position]) + 1e-6
+    assert np.mean(within) >= eta - 3.0 * np.sqrt(eta * (1.0 - eta) / s.position.size), np.mean(within)
+    for k in range(1, len(table.clear_s) + 1):
+        d = s.delay_s[s.position == k]
+        if d.size >= 10:
+            assert table.clear_s[k - 1] - 1.0 <= np.median(d) <= table.clear_s[k - 1] + 1e-6, (k, np.median(d))

@@ -88,6 +88,11 @@ KEY_FILE = "inputs.json"
 logger = logging.getLogger(__name__)
 netconvert_runs = 0  # netconvert runs of this process (the cache tests read it)
 
+# the vehicle type of the corridor's traffic (the shipped demand's too); US arterials: no
+# keep-right rule, both lanes used. SUMO_DISCHARGE (ecoacc.envs.sumo.env) is measured on it.
+TRAFFIC_VTYPE = {"id": "car", "vClass": "passenger", "length": "4.5", "minGap": "2.5", "accel": "2.6",
+                 "decel": "4.5", "emergencyDecel": "9", "sigma": "0.5", "speedDev": "0.1", "lcKeepRight": "0"}
+
 
 # -- where the files come from -------------------------------------------------------------------
 def cache_root() -> Path:
@@ -349,9 +354,7 @@ class _Demand:
     def write(self, path: Path) -> None:
         n = self.n
         root = ET.Element("routes")
-        ET.SubElement(root, "vType", id="car", vClass="passenger", length="4.5", minGap="2.5",
-                      accel="2.6", decel="4.5", emergencyDecel="9", sigma="0.5", speedDev="0.1",
-                      lcKeepRight="0")  # US arterials: no keep-right rule, both lanes used
+        ET.SubElement(root, "vType", TRAFFIC_VTYPE)
         entries: list[tuple[str, float, list[tuple[list[str], float]]]] = [
             ("mainEB", MAIN_EB_VPH, self.main_routes(1, True)),
             ("mainWB", MAIN_WB_VPH, self.main_routes(n, False)),

@@ -18,6 +18,7 @@ Ego coupling (every step of ``dt_s = scenario.acc.dt_s``)
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
@@ -28,10 +29,21 @@ from ecoacc.envs.sumo.backend import SumoProcess
 from ecoacc.envs.sumo.corridor import EGO_ID, SumoCorridor, SumoEpisode, SumoOptions
 from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.models.observation import Observation
+from ecoacc.models.queue import QueueDischarge, QueueView
 
 EGO_MAX_SPEED_MPS = 70.0  # [m/s] SUMO vType cap for the ego (never binding)
 EGO_DECEL_MPS2 = 9.0  # [m/s^2] SUMO vType decelerations of the ego (speed mode 0: unused)
+logger = logging.getLogger(__name__)
+
 SYNC_TOL_M = 1e-6  # [m] SUMO ego position vs our plant: larger drifts are corrected
+# How a standing queue of the corridor's traffic (``build.TRAFFIC_VTYPE``, SUMO 1.28) clears: per
+# position the 0.9 quantile of its crossing delay after green onset, rounded up to the 0.2 s step,
+# measured on the eastbound through lanes of Live Oak's eight signals over an hour of fixed and an
+# hour of actuated programs (1,983 discharges; rears 5.5 + 7 k m from the stop line; positions
+# with >= 20 discharges); beyond the table 2.08 s a vehicle. ``python -m
+# ecoacc.envs.sumo.discharge`` measures it again; tests/envs/sumo checks it on another seed.
+SUMO_DISCHARGE = QueueDischarge(clear_s=(0.8, 3.8, 6.2, 8.4, 10.4, 12.4, 14.4, 16.6, 18.6, 20.8, 22.8),
+                                first_rear_m=5.5, jam_spacing_m=7.0, headway_s=2.08)
 
 
 class SumoCorridorEnv(SumoCorridor):
@@ -60,6 +72,24 @@ class SumoCorridorEnv(SumoCorridor):
         from ecoacc.envs.sumo.actuated_history import learn_sumo_actuated_history
 
         return learn_sumo_actuated_history(self)
+
+    def queue_view(self) -> QueueView | None:
+        """What the radar shows the planner of the queue at the next stop line: its range and
+        ``SUMO_DISCHARGE``; ``None`` when the demand's vehicle types are not the corridor's own
+        (a discharge measured on other vehicles would mislead the planner)."""
+        from xml.etree import ElementTree as ET
+
+        from ecoacc.envs.sumo.build import TRAFFIC_VTYPE
+
+        try:
+            types = [dict(e.attrib) for e in ET.parse(self.route_file).getroot().iter("vType")]
+        except (OSError, ET.ParseError):
+            types = []
+        if types != [TRAFFIC_VTYPE]:
+            logger.warning("the demand %s has vehicle types of its own: the planner keeps the learned "
+                           "queue delays (SUMO_DISCHARGE is measured on %s)", self.route_file, TRAFFIC_VTYPE)
+            return None
+        return QueueView(self.options.radar_range_m, SUMO_DISCHARGE)
 
     # -- the ego: a passive shell that follows our plant --------------------------------------------
     def _ego_vtype(self, api) -> list[tuple[Any, float]]:
