@@ -163,6 +163,19 @@ def test_the_seen_delay_replaces_the_learned_one_at_the_green_it_concerns_only()
         assert np.allclose(w[:, 1], base[:, 1])
 
 
+def test_no_window_opens_before_the_acc_would_cross():
+    """``hold_s`` (the ACC's hold of a red line, ``AccConfig.green_hold_s``) floors every window's
+    delay after its onset, the learned one and the seen one; a longer delay stays."""
+    hold = load_scenario("arcadia").acc.green_hold_s
+    assert hold == pytest.approx(2.2)
+    w = SignalForecast(SIG).crossing_windows(0.0, 200.0, 0.9, hold_s=12.0)
+    assert np.allclose(w[:, 0], [12.0, 72.0, 132.0, 192.0])
+    w = SignalForecast(SIG).crossing_windows(0.0, 200.0, 0.9, hold_s=hold)
+    assert np.allclose(w[:, 0], [10.0, 70.0, 130.0, 190.0])  # the learned 10 s is longer
+    seen = SignalForecast(SIG, seen_queue_s=0.0, seen_at_s=40.0).crossing_windows(0.0, 200.0, 0.9, hold_s=hold)
+    assert np.allclose(seen[:, 0], [10.0, 60.0 + hold, 130.0, 190.0])
+
+
 def test_the_seen_delay_of_an_adaptive_signal_keeps_its_unheard_extension():
     ext = Pmf(values=(0.0, 4.0), probs=(0.5, 0.5))
     sig = dataclasses.replace(SIG, adaptive=True, red_extension_s=ext)
@@ -208,8 +221,7 @@ def _tracker(mode="shorter"):
 
 
 def test_the_tracker_keeps_a_standing_queue_while_it_discharges_and_drops_it_at_the_next_red():
-    """SPaT as programmed (green [60 n, 60 n + 30), red from 35): only the queue is news; an
-    empty lane's delay is the ACC's hold of a red line past the onset (``acc.green_margin_s``)."""
+    """SPaT as programmed (green [60 n, 60 n + 30), red from 35): only the queue is news."""
     tr, stop = _tracker()
     timeline = SignalTimeline(dataclasses.replace(SIG, position_m=stop))
 
@@ -228,8 +240,7 @@ def test_the_tracker_keeps_a_standing_queue_while_it_discharges_and_drops_it_at_
     assert see(ego, RadarTrack(gap_m=75.0, rel_speed_mps=3.0), 65.0) == (False, 8.0)  # green: discharging
     assert see(ego + 10.0, RadarTrack(gap_m=60.0, rel_speed_mps=3.0), 92.0) == (False, 8.0)  # yellow
     assert see(ego + 12.0, RadarTrack(gap_m=60.0, rel_speed_mps=3.0), 96.0) == (True, None)  # the next red
-    hold = load_scenario("arcadia").acc.green_margin_s  # the ACC holds a red line this long past the onset
-    assert see(ego + 14.0, None, 97.0) == (True, hold)  # the lane empty again
+    assert see(ego + 14.0, None, 97.0) == (True, 0.0)  # the lane empty again
 
 
 def test_an_empty_lane_is_forgotten_as_soon_as_a_moving_vehicle_is_ahead():

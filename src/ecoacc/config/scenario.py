@@ -475,6 +475,14 @@ class AccConfig:
         doc="refresh the drag slope in the QP matrix when the linearisation speed moved more [m/s]",
         ge=0.0)
 
+    @property
+    def green_hold_s(self) -> float:
+        """The earliest the ACC crosses a stop line after a green onset it approached on red [s]:
+        it holds the line ``green_margin_s`` past the broadcast onset, and the step that crosses
+        must start after that (``ecoacc.control.signal_logic``). The planner's crossing windows
+        open no earlier, so that the ACC never brakes for a crossing the plan scheduled."""
+        return self.green_margin_s + self.dt_s
+
 
 TRAFFIC_EVENT_KINDS = ("cut_in", "hard_brake", "slow_vehicle")
 

@@ -232,19 +232,22 @@ class SignalForecast:
         return self.live is not None and self.history is not None
 
     def crossing_windows(self, t0_s: float, t1_s: float, eta: float,
-                         yellow_margin_s: float | None = None) -> np.ndarray:
+                         yellow_margin_s: float | None = None, hold_s: float = 0.0) -> np.ndarray:
         """Intervals ``[onset + q_eta, end]`` of positive length overlapping ``[t0_s, t1_s]`` for a
         positive time (n, 2).
 
         ``end`` is the green end, or with ``yellow_margin_s`` the red onset less that margin
-        (crossing on yellow is legal; never earlier than the green end).
+        (crossing on yellow is legal; never earlier than the green end). ``hold_s``: no window
+        opens earlier than this after its onset (the ACC's hold of a red line,
+        ``AccConfig.green_hold_s``; the current green of a live broadcast excepted, which the car
+        may cross from now).
         """
         c = self.config
         known = dict(self.known_onsets_s)
-        q_unknown = pmf_quantile(c.alpha_pmf(), eta)  # extension (if adaptive) still random
-        q_known = pmf_quantile(c.queue_delay_s, eta)
+        q_unknown = max(pmf_quantile(c.alpha_pmf(), eta), hold_s)  # extension (if adaptive) still random
+        q_known = max(pmf_quantile(c.queue_delay_s, eta), hold_s)
         yellow = 0.0 if yellow_margin_s is None else max(c.yellow_s - yellow_margin_s, 0.0)
-        seen = self.seen_queue_s
+        seen = None if self.seen_queue_s is None else max(self.seen_queue_s, hold_s)
         # the seen queue with the extension still random (an adaptive signal's onset not yet heard)
         q_seen_unknown = None if seen is None else seen + (pmf_quantile(c.red_extension_s, eta) if c.adaptive else 0.0)
         if self.is_live:
@@ -298,6 +301,7 @@ class SignalForecast:
             k += 1
         return np.asarray(out, dtype=float).reshape(-1, 2)
 
-    def signature(self, t0_s: float, t1_s: float, eta: float, yellow_margin_s: float | None = None) -> bytes:
+    def signature(self, t0_s: float, t1_s: float, eta: float, yellow_margin_s: float | None = None,
+                  hold_s: float = 0.0) -> bytes:
         """Bytes identifying the windows (to detect which signals changed between solves)."""
-        return np.round(self.crossing_windows(t0_s, t1_s, eta, yellow_margin_s), 6).tobytes()
+        return np.round(self.crossing_windows(t0_s, t1_s, eta, yellow_margin_s, hold_s), 6).tobytes()

@@ -69,12 +69,11 @@ class SpatTracker:
     (:func:`ecoacc.models.queue.seen_queue_delay_s`). A standing queue's delay is kept while it
     discharges (the lead moves off, and who is ahead of it is hidden again) until that signal's
     next red; otherwise what is seen now counts. A seen delay that appears, goes or moves by
-    more than ``QUEUE_REPLAN_TOL_S`` is news. It is never below ``acc.green_margin_s``: approaching
-    a red, the ACC holds the line that long after the broadcast onset, so an empty lane opens the
-    green from there (a plan crossing earlier would make the ACC brake for it). With
-    ``eco.see_queues = "shorter"`` (the default) only a seen delay shorter than the learned
-    ``eta`` quantile is kept (the green opens earlier, never later); with ``"all"`` a long queue
-    also delays it; ``"off"``: the learned delay alone.
+    more than ``QUEUE_REPLAN_TOL_S`` is news. The windows open no earlier than
+    ``acc.green_hold_s`` after an onset whatever the queue (approaching a red, the ACC holds the
+    line that long), so with ``eco.see_queues = "shorter"`` (the default) a seen delay is kept
+    only where it opens the green earlier than the learned ``eta`` quantile would, both held
+    (never later); with ``"all"`` a long queue also delays it; ``"off"``: the learned delay alone.
     """
 
     def __init__(self, scenario: Scenario, histories: tuple | None = None,
@@ -89,7 +88,7 @@ class SpatTracker:
         self._planned: list[LiveTiming | None] = [None] * len(scenario.signals)  # the one last planned on
         self._view = queue_view if scenario.eco.see_queues != "off" else None
         self._queue_mode = scenario.eco.see_queues
-        self._hold_s = scenario.acc.green_margin_s
+        self._hold_s = scenario.acc.green_hold_s
         eta = scenario.eco.reliability if reliability is None else reliability
         self._learned_s = [pmf_quantile(cfg.queue_delay_s, eta) for cfg in scenario.signals]  # the chance constraint's
         # the seen queue: (signal, delay [s], seen at [s], a standing queue) and the one planned on
@@ -125,10 +124,10 @@ class SpatTracker:
             kept = self._queue
             new_cycle = nxt.phase == Phase.RED and self._queue_phase not in (None, Phase.RED)
             self._queue_phase = nxt.phase
-            if q is not None:  # the ACC holds a red line green_margin_s past the onset, whatever the queue
-                standing, q = q > 0.0, max(q, self._hold_s)
-                long_queue = self._queue_mode == "shorter" and q >= self._learned_s[i]
-                self._queue = None if long_queue else (i, q, obs.t_s, standing)  # "shorter": never later
+            if q is not None:  # the windows open no earlier than the ACC's hold, whatever the queue
+                h = self._hold_s
+                long_queue = self._queue_mode == "shorter" and max(q, h) >= max(self._learned_s[i], h)
+                self._queue = None if long_queue else (i, q, obs.t_s, q > 0.0)  # "shorter": never later
             elif kept is None or kept[0] != i or not kept[3] or new_cycle:
                 self._queue = None  # unknown now, and no standing queue of this cycle to keep
         old, new = self._queue_planned, self._queue
