@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_corridors.py [--count 50] [--seed 7] [--workers N]
 [--traffic-seeds 1] [--no-bound] [--signal-control fixed|actuated|coordinated]
-[--scheduler ADDRESS]``. Each corridor
+[--see-queues shorter|all|off] [--scheduler ADDRESS]``. Each corridor
 (:func:`ecoacc.experiments.corridors.random_fixed_corridor`: 1-4 km, 3-9 signals, limits
 11-20 m/s, random cycles, splits, yellows, offsets and queue-delay PMFs, some grades and lower
 speed zones) is driven by both controllers without traffic and with built-in traffic, and the
@@ -18,6 +18,7 @@ every corridor (median <= 3 %); 0 red-light violations, 0 collisions.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import platform
@@ -26,6 +27,7 @@ import time
 from pathlib import Path
 
 from ecoacc import __version__
+from ecoacc.choices import SEE_QUEUES
 from ecoacc.config.scenario import load_scenario
 from ecoacc.experiments.corridors import CorridorJob, format_summary, summarise
 from ecoacc.experiments.executor import run_jobs
@@ -42,10 +44,14 @@ def main() -> None:
     ap.add_argument("--no-bound", action="store_true")
     ap.add_argument("--signal-control", default="fixed", choices=("fixed", "actuated", "coordinated"),
                     help="run every signal by its sheet, fully actuated or coordinated-actuated (no bound then)")
+    ap.add_argument("--see-queues", default=None, choices=SEE_QUEUES,
+                    help="eco.see_queues for every corridor (default: the scenario's)")
     ap.add_argument("--scheduler", default=None, help="a Dask scheduler address")
     ap.add_argument("--out", default=str(RESULTS / "corridors.json"))
     args = ap.parse_args()
     base = load_scenario("arcadia")
+    if args.see_queues is not None:
+        base = base.replace(eco=dataclasses.replace(base.eco, see_queues=args.see_queues))
     jobs = [CorridorJob(i, args.seed, base, tuple(range(args.traffic_seeds)), not args.no_bound,
                         args.signal_control) for i in range(args.count)]
     records: list[dict] = []

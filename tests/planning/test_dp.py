@@ -45,7 +45,8 @@ def tiny_scenario(arcadia: Scenario, *, window_s: tuple[float, float, float], dt
                        queue_delay_s=Pmf(values=(0.0,), probs=(1.0,)))
     eco = EcoConfig(lam=20.0, reliability=0.0, ds_m=10.0, dv_mps=1.0, dt_s=dt_s, trade_off="lambda",
                     max_travel_time_s=60.0, min_speed_mps=1.0, final_speed_mps=4.0,
-                    move_stages_max=move_stages_max, energy_weight=energy_weight)
+                    move_stages_max=move_stages_max, energy_weight=energy_weight,
+                    crossing_hold_s=0.0)  # the windows of the program alone (the hold: test_dp_reference)
     road = RoadConfig(length_m=60.0, speed_limit_mps=6.0)
     return arcadia.replace(road=road, signals=(sig,), eco=eco)
 
@@ -66,7 +67,8 @@ def brute_force(sc: Scenario) -> tuple[float, tuple[float, ...] | None]:
     n = len(s) - 1
     sig = sc.signals[0]
     sig_k = int(np.argmin(np.abs(s - sig.position_m)))
-    windows = SignalForecast(sig).crossing_windows(-200, 200, eco.reliability, eco.yellow_margin_s)
+    windows = SignalForecast(sig).crossing_windows(-200, 200, eco.reliability, eco.yellow_margin_s,
+                                                   sc.crossing_hold_s)  # as the planner's windows
     j_end = int(round(sc.final_speed_mps / eco.dv_mps))
     choices = [j for j in range(len(v)) if v[j] >= eco.min_speed_mps]
 
@@ -169,7 +171,7 @@ def test_windows_are_not_eroded_by_interpolation(arcadia):
     for ds, dt in ((10.0, 0.5), (5.0, 0.5), (10.0, 0.25)):
         # yellow_margin_s = yellow_s: no part of the yellow is usable, the window is the green alone
         eco = dataclasses.replace(arcadia.eco, ds_m=ds, dt_s=dt, reliability=0.0, max_travel_time_s=120.0,
-                                  yellow_margin_s=4.0)
+                                  yellow_margin_s=4.0, crossing_hold_s=0.0)
         sc = arcadia.replace(road=RoadConfig(length_m=600.0, speed_limit_mps=15.0), signals=(sig,), eco=eco)
         res = EcoPlanner(sc).solve()
         assert res.feasible, f"ds={ds} dt={dt}: {res.message}"

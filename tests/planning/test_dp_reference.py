@@ -9,7 +9,8 @@ grid and writes everything else from the paper, not from the planner's code:
   yellow is ``yellow - yellow_margin``; the chance constraint ``P(t >= onset + alpha) >= eta``
   for the empirical PMF of ``alpha`` is ``t >= onset + q``, ``q`` the smallest value whose
   cumulative probability reaches ``eta`` (computed here by sorting, independently of
-  ``pmf_quantile``);
+  ``pmf_quantile``), and no earlier than the ACC's hold after the onset (``acc.green_margin_s``
+  plus one ACC step: the ACC holds a line it approached on red that long);
 - the stage cost of eq. 4, ``T^2 ds^2 + lambda dt^2`` (torque in kN m), with the torque of eq. 1
   inverted for the move's acceleration at the stage's mean speed;
 - the bounds of eq. 5-8 (torque, acceleration, speed) and the arrival bound.
@@ -46,10 +47,14 @@ def quantile(pmf: Pmf, eta: float) -> float:
     return max(pmf.values)
 
 
-def windows(sig: SignalConfig, eta: float, yellow_margin_s: float, t_max_s: float) -> list[tuple[float, float]]:
+HOLD_S = load_scenario("arcadia").acc.green_margin_s + load_scenario("arcadia").acc.dt_s
+
+
+def windows(sig: SignalConfig, eta: float, yellow_margin_s: float, t_max_s: float,
+            hold_s: float = HOLD_S) -> list[tuple[float, float]]:
     green = sig.cycle_s - sig.red_s - sig.yellow_s
     usable_yellow = max(sig.yellow_s - yellow_margin_s, 0.0)
-    q = quantile(sig.queue_delay_s, eta)
+    q = max(quantile(sig.queue_delay_s, eta), hold_s)
     out = []
     for n in range(-2, int(t_max_s / sig.cycle_s) + 3):
         onset = sig.offset_s + n * sig.cycle_s
@@ -59,12 +64,12 @@ def windows(sig: SignalConfig, eta: float, yellow_margin_s: float, t_max_s: floa
     return out
 
 
-def scenario(eta: float, offsets: tuple[float, float]):
+def scenario(eta: float, offsets: tuple[float, float], hold_s: float | None = None):
     sigs = tuple(SignalConfig(position_m=p, cycle_s=24.0, red_s=12.0, yellow_s=2.0, offset_s=o, queue_delay_s=QUEUE)
                  for p, o in zip((20.0, 50.0), offsets, strict=True))
     eco = EcoConfig(lam=20.0, reliability=eta, ds_m=10.0, dv_mps=1.5, dt_s=0.005, trade_off="lambda",
                     max_travel_time_s=60.0, min_speed_mps=1.5, final_speed_mps=4.5, move_stages_max=1,
-                    energy_weight=0.0, yellow_margin_s=1.0)
+                    energy_weight=0.0, yellow_margin_s=1.0, crossing_hold_s=hold_s)
     return load_scenario("arcadia").replace(road=RoadConfig(length_m=70.0, speed_limit_mps=6.0), signals=sigs, eco=eco)
 
 
@@ -79,7 +84,8 @@ def reference(sc, shortfall_per_mps: float | None = None) -> tuple[float, tuple[
     v = np.arange(0, int(sc.road.speed_limit_mps / eco.dv_mps + 1e-9) + 1) * eco.dv_mps
     s = np.arange(0.0, sc.road.length_m + 1e-9, eco.ds_m)
     n = len(s) - 1
-    lines = {int(round(sig.position_m / eco.ds_m)): windows(sig, eco.reliability, eco.yellow_margin_s, 120.0)
+    hold = HOLD_S if eco.crossing_hold_s is None else eco.crossing_hold_s
+    lines = {int(round(sig.position_m / eco.ds_m)): windows(sig, eco.reliability, eco.yellow_margin_s, 120.0, hold)
              for sig in sc.signals}
     j_end = int(round(sc.final_speed_mps / eco.dv_mps))
     choices = [j for j in range(len(v)) if v[j] >= eco.min_speed_mps - 1e-9]
@@ -144,13 +150,15 @@ def test_dp_equals_the_reference_on_two_signals_with_a_chance_constraint(eta, of
 
 def test_the_chance_constraint_changes_the_optimum():
     """The case is built so that eta matters: with eta = 0.75 (q = 4 s) the reference trip of
-    eta = 0 is no longer allowed, and both the reference and the DP pay for it."""
-    free, _, cross0 = reference(scenario(0.0, (6.0, 2.0)))
-    held, _, cross1 = reference(scenario(0.75, (6.0, 2.0)))
+    eta = 0 is no longer allowed, and both the reference and the DP pay for it (without the
+    ACC's hold, which alone would already shut the first 2.2 s)."""
+    free, _, cross0 = reference(scenario(0.0, (6.0, 2.0), 0.0))
+    held, _, cross1 = reference(scenario(0.75, (6.0, 2.0), 0.0))
     assert held > free * (1 + 1e-6)
-    w1 = windows(scenario(0.75, (6.0, 2.0)).signals[0], 0.75, 1.0, 120.0)
+    w1 = windows(scenario(0.75, (6.0, 2.0)).signals[0], 0.75, 1.0, 120.0, hold_s=0.0)
     assert not all(any(a <= t <= b for a, b in w1) for t in cross0[:1])
-    assert EcoPlanner(scenario(0.75, (6.0, 2.0))).solve().cost > EcoPlanner(scenario(0.0, (6.0, 2.0))).solve().cost
+    held_plan, free_plan = (EcoPlanner(scenario(eta, (6.0, 2.0), 0.0)).solve() for eta in (0.75, 0.0))
+    assert held_plan.cost > free_plan.cost
 
 
 @pytest.mark.parametrize(("eta", "offsets"), [(0.0, (6.0, 2.0)), (0.75, (6.0, 2.0))])

@@ -363,6 +363,12 @@ class EcoConfig:
             "yellow when it clears the line half this margin before red [s]",
         ge=0.0, le=10.0)
     reliability: float = field(0.9, doc="chance-constraint reliability eta: P(can cross) >= eta", ge=0.0, le=1.0)
+    crossing_hold_s: float | None = field(
+        None,
+        doc="no crossing window opens earlier than this after its green onset (default: "
+            "acc.green_margin_s + acc.dt_s, the earliest the ACC crosses a line it approached on "
+            "red; set it for another ACC) [s]",
+        ge=0.0, le=30.0)
     see_queues: str = field(
         "shorter",
         doc="condition the next signal's queue delay on the ego's radar (an empty lane up to the "
@@ -479,8 +485,9 @@ class AccConfig:
     def green_hold_s(self) -> float:
         """The earliest the ACC crosses a stop line after a green onset it approached on red [s]:
         it holds the line ``green_margin_s`` past the broadcast onset, and the step that crosses
-        must start after that (``ecoacc.control.signal_logic``). The planner's crossing windows
-        open no earlier, so that the ACC never brakes for a crossing the plan scheduled."""
+        starts on its ``dt_s`` grid at or after that (``ecoacc.control.signal_logic``), up to one
+        step later. The planner's crossing windows open no earlier (``Scenario.crossing_hold_s``),
+        so that the ACC never brakes for a crossing the plan scheduled."""
         return self.green_margin_s + self.dt_s
 
 
@@ -617,6 +624,14 @@ class Scenario:
                 f"a deceleration the brakes can deliver (<= {brake_max_mps2:.3g} m/s^2 "
                 "from vehicle.wheel_torque_min_nm)",
             )
+
+    @property
+    def crossing_hold_s(self) -> float:
+        """No crossing window opens earlier than this after its onset [s]: ``eco.crossing_hold_s``
+        or the ACC's (``AccConfig.green_hold_s``)."""
+        if self.eco.crossing_hold_s is not None:
+            return self.eco.crossing_hold_s
+        return self.acc.green_hold_s
 
     @property
     def final_speed_mps(self) -> float:

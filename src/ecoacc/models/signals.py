@@ -239,7 +239,7 @@ class SignalForecast:
         ``end`` is the green end, or with ``yellow_margin_s`` the red onset less that margin
         (crossing on yellow is legal; never earlier than the green end). ``hold_s``: no window
         opens earlier than this after its onset (the ACC's hold of a red line,
-        ``AccConfig.green_hold_s``; the current green of a live broadcast excepted, which the car
+        ``Scenario.crossing_hold_s``; the current green of a live broadcast excepted, which the car
         may cross from now).
         """
         c = self.config

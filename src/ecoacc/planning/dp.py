@@ -343,7 +343,7 @@ class EcoPlanner:
         if hit is not None and hit[0] is fc.config:
             return hit[1], hit[2]
         w = fc.crossing_windows(-WINDOW_HORIZON_PAD_S, t1, self.reliability, self.yellow_margin_s,
-                                self.scenario.acc.green_hold_s)
+                                self.scenario.crossing_hold_s)
         if len(self._window_memo) >= WINDOW_MEMO_SIZE:
             self._window_memo.clear()
         self._window_memo[key] = (fc.config, w, np.round(w, 9).tobytes())

@@ -124,7 +124,7 @@ def shade_crossing_windows(
     """Lightly shade the chance-constrained crossing windows ``[onset + q_eta, green end]``."""
     label = f"crossing window (eta = {eta:g})"
     for cfg, fc in zip(scenario.signals, forecasts, strict=True):
-        w = fc.crossing_windows(t_min_s, t_max_s, eta, hold_s=scenario.acc.green_hold_s)
+        w = fc.crossing_windows(t_min_s, t_max_s, eta, hold_s=scenario.crossing_hold_s)
         if len(w):
             ax.vlines(
                 np.full(len(w), cfg.position_m),

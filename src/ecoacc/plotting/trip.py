@@ -90,7 +90,7 @@ def draw_crossing_windows(ax, scenario: Scenario, eta: float, t_min_s: float, t_
         if cfg.control != "fixed":
             continue
         w = SignalForecast(cfg).crossing_windows(t_min_s, t_max_s, eta, scenario.eco.yellow_margin_s,
-                                                 scenario.acc.green_hold_s)
+                                                 scenario.crossing_hold_s)
         if len(w):
             ax.hlines(np.full(len(w), cfg.position_m), np.maximum(w[:, 0], t_min_s),
                       np.minimum(w[:, 1], t_max_s), colors=WINDOW_GREEN, alpha=WINDOW_ALPHA,

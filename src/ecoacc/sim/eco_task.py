@@ -70,7 +70,7 @@ class SpatTracker:
     discharges (the lead moves off, and who is ahead of it is hidden again) until that signal's
     next red; otherwise what is seen now counts. A seen delay that appears, goes or moves by
     more than ``QUEUE_REPLAN_TOL_S`` is news. The windows open no earlier than
-    ``acc.green_hold_s`` after an onset whatever the queue (approaching a red, the ACC holds the
+    ``Scenario.crossing_hold_s`` after an onset whatever the queue (approaching a red, the ACC holds the
     line that long), so with ``eco.see_queues = "shorter"`` (the default) a seen delay is kept
     only where it opens the green earlier than the learned ``eta`` quantile would, both held
     (never later); with ``"all"`` a long queue also delays it; ``"off"``: the learned delay alone.
@@ -88,7 +88,7 @@ class SpatTracker:
         self._planned: list[LiveTiming | None] = [None] * len(scenario.signals)  # the one last planned on
         self._view = queue_view if scenario.eco.see_queues != "off" else None
         self._queue_mode = scenario.eco.see_queues
-        self._hold_s = scenario.acc.green_hold_s
+        self._hold_s = scenario.crossing_hold_s
         eta = scenario.eco.reliability if reliability is None else reliability
         self._learned_s = [pmf_quantile(cfg.queue_delay_s, eta) for cfg in scenario.signals]  # the chance constraint's
         # the seen queue: (signal, delay [s], seen at [s], a standing queue) and the one planned on
