@@ -42,6 +42,9 @@ TIME_TOL_S = 0.2 + 1e-9  # one control step
 ENERGY_TOL = 0.01  # the CAN frame's torque resolution and the first instant's repeats
 
 
+CLEAN_STEP_TIMEOUT_S = 10.0  # [s] the clean trip's lockstep step timeout (clean_trip)
+
+
 def lockstep(**kw) -> SilOptions:
     return SilOptions(time_scale=LOCKSTEP_SCALE, clock="lockstep", **kw)
 
@@ -69,7 +72,10 @@ def all_pids(sil: dict) -> list[int]:
 @pytest.fixture(scope="module")
 def clean_trip(scenario, tmp_path_factory):
     out = tmp_path_factory.mktemp("sil")
-    res = run_sil(scenario, lockstep(), out_dir=out)
+    # a step may wait 10 s of wall time for its actuation (not the default 2 s): beside the other
+    # test worker on a 2-core host a node was once starved past 2 s, which this trip must not
+    # count as a miss; a lost message still is one
+    res = run_sil(scenario, lockstep(step_timeout_s=CLEAN_STEP_TIMEOUT_S), out_dir=out)
     return res, out
 
 
