@@ -255,32 +255,31 @@ def test_an_empty_lane_is_forgotten_as_soon_as_a_moving_vehicle_is_ahead():
     assert tr.forecasts()[0].seen_queue_s is None
 
 
-@pytest.mark.parametrize("mode", ["shorter", "all", "off"])
-def test_a_queue_longer_than_the_learned_delay_counts_only_when_all_are_asked_for(mode):
-    """The learned delay is 10 s. Five standing (rear 33 m): 12 s, later than it: kept with
-    ``"all"`` only; two standing (6 s): kept with ``"shorter"`` and ``"all"``; ``"off"``: none."""
+def _seen_behind_standing_leads(mode, steps):
+    """The tracked delay after each ``(t, rear)``: the ego standing 100 m before the line, its
+    radar's lead standing with its rear ``rear`` from it, SPaT as programmed."""
     tr, stop = _tracker(mode)
     timeline = SignalTimeline(dataclasses.replace(SIG, position_m=stop))
     seen = []
-    for t, rear in ((40.0, 33.0), (41.0, 12.0)):
+    for t, rear in steps:
         msg = SpatMessage(signal_index=0, position_m=stop, phase=timeline.phase_at(t),
                           time_to_change_s=timeline.time_to_change_s(t), timestamp_s=t)
         tr.update(Observation(t_s=t, s_m=stop - 100.0, v_mps=0.0, a_mps2=0.0,
                               radar=RadarTrack(gap_m=100.0 - rear, rel_speed_mps=0.0), spat=(msg,), done=False))
         seen.append(tr.forecasts()[0].seen_queue_s)
+    return seen
+
+
+@pytest.mark.parametrize("mode", ["shorter", "all", "off"])
+def test_a_queue_longer_than_the_learned_delay_counts_only_when_all_are_asked_for(mode):
+    """The learned delay is 10 s. Five standing (rear 33 m): 12 s, later than it: kept with
+    ``"all"`` only; two standing (6 s): kept with ``"shorter"`` and ``"all"``; ``"off"``: none."""
+    seen = _seen_behind_standing_leads(mode, ((40.0, 33.0), (41.0, 12.0)))
     assert seen == {"shorter": [None, 6.0], "all": [12.0, 6.0], "off": [None, None]}[mode]
 
 
 def test_a_queue_that_grows_past_the_learned_delay_is_dropped_not_kept():
     """``"shorter"``: two standing (6 s, kept), then the radar's lead is a later arrival standing
     further back (five: 12 s, past the learned 10 s): the learned delay again, not the 6 s."""
-    tr, stop = _tracker("shorter")
-    timeline = SignalTimeline(dataclasses.replace(SIG, position_m=stop))
-    seen = []
-    for t, rear in ((40.0, 12.0), (41.0, 33.0)):
-        msg = SpatMessage(signal_index=0, position_m=stop, phase=timeline.phase_at(t),
-                          time_to_change_s=timeline.time_to_change_s(t), timestamp_s=t)
-        tr.update(Observation(t_s=t, s_m=stop - 100.0, v_mps=0.0, a_mps2=0.0,
-                              radar=RadarTrack(gap_m=100.0 - rear, rel_speed_mps=0.0), spat=(msg,), done=False))
-        seen.append(tr.forecasts()[0].seen_queue_s)
+    seen = _seen_behind_standing_leads("shorter", ((40.0, 12.0), (41.0, 33.0)))
     assert seen == [6.0, None]
