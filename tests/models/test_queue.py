@@ -145,6 +145,28 @@ def test_the_builtin_discharge_table_holds_on_episodes_it_never_saw():
     assert late.max() <= sc.acc.dt_s + 1e-9 and late.min() >= -2.0 * sc.acc.dt_s - 1e-9, (late.min(), late.max())
 
 
+def test_the_builtin_view_measures_its_discharge_only_when_a_standing_queue_is_seen(monkeypatch):
+    """``BuiltinCorridorEnv.queue_view()`` hands out the table as a function: an empty lane and
+    a moving lead never need it, so a trip that sees no standing queue (every ``traffic="none"``
+    trip) never simulates the discharge; the first standing queue measures it, the same table
+    ``discharge_of`` gives."""
+    import ecoacc.envs.traffic as traffic
+
+    sc = load_scenario("arcadia")
+    calls = []
+    measure = traffic.discharge_of
+    monkeypatch.setattr(traffic, "discharge_of", lambda *a: calls.append(a) or measure(*a))
+    view = BuiltinCorridorEnv(sc, traffic="none").queue_view()
+    assert view.range_m == _env_options().radar_range_m
+    assert seen_queue_delay_s(_obs(STOP_M - 100.0), view) == 0.0  # an empty lane
+    assert seen_queue_delay_s(_obs(STOP_M - 100.0, radar=RadarTrack(gap_m=40.0, rel_speed_mps=-5.0)), view) is None
+    assert calls == []
+    table = discharge_of(sc.traffic, sc.acc.dt_s)
+    got = seen_queue_delay_s(_obs(STOP_M - 100.0, radar=_standing(100.0 - table.first_rear_m)), view)
+    assert len(calls) == 1 and got == table.clear_s[1]
+    assert view.table() == table and VIEW.table() is TABLE
+
+
 # -- windows -----------------------------------------------------------------------------------
 SIG = SignalConfig(position_m=STOP_M, cycle_s=60.0, red_s=25.0, yellow_s=5.0, offset_s=0.0,
                    queue_delay_s=Pmf(values=(10.0,), probs=(1.0,)))  # green [60 n, 60 n + 30), yellow to 35

@@ -283,11 +283,15 @@ class BuiltinCorridorEnv:
     def queue_view(self):
         """What the radar shows the planner of the queue at the next stop line
         (``ecoacc.models.queue.QueueView``): its range, and how a standing queue of this
-        traffic model clears (:func:`~ecoacc.envs.traffic.discharge_of`, measured once)."""
+        traffic model clears (:func:`~ecoacc.envs.traffic.discharge_of`, measured once per process
+        and model, when the radar first shows a standing queue: a trip without one, such as every
+        trip with ``traffic="none"``, never simulates it)."""
+        from functools import partial
+
         from ecoacc.envs.traffic import discharge_of
         from ecoacc.models.queue import QueueView
 
-        return QueueView(self.options.radar_range_m, discharge_of(self.scenario.traffic, self.dt_s))
+        return QueueView(self.options.radar_range_m, partial(discharge_of, self.scenario.traffic, self.dt_s))
 
     def red_windows(self, signal_index: int, t0_s: float, t1_s: float) -> np.ndarray:
         """True red intervals of signal ``signal_index`` overlapping ``[t0_s, t1_s]``, (n, 2)."""

@@ -30,6 +30,7 @@ queues the model never saw (``tests/models/test_queue.py``, ``tests/envs/sumo``)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from ecoacc.models.observation import Observation
@@ -77,10 +78,17 @@ class QueueDischarge:
 @dataclass(frozen=True)
 class QueueView:
     """What the ego's radar lets the planner see of the queue at the next stop line: its range
-    [m] and the discharge of the traffic it drives in."""
+    [m] and the discharge of the traffic it drives in: the table, or a function that returns it
+    (called the first time a standing queue is seen, so a trip that never sees one never
+    measures it)."""
 
     range_m: float
-    discharge: QueueDischarge
+    discharge: QueueDischarge | Callable[[], QueueDischarge]
+
+    def table(self) -> QueueDischarge:
+        """The discharge table (:attr:`discharge`, or what it returns)."""
+        d = self.discharge
+        return d if isinstance(d, QueueDischarge) else d()
 
 
 def seen_queue_delay_s(obs: Observation, view: QueueView) -> float | None:
@@ -99,4 +107,5 @@ def seen_queue_delay_s(obs: Observation, view: QueueView) -> float | None:
         return 0.0  # the closest vehicle is past the stop line: nobody stands before it
     if r.lead_speed_mps(obs.v_mps) >= QUEUED_SPEED_MPS:
         return None  # a moving lead: who is ahead of it is hidden
-    return view.discharge.delay_s(view.discharge.vehicles_ahead(d - r.gap_m))
+    table = view.table()
+    return table.delay_s(table.vehicles_ahead(d - r.gap_m))
