@@ -75,7 +75,9 @@ class Trace:
     results: list
 
 
-def run(m: Maneuver, controller: AccController | None = None, v_ref_mps: float | None = None) -> Trace:
+def run(m: Maneuver, controller: AccController | None = None, v_ref_mps: float | None = None,
+        planned: bool = False) -> Trace:
+    """``planned``: the constant reference is handed to the ACC as a plan's (``AccController.step``)."""
     sc = scenario_with_signal(m.signal, **m.acc)
     ctrl = controller or AccController(sc, realtime=False)  # host speed must not change a maneuver
     plant = VehicleModel(sc.vehicle)
@@ -103,7 +105,7 @@ def run(m: Maneuver, controller: AccController | None = None, v_ref_mps: float |
                 spat = (SpatMessage(signal_index=0, position_m=m.signal.position_m, phase=timeline.phase_at(t),
                                     time_to_change_s=timeline.time_to_change_s(t), timestamp_s=t),)
         obs = Observation(t_s=t, s_m=s, v_mps=v, a_mps2=a, radar=radar, spat=spat, done=False)
-        res: ControlResult = ctrl.step(obs, v_ref)
+        res: ControlResult = ctrl.step(obs, v_ref, planned=planned)
         rows.append((t, s, v, a, res.torque_nm, gap, phase))
         sources.append(res.source)
         statuses.append(res.status)

@@ -32,7 +32,7 @@ def resistance_n(veh, v, theta=0.0):
 class HoldSpeed(AccController):
     """Holds its speed (the plant's own resistance torque at the local grade)."""
 
-    def step(self, obs, v_ref):
+    def step(self, obs, v_ref, *, planned=False):
         grade = self.scenario.road.grade_rad_at(max(obs.s_m, 0.0))
         torque = VehicleModel(self.scenario.vehicle).torque_for_accel_nm(0.0, max(obs.v_mps, 0.0), grade)
         return ControlResult(torque_nm=float(torque), success=True, status="solved", source="mpc",
@@ -42,7 +42,7 @@ class HoldSpeed(AccController):
 class ConstantTorque(AccController):
     TORQUE_NM = 900.0
 
-    def step(self, obs, v_ref):
+    def step(self, obs, v_ref, *, planned=False):
         return ControlResult(torque_nm=self.TORQUE_NM, success=True, status="solved", source="mpc",
                              solve_time_s=0.0)
 

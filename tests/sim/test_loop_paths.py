@@ -81,10 +81,12 @@ class RecordingAcc(AccController):
     def __init__(self, scenario):
         super().__init__(scenario, realtime=False)
         self.seen: list[tuple[Observation, np.ndarray]] = []
+        self.planned: list[bool] = []  # what the loop told of each reference
 
-    def step(self, obs, v_ref_mps):
+    def step(self, obs, v_ref_mps, *, planned=False):
         self.seen.append((obs, np.array(v_ref_mps, dtype=float)))
-        return super().step(obs, v_ref_mps)
+        self.planned.append(planned)
+        return super().step(obs, v_ref_mps, planned=planned)
 
 
 def test_every_observation_passes_the_guard_and_the_acc_acts_on_its_output(road):
@@ -173,13 +175,45 @@ def test_progress_reaches_the_caller_with_the_road_length(road):
     assert len(calls) == 1 + int(res.summary.travel_time_s // PROGRESS_PERIOD_S)
 
 
+@pytest.mark.parametrize(("controller", "planned"), [("acc-only", False), ("eco-acc", True), ("eco-offline", True)])
+def test_the_acc_is_told_whether_its_reference_is_a_plan(road, controller, planned):
+    """A feasible plan's reference is handed on as planned (the stop line's envelope may give
+    way to it, ``AccController.step``), the cruise reference never."""
+    acc = RecordingAcc(road)
+    res = run_episode(road, _env(road), seed=0, acc=acc, options=LoopOptions(controller=controller))
+    assert res.summary.completed and len(acc.planned) == len(res.trace)
+    assert set(acc.planned) == {planned}
+
+
+def test_an_infeasible_plan_hands_on_the_cruise_reference_not_as_planned(road, monkeypatch):
+    """From the first step on, the eco task's plan is marked infeasible: ECO-ACC follows the
+    cruise reference (the speed limit), and tells the ACC it is not a plan."""
+    import dataclasses
+
+    from ecoacc.sim.eco_task import EcoTask
+
+    on_step = EcoTask.on_step
+
+    def infeasible(self, obs):
+        out = on_step(self, obs)
+        self.result = dataclasses.replace(self.result, feasible=False)
+        return out
+
+    monkeypatch.setattr(EcoTask, "on_step", infeasible)
+    acc = RecordingAcc(road)
+    res = run_episode(road, _env(road), seed=0, acc=acc, options=LoopOptions(controller="eco-acc"))
+    assert acc.planned and not any(acc.planned)
+    assert all(np.all(v == road.road.speed_limit_mps) for _, v in acc.seen)
+    assert res.summary.to_dict()["planner_infeasible_steps"] == len(res.trace)
+
+
 class ResultRecordingAcc(RecordingAcc):
     def __init__(self, scenario):
         super().__init__(scenario)
         self.results = []
 
-    def step(self, obs, v_ref_mps):
-        res = super().step(obs, v_ref_mps)
+    def step(self, obs, v_ref_mps, *, planned=False):
+        res = super().step(obs, v_ref_mps, planned=planned)
         self.results.append(res)
         return res
 
@@ -260,11 +294,11 @@ def test_the_deterministic_loop_never_enforces_a_wall_clock_deadline(road, monke
 class SlowAcc(AccController):
     """Takes 10 ms of wall clock per step (the realtime period at time_scale 50 is 4 ms)."""
 
-    def step(self, obs, v_ref_mps):
+    def step(self, obs, v_ref_mps, *, planned=False):
         import time
 
         time.sleep(0.010)
-        return super().step(obs, v_ref_mps)
+        return super().step(obs, v_ref_mps, planned=planned)
 
 
 def test_realtime_counts_every_missed_step(road):

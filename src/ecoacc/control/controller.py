@@ -12,7 +12,14 @@ One step (``AccController.step(obs, v_ref)``):
    roll-out ``s`` of the capped reference; closer than ``d_des`` (after a cut-in) the cap is
    ``v_L - min(gap_open_speed, (d_des - gap(s)) / gap_open_time)``: the gap is opened at a
    bounded speed difference instead of by braking hard. A quadratic tracking cost alone would otherwise brake
-   late and hard, or spread a stop evenly over the horizon;
+   late and hard, or spread a stop evenly over the horizon. A *planned* reference (``step(...,
+   planned=True)``: the eco planner's, whose crossing windows open no earlier than the ACC's
+   hold of a red line, ``Scenario.crossing_hold_s``) that itself reaches the stop line no
+   earlier than that hold (the broadcast green onset plus ``green_margin_s``) is not capped by
+   the stop line's envelope: it crosses after the red, and the envelope would have the car able
+   to stop comfortably at the onset, ``v^2 / (2 b_c)`` from the line (72 m at 17 m/s), where
+   the plan crosses at speed moments after the onset. The MPC's hard stop line, the terminal set
+   and the emergency braking are unchanged; a cruise reference is always capped;
 4. comfort or emergency: the MPC plans within the ISO 15622 comfort limits unless the
    deceleration the situation requires (:meth:`AccController.emergency_decel_mps2`) exceeds
    them; then, for ``EMERGENCY_HOLD_S``, it may use the full brake;
@@ -157,14 +164,17 @@ class AccController:
         self._emergency_until_s = -math.inf
 
     # ------------------------------------------------------------------------------------
-    def step(self, obs: Observation, v_ref_mps: np.ndarray) -> ControlResult:
-        """One control step; never raises (problems give a fallback result with a status)."""
+    def step(self, obs: Observation, v_ref_mps: np.ndarray, *, planned: bool = False) -> ControlResult:
+        """One control step; never raises (problems give a fallback result with a status).
+
+        ``planned``: ``v_ref_mps`` is a plan's that respects the ACC's hold of red lines (the eco
+        planner's; module docstring, step 3), not a cruise reference."""
         try:
             problem = self._check(obs, v_ref_mps)
             if problem:
                 return self._fallback(obs, "invalid_input", problem, 0.0, None)
             stop = self.signal_logic.plan(obs)
-            inputs = self._inputs(obs, np.asarray(v_ref_mps, dtype=float), stop)
+            inputs = self._inputs(obs, np.asarray(v_ref_mps, dtype=float), stop, planned)
             res = self.mpc.solve(inputs)
             if res.success:
                 return self._accept(obs, stop, res, emergency=not inputs.comfort)
@@ -269,15 +279,31 @@ class AccController:
                     out.append((p - s_m, lim))
         return tuple(out)
 
-    def _inputs(self, obs: Observation, v_ref: np.ndarray, stop: StopLinePlan) -> MpcInputs:
+    def planned_crossing_after_hold(self, v_ref_mps: np.ndarray, stop: StopLinePlan) -> bool:
+        """Does the reference itself reach the stop line of ``stop`` no earlier than the ACC's
+        hold, ``green_margin_s`` past the red's end? Rolled out with the trapezoidal rule at
+        ``dt_s``; the first step at or past the line (less ``stop_margin_m``) is the arrival; a
+        reference that does not reach it within the horizon arrives later still."""
+        acc = self.acc
+        v = np.asarray(v_ref_mps, dtype=float)
+        s = np.concatenate(([0.0], np.cumsum(0.5 * acc.dt_s * (v[1:] + v[:-1]))))
+        reach = np.flatnonzero(s >= stop.distance_m - acc.stop_margin_m)
+        arrival_s = float(reach[0]) * acc.dt_s if len(reach) else math.inf
+        return arrival_s >= stop.red_end_s + acc.green_margin_s - 1e-9
+
+    def _inputs(self, obs: Observation, v_ref: np.ndarray, stop: StopLinePlan, planned: bool = False) -> MpcInputs:
         acc, N = self.acc, self.N
         comfort = self._comfort_applies(obs, stop)
         gap, vl = self._lead(obs)
         v_max = self.scenario.road.speed_limit_at(obs.s_m)
+        capped = np.minimum(v_ref, v_max)
+        stop_d = (stop.distance_m - acc.stop_margin_m) if stop.decision == DECISION_STOP else None
+        if stop_d is not None and planned and self.planned_crossing_after_hold(capped, stop):
+            stop_d = None  # a plan that crosses after the hold: the MPC's stop line holds it back
         ref = shape_reference(
-            np.minimum(v_ref, v_max), dt_s=acc.dt_s,
+            capped, dt_s=acc.dt_s,
             comfort_decel_mps2=acc.comfort_decel_mps2, accel_mps2=self.vehicle.config.accel_max_mps2,
-            stop_distance_m=(stop.distance_m - acc.stop_margin_m) if stop.decision == DECISION_STOP else None,
+            stop_distance_m=stop_d,
             stop_until_s=stop.red_end_s, gap_m=gap, lead_speed_mps=vl,
             desired_gap_m=acc.d_min_m + acc.stop_margin_m + acc.time_gap_s * vl,
             open_speed_mps=acc.gap_open_speed_mps, open_time_s=acc.gap_open_time_s,

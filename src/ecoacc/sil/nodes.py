@@ -419,6 +419,7 @@ class AccNode(Node):
         self.can = {"sent": 0, "dropped_by_fault": 0, "bus_off": 0}
         self.bus_off_since_s: float | None = None
         self._plan: Reference | None = None
+        self.reference_planned = False  # the last reference is a plan's (AccController.step)
 
     def _reference(self, st: EgoState, n: int, count: bool = True) -> np.ndarray:
         """The planner's latest horizon (of this instant, or of an earlier one shifted to this
@@ -427,6 +428,8 @@ class AccNode(Node):
         src = self._reference_source(st, n)
         if count:
             self.ref_sources[src[0]] += 1
+        # a plan's reference (the planner's, or its last plan), as `ecoacc run` tells its ACC
+        self.reference_planned = src[0] != "cruise" and self.config["controller"] != "acc-only"
         return src[1]
 
     def _reference_source(self, st: EgoState, n: int) -> tuple[str, np.ndarray]:
@@ -488,7 +491,7 @@ class AccNode(Node):
                 self.inbox.wait_stamped(("reference",), st.stamp_s, LOCKSTEP_REFERENCE_WAIT * self.step_timeout_s)
             t_in = time.perf_counter()
             v_ref = self._reference(st, n_h, count=not repeat)
-            res = acc.step(obs, v_ref)
+            res = acc.step(obs, v_ref, planned=self.reference_planned)
             self.step_ms.append((st.stamp_s, 1e3 * (t_in - self.release_wall[st.stamp_s]),
                                  1e3 * (time.perf_counter() - t_in)))
             if res.solve_time_s > 0 and self.state == "running":

@@ -52,6 +52,12 @@ class ReferenceController(Protocol):
         ...
 
     @property
+    def reference_planned(self) -> bool:
+        """The last reference is a feasible plan's, whose crossings respect the ACC's hold of red
+        lines (``AccController.step(..., planned=True)``), not the cruise reference."""
+        ...
+
+    @property
     def planner_version(self) -> int:
         """Count of the plans published so far (0 without a planner)."""
         ...
@@ -91,6 +97,8 @@ class AccOnlyController:
     def reference(self, obs: Observation, dt_s: float, n: int) -> np.ndarray:
         return cruise_reference(self.scenario, obs, n)
 
+    reference_planned = False
+
     def planner_stats(self) -> PlannerStats:
         return PlannerStats()
 
@@ -108,6 +116,7 @@ class _EcoController:
         self.eco = EcoTask(scenario, settings)
         self.initial_plan: PlanResult | None = None
         self.cruise_steps = 0
+        self.reference_planned = False  # the last reference is the plan's (not the cruise reference)
 
     @property
     def started(self) -> bool:
@@ -140,7 +149,8 @@ class OnlineEcoController(_EcoController):
 
     def reference(self, obs: Observation, dt_s: float, n: int) -> np.ndarray:
         self.eco.on_step(obs)
-        if self.eco.result.feasible:
+        self.reference_planned = bool(self.eco.result.feasible)
+        if self.reference_planned:
             return self.eco.reference(obs, dt_s, n)
         self.cruise_steps += 1  # an infeasible plan is not followed
         return cruise_reference(self.scenario, obs, n)
@@ -152,6 +162,7 @@ class OfflineEcoController(_EcoController):
     name = "eco-offline"
 
     def reference(self, obs: Observation, dt_s: float, n: int) -> np.ndarray:
+        self.reference_planned = bool(self.initial_plan.feasible)
         return offline_reference(self.initial_plan, obs.t_s, obs.v_mps, dt_s, n)
 
 

@@ -176,6 +176,7 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
     wall0 = time.perf_counter()
     step_wall_s = dt / options.time_scale
     last_v_ref: np.ndarray | None = None
+    last_planned = False
     try:
         while not clock.over(obs):
             t = obs.t_s
@@ -185,10 +186,12 @@ def run_episode(scenario: Scenario, env: Environment, *, seed: int, options: Loo
                 controller.start(obs)
             if valid and controller.started:
                 v_ref = controller.reference(obs, dt, n_h)
+                planned = bool(getattr(controller, "reference_planned", False))
             else:  # the planner cannot use this state: keep the last reference (or hold still)
                 v_ref = last_v_ref if last_v_ref is not None else np.zeros(n_h + 1)
-            last_v_ref = v_ref
-            res = acc.step(obs, v_ref)
+                planned = last_planned
+            last_v_ref, last_planned = v_ref, planned
+            res = acc.step(obs, v_ref, planned=planned)
             nxt = obs.next_signal()
             raw, info = env.step(res.torque_nm)
             spat_log.append((raw.t_s, raw.spat))
