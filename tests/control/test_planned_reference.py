@@ -84,3 +84,29 @@ def test_a_plan_that_would_reach_the_line_during_the_hold_is_capped_as_a_cruise_
     plan, cruise = run(m, planned=True), run(m)
     np.testing.assert_array_equal(plan.torque_nm, cruise.torque_nm)
     assert plan.v_mps.min() < 15.0 - 1.0
+
+
+def test_an_uncertain_or_made_up_red_never_gives_way():
+    """The plan's 15 m/s reaches the line 8.0 s in. A broadcast red ending at 5.5 s gives way;
+    the same red whose latest end (an actuated ``maxEndTime``) is 7.0 s does not (7.0 + 2.0 >
+    8.0), nor one with no latest end at all, nor a red an observation guard made up."""
+    from dataclasses import replace
+
+    from ecoacc.control.controller import AccController
+    from ecoacc.models.observation import Observation, SpatMessage
+
+    sc = scenario_with_signal(SIG)
+    ctrl = AccController(sc, realtime=False)
+    msg = SpatMessage(signal_index=0, position_m=SIG.position_m, phase=Phase.RED, time_to_change_s=ONSET_S,
+                      timestamp_s=0.0, min_time_to_change_s=ONSET_S, max_time_to_change_s=ONSET_S)
+    obs = Observation(t_s=0.0, s_m=0.0, v_mps=15.0, a_mps2=0.0, radar=None, spat=(msg,), done=False)
+    stop = ctrl.signal_logic.plan(obs)
+    assert stop.decision == "stop" and stop.red_end_s == pytest.approx(ONSET_S)
+    ref = np.full(sc.acc.horizon_steps + 1, 15.0)
+    assert ctrl.planned_crossing_after_hold(ref, stop, msg, 0.0)
+    assert ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=5.9), 0.0)  # 7.9 <= 8.0
+    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=7.0), 0.0)
+    assert ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=7.0), 1.5)  # heard 1.5 s ago
+    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=math.inf), 0.0)
+    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, synthetic=True), 0.0)
+    assert not ctrl.planned_crossing_after_hold(np.full_like(ref, 17.0), stop, msg, 0.0)  # 7.0 s: during the hold
