@@ -102,8 +102,10 @@ def run(m: Maneuver, controller: AccController | None = None, v_ref_mps: float |
         if timeline is not None:
             phase = int(timeline.phase_at(t))
             if s < m.signal.position_m:
+                ttc = timeline.time_to_change_s(t)  # a fixed-time broadcast: exact (min = max end)
                 spat = (SpatMessage(signal_index=0, position_m=m.signal.position_m, phase=timeline.phase_at(t),
-                                    time_to_change_s=timeline.time_to_change_s(t), timestamp_s=t),)
+                                    time_to_change_s=ttc, timestamp_s=t, min_time_to_change_s=ttc,
+                                    max_time_to_change_s=ttc),)
         obs = Observation(t_s=t, s_m=s, v_mps=v, a_mps2=a, radar=radar, spat=spat, done=False)
         res: ControlResult = ctrl.step(obs, v_ref, planned=planned)
         rows.append((t, s, v, a, res.torque_nm, gap, phase))

@@ -86,10 +86,12 @@ def test_a_plan_that_would_reach_the_line_during_the_hold_is_capped_as_a_cruise_
     assert plan.v_mps.min() < 15.0 - 1.0
 
 
-def test_an_uncertain_or_made_up_red_never_gives_way():
-    """The plan's 15 m/s reaches the line 8.0 s in. A broadcast red ending at 5.5 s gives way;
-    the same red whose latest end (an actuated ``maxEndTime``) is 7.0 s does not (7.0 + 2.0 >
-    8.0), nor one with no latest end at all, nor a red an observation guard made up."""
+def test_only_an_exact_broadcast_gives_way():
+    """The plan's 15 m/s reaches the line 8.0 s in, after the hold of a red ending at 5.5 s. An
+    exact broadcast of that red (min = max end) gives way; the same red with a later latest end
+    (an actuated signal), with no latest end, made stale by a fault (its time to change moved,
+    its ``maxEndTime`` not), or made up by an observation guard keeps the envelope; and an exact
+    red does not give way to a plan that would reach the line during the hold."""
     from dataclasses import replace
 
     from ecoacc.control.controller import AccController
@@ -103,10 +105,10 @@ def test_an_uncertain_or_made_up_red_never_gives_way():
     stop = ctrl.signal_logic.plan(obs)
     assert stop.decision == "stop" and stop.red_end_s == pytest.approx(ONSET_S)
     ref = np.full(sc.acc.horizon_steps + 1, 15.0)
-    assert ctrl.planned_crossing_after_hold(ref, stop, msg, 0.0)
-    assert ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=5.9), 0.0)  # 7.9 <= 8.0
-    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=7.0), 0.0)
-    assert ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=7.0), 1.5)  # heard 1.5 s ago
-    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=math.inf), 0.0)
-    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, synthetic=True), 0.0)
-    assert not ctrl.planned_crossing_after_hold(np.full_like(ref, 17.0), stop, msg, 0.0)  # 7.0 s: during the hold
+    assert ctrl.planned_crossing_after_hold(ref, stop, msg)
+    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=7.0))
+    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, max_time_to_change_s=None))
+    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, time_to_change_s=5.0))
+    assert not ctrl.planned_crossing_after_hold(ref, stop, replace(msg, synthetic=True))
+    assert not ctrl.planned_crossing_after_hold(ref, stop, None)
+    assert not ctrl.planned_crossing_after_hold(np.full_like(ref, 17.0), stop, msg)  # 7.0 s: during the hold

@@ -15,9 +15,10 @@ One step (``AccController.step(obs, v_ref)``):
    late and hard, or spread a stop evenly over the horizon. A *planned* reference (``step(...,
    planned=True)``: the eco planner's, whose crossing windows open no earlier than the ACC's
    hold of a red line, ``Scenario.crossing_hold_s``) that itself reaches the stop line no
-   earlier than that hold (the broadcast green onset, an actuated red's latest end, plus
-   ``green_margin_s``; never a red an observation guard made up) is not capped by
-   the stop line's envelope: it crosses after the red, and the envelope would have the car able
+   earlier than that hold (the broadcast green onset plus ``green_margin_s``) is not capped by
+   the stop line's envelope where the signal's timing is exact (J2735 ``minEndTime =
+   maxEndTime``; never an actuated signal's uncertain end, stale SPaT or a red an observation
+   guard made up): it crosses after the red, and the envelope would have the car able
    to stop comfortably at the onset, ``v^2 / (2 b_c)`` from the line (72 m at 17 m/s), where
    the plan crosses at speed moments after the onset. The MPC's hard stop line, the terminal set
    and the emergency braking are unchanged; a cruise reference is always capped;
@@ -280,32 +281,30 @@ class AccController:
                     out.append((p - s_m, lim))
         return tuple(out)
 
-    def planned_crossing_after_hold(self, v_ref_mps: np.ndarray, stop: StopLinePlan, msg=None,
-                                    t_s: float | None = None) -> bool:
+    def planned_crossing_after_hold(self, v_ref_mps: np.ndarray, stop: StopLinePlan, msg=None) -> bool:
         """Does the reference itself reach the stop line of ``stop`` no earlier than the ACC's
-        hold, ``green_margin_s`` past the red's end? Rolled out with the trapezoidal rule at
-        ``dt_s``; the first step at or past the line (less ``stop_margin_m``) is the arrival; a
-        reference that does not reach it within the horizon arrives later still.
+        hold, ``green_margin_s`` past the red's end, on a signal whose timing is exact? Rolled
+        out with the trapezoidal rule at ``dt_s``; the first step at or past the line (less
+        ``stop_margin_m``) is the arrival; a reference that does not reach it within the horizon
+        arrives later still.
 
-        ``msg``, the line's SPaT message (at time ``t_s``): a red an observation guard made up
-        (stale or lost SPaT) never gives way; a red whose end is uncertain (an actuated signal's
-        ``maxEndTime`` later than its ``minEndTime``) counts until its latest end."""
+        ``msg``, the line's SPaT message: only a broadcast whose change is exact (J2735
+        ``minEndTime = maxEndTime``: a fixed-time signal, or a controller that has decided)
+        gives way. An actuated signal's uncertain end, a message without the timing details, one
+        a fault made stale (its time to change no longer its ``maxEndTime``) or a red an
+        observation guard made up keep the envelope: there the plan's crossing is a forecast,
+        and the envelope keeps the car able to stop comfortably if the green comes late."""
+        if msg is None or msg.synthetic:
+            return False
+        hi = msg.max_time_to_change_s
+        if hi is None or not abs(hi - msg.time_to_change_s) <= 1e-9:
+            return False
         acc = self.acc
-        red_end_s = stop.red_end_s
-        if msg is not None:
-            if msg.synthetic:
-                return False
-            hi = msg.max_time_to_change_s
-            if msg.phase == Phase.RED and hi is not None:
-                if not math.isfinite(hi):
-                    return False
-                age = max((t_s if t_s is not None else msg.timestamp_s) - msg.timestamp_s, 0.0)
-                red_end_s = max(red_end_s, hi - age)
         v = np.asarray(v_ref_mps, dtype=float)
         s = np.concatenate(([0.0], np.cumsum(0.5 * acc.dt_s * (v[1:] + v[:-1]))))
         reach = np.flatnonzero(s >= stop.distance_m - acc.stop_margin_m)
         arrival_s = float(reach[0]) * acc.dt_s if len(reach) else math.inf
-        return arrival_s >= red_end_s + acc.green_margin_s - 1e-9
+        return arrival_s >= stop.red_end_s + acc.green_margin_s - 1e-9
 
     def _inputs(self, obs: Observation, v_ref: np.ndarray, stop: StopLinePlan, planned: bool = False) -> MpcInputs:
         acc, N = self.acc, self.N
@@ -315,7 +314,7 @@ class AccController:
         capped = np.minimum(v_ref, v_max)
         stop_d = (stop.distance_m - acc.stop_margin_m) if stop.decision == DECISION_STOP else None
         if stop_d is not None and planned and self.planned_crossing_after_hold(
-                capped, stop, self._binding_signal(obs, stop), float(obs.t_s)):
+                capped, stop, self._binding_signal(obs, stop)):
             stop_d = None  # a plan that crosses after the hold: the MPC's stop line holds it back
         ref = shape_reference(
             capped, dt_s=acc.dt_s,
