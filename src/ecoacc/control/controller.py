@@ -55,7 +55,7 @@ from ecoacc.models.kinematics import (
     NEW_LEAD_JUMP_M,
     required_decel_mps2,
 )
-from ecoacc.models.observation import Observation, finite_value, observation_problem
+from ecoacc.models.observation import Observation, SpatMessage, finite_value, observation_problem
 from ecoacc.models.signals import Phase
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.units import GRAVITY_MPS2
@@ -281,14 +281,15 @@ class AccController:
                     out.append((p - s_m, lim))
         return tuple(out)
 
-    def planned_crossing_after_hold(self, v_ref_mps: np.ndarray, stop: StopLinePlan, msg=None) -> bool:
+    def planned_crossing_after_hold(self, v_ref_mps: np.ndarray, stop: StopLinePlan,
+                                    msg: SpatMessage | None) -> bool:
         """Does the reference itself reach the stop line of ``stop`` no earlier than the ACC's
         hold, ``green_margin_s`` past the red's end, on a signal whose timing is exact? Rolled
         out with the trapezoidal rule at ``dt_s``; the first step at or past the line (less
         ``stop_margin_m``) is the arrival; a reference that does not reach it within the horizon
         arrives later still.
 
-        ``msg``, the line's SPaT message: only a broadcast whose change is exact (J2735
+        ``msg``, the line's SPaT message (None: none, no way given): only a broadcast whose change is exact (J2735
         ``minEndTime = maxEndTime``: a fixed-time signal, or a controller that has decided)
         gives way. An actuated signal's uncertain end, a message without the timing details, one
         a fault made stale (its time to change no longer its ``maxEndTime``) or a red an
