@@ -310,3 +310,29 @@ def test_a_repeated_deadline_diagnosis_equals_a_fresh_planners(tiny):
         fresh = EcoPlanner(sc.with_eco(max_travel_time_s=t_f)).solve()
         assert again.violations[0].constraint == fresh.violations[0].constraint == "deadline"
         assert t_f + again.violations[0].amount == pytest.approx(t_f + fresh.violations[0].amount, abs=1e-9)
+
+
+@pytest.mark.parametrize("n_moves", [0, 1, 2, 5])
+def test_the_relaxation_of_a_row_is_the_minimum_over_its_moves(n_moves):
+    """The backward pass's row relaxation (moves into one row of stage k + 1, each a time shift
+    by q cells plus a fraction f and a cost c) alternates between two buffers: whichever holds
+    the result, it is the elementwise minimum of the old row and every interpolated move, exactly
+    (numpy in float32 as the oracle), for an even, an odd and no move at all."""
+    from ecoacc.planning.kernel import _relax_many
+
+    rng = np.random.default_rng(n_moves)
+    nxt = rng.uniform(0.0, 100.0, 4000).astype(np.float32)
+    m0, m1 = 7, 311
+    buf = rng.uniform(0.0, 150.0, 400).astype(np.float32)
+    other = np.full(400, np.nan, dtype=np.float32)
+    offs = rng.integers(0, 3000, n_moves).astype(np.int64)
+    cfs = rng.uniform(0.0, 50.0, n_moves).astype(np.float32)
+    fs = rng.uniform(0.0, 1.0, n_moves).astype(np.float32)
+    expected = buf[m0:m1].copy()
+    m = np.arange(m0, m1)
+    for q, c, f in zip(offs, cfs, fs, strict=True):
+        g = np.float32(1.0) - f
+        expected = np.minimum(expected, c + g * nxt[m + q] + f * nxt[m + q + 1])
+    swapped = _relax_many(buf, other, nxt, m0, m1, offs, cfs, fs, n_moves)
+    assert swapped == (n_moves % 2 == 1)
+    np.testing.assert_allclose((other if swapped else buf)[m0:m1], expected, rtol=2e-7)

@@ -150,21 +150,27 @@ def multi_stage_tables(s_grid, v_grid, allowed, v_max_b, signal_at, params, grad
                     dt_out[k, i, m - 2, side] = dt
 
 
+# The relaxations write the minimum into another buffer than the one they read (the caller
+# swaps the two after each call). ``buf[m] = min(buf[m], x)`` in place is compiled by LLVM as
+# "store x where x < buf[m]", a masked vector store that costs about 3x the loop on AMD x86-64
+# (vmaskmovps); out of place it is a plain vminps. The minima and their order are the same.
 @njit(cache=True, nogil=True, fastmath=True, inline="never")
-def _relax(buf, nxt, m0, m1, q, cf, g, f):
-    """buf[m] = min(buf[m], cf + g nxt[m+q] + f nxt[m+q+1]) for m0 <= m < m1 (SIMD loop)."""
+def _relax(dst, src, nxt, m0, m1, q, cf, g, f):
+    """dst[m] = min(src[m], cf + g nxt[m+q] + f nxt[m+q+1]) for m0 <= m < m1 (SIMD loop)."""
     a = nxt[m0 + q:m1 + q]
     b = nxt[m0 + q + 1:m1 + q + 1]
-    out = buf[m0:m1]
+    out = dst[m0:m1]
+    inp = src[m0:m1]
     for m in range(m1 - m0):
-        out[m] = min(out[m], cf + g * a[m] + f * b[m])
+        out[m] = min(inp[m], cf + g * a[m] + f * b[m])
 
 
 @njit(cache=True, nogil=True, fastmath=True, inline="never")
-def _relax_many(buf, nxt, m0, m1, offs, cfs, fs, nj):
-    """:func:`_relax` for ``nj`` transitions of one row in one call (less per-call overhead)."""
-    out = buf[m0:m1]
+def _relax_many(buf, other, nxt, m0, m1, offs, cfs, fs, nj):
+    """:func:`_relax` for ``nj`` transitions of one row in one call (less per-call overhead),
+    alternating between ``buf`` and ``other``; returns True when the result is in ``other``."""
     n = m1 - m0
+    swapped = False
     for t in range(nj):
         q = offs[t]
         cf = cfs[t]
@@ -172,19 +178,24 @@ def _relax_many(buf, nxt, m0, m1, offs, cfs, fs, nj):
         g = np.float32(1.0) - f
         a = nxt[m0 + q:m1 + q]
         b = nxt[m0 + q + 1:m1 + q + 1]
+        inp = other[m0:m1] if swapped else buf[m0:m1]
+        out = buf[m0:m1] if swapped else other[m0:m1]
         for m in range(n):
-            out[m] = min(out[m], cf + g * a[m] + f * b[m])
+            out[m] = min(inp[m], cf + g * a[m] + f * b[m])
+        swapped = not swapped
+    return swapped
 
 
 @njit(cache=True, nogil=True, fastmath=True, inline="never")
-def _relax_pen(buf, pen, nxt, m0, m1, q, cf, g, f):
+def _relax_pen(dst, src, pen, nxt, m0, m1, q, cf, g, f):
     """As :func:`_relax` with an added penalty row ``pen``."""
     a = nxt[m0 + q:m1 + q]
     b = nxt[m0 + q + 1:m1 + q + 1]
-    out = buf[m0:m1]
+    out = dst[m0:m1]
+    inp = src[m0:m1]
     p = pen[m0:m1]
     for m in range(m1 - m0):
-        out[m] = min(out[m], cf + p[m] + g * a[m] + f * b[m])
+        out[m] = min(inp[m], cf + p[m] + g * a[m] + f * b[m])
 
 
 @njit(cache=True, nogil=True, fastmath=True)
@@ -253,7 +264,8 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost,
     n_v = V.shape[1]
     width = V.shape[2]
     n_t = int(hi_idx.max()) + 4
-    buf = np.empty(n_t, dtype=np.float32)
+    buf_a = np.empty(n_t, dtype=np.float32)
+    buf_b = np.empty(n_t, dtype=np.float32)
     pbuf = np.empty(n_t, dtype=np.float32)
     inv_dt = 1.0 / dt_grid
     n_w = cost.shape[2]
@@ -275,6 +287,8 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost,
                 for m in range(fill_lo[k], fill_hi[k] + 1):
                     row[m - b0] = BIG
                 continue
+            buf = buf_a  # holds the row so far; ``other`` receives the next relaxation
+            other = buf_b
             for m in range(lo, hi + 1):
                 buf[m] = BIG
             if sig >= 0:
@@ -288,8 +302,9 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost,
                     q = int(sh)
                     f = np.float32(sh - q)
                     _fill_penalty(pbuf, lo, hi + 1, d, dt_grid, w_start, w_end, w_ptr[sig], w_ptr[sig + 1], penalty)
-                    _relax_pen(buf, pbuf, v_next, lo, hi + 1, j * width + q - b1, np.float32(c),
+                    _relax_pen(other, buf, pbuf, v_next, lo, hi + 1, j * width + q - b1, np.float32(c),
                                np.float32(1.0) - f, f)
+                    buf, other = other, buf
             else:
                 nj = 0
                 for j in range(jl, jh + 1):
@@ -303,7 +318,8 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost,
                     fs[nj] = np.float32(sh - q)
                     cfs[nj] = np.float32(c)
                     nj += 1
-                _relax_many(buf, v_next, lo, hi + 1, offs, cfs, fs, nj)
+                if _relax_many(buf, other, v_next, lo, hi + 1, offs, cfs, fs, nj):
+                    buf, other = other, buf
             for mm in range(n_multi):
                 tk = k + 2 + mm
                 for side in range(2):
@@ -320,11 +336,12 @@ def backward_pass(V, base, k_first, k_last, j_lo, j_hi, cost, dts, m_ok, m_cost,
                     if sig_far >= 0:
                         _fill_penalty(pbuf, lo, hi + 1, d, dt_grid, w_start, w_end, w_ptr[sig_far],
                                       w_ptr[sig_far + 1], penalty)
-                        _relax_pen(buf, pbuf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
+                        _relax_pen(other, buf, pbuf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
                                    np.float32(1.0) - f, f)
                     else:
-                        _relax(buf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
+                        _relax(other, buf, v_far, lo, hi + 1, j * width + q - base[tk], np.float32(c),
                                np.float32(1.0) - f, f)
+                    buf, other = other, buf
             for m in range(lo, hi + 1):
                 row[m - b0] = buf[m]
             v_lo = buf[lo]
