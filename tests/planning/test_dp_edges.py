@@ -227,6 +227,34 @@ def test_the_range_pruning_is_exact(arcadia, lam):
     _same_plan(EcoPlanner(sc, lam=lam).solve(), EcoPlanner(sc, lam=lam, prune=False).solve())
 
 
+@pytest.mark.parametrize("corridor, coarse_factor", [(None, 3), (2, 2), (7, 1)])
+def test_the_range_pruning_is_exact_for_the_fastest_pass(arcadia, corridor, coarse_factor):
+    """The pruning is tightest at lambda = 1000 (the time budget's fastest pass), where it counts
+    what every stage still to go costs at least (``lambda dt_min^2`` each) against the bound: on
+    arcadia and two graded corridors of the benchmark its plan equals the unpruned planner's,
+    and it computes fewer cells than the Cauchy-Schwarz cap alone would. The corridors end at
+    13.6 and 16.6 m/s, not multiples of the coarse pre-solve's usual 0.6 m/s step: the bound
+    comes from a 0.4 m/s and a 0.2 m/s grid (before, they had none and were not pruned)."""
+    from ecoacc.experiments.corridors import corridor_set
+
+    sc = arcadia if corridor is None else corridor_set(arcadia, corridor + 1, 2019)[corridor]
+    assert corridor is None or sc.road.grade is not None
+    sc = sc.with_eco(trade_off="lambda")
+    pruned = EcoPlanner(sc, lam=1000.0)
+    plan = pruned.solve()
+    _same_plan(plan, EcoPlanner(sc, lam=1000.0, prune=False).solve())
+    assert pruned._coarse.scenario.eco.dv_mps == pytest.approx(coarse_factor * sc.eco.dv_mps, rel=1e-12)
+    # the cap without the stages to go: t0 + sqrt(bound k / lambda), the same bound
+    bound = pruned._cost_bound(None, None)
+    lo, hi, _, _ = pruned._ranges(0, 0.0, bound)
+    lo_all, hi_all, _, _ = pruned._ranges(0, 0.0, None)
+    k = np.arange(1, len(hi))
+    cs_cells = np.ceil(np.sqrt(bound * k / 1000.0) / pruned.dt_grid) + 2
+    assert np.all(hi[1:] <= np.maximum(np.minimum(cs_cells, hi_all[1:]), lo[1:] + 1))
+    assert np.sum(hi[1:] < np.minimum(cs_cells, hi_all[1:])) > len(k) // 2
+    assert np.sum(hi - lo) < 0.6 * np.sum(hi_all - lo_all)
+
+
 def test_the_value_function_is_the_float32_array_the_memory_budget_counts(tiny):
     """(n_stages + 1) x n_speeds x width float32 cells (``planning.budget``: 4 bytes a cell),
     as grid_info reports it."""

@@ -86,7 +86,7 @@ WINDOW_MEMO_SIZE = 256  # [-] remembered crossing-window sets per planner (clear
 RANGE_MARGIN_CELLS = 2  # [-] extra time cells around the forward-reachable range
 WIDTH_SLACK_CELLS = 8  # [-] spare cells per compact value row
 BOUND_SLACK = 1.25  # [-] factor on the cost bound of the time-range pruning (keeps off-plan states)
-COARSE_DV_FACTOR = 3  # [-] speed step of the bounding pre-solve, in fine speed steps
+COARSE_DV_FACTORS = (3, 2, 1)  # [-] speed steps of the bounding pre-solve, in fine speed steps, first that fits
 COARSE_DT_FACTOR = 4  # [-] time step of the bounding pre-solve, in fine time steps
 WINDOW_HORIZON_PAD_S = 300.0  # [s] windows are listed up to t_f + this
 LAMBDA_FASTEST = 1000.0  # [-] lambda of the time budget's fastest pass (the largest a user may set)
@@ -289,6 +289,8 @@ class EcoPlanner:
         self._dt_min = np.where(some, np.min(np.where(ok, dt, np.inf), axis=1), 0.0)
         self._dt_max = np.where(some, np.max(np.where(ok, dt, -np.inf), axis=1), 0.0)
         self._rem_min = np.concatenate([np.cumsum(self._dt_min[::-1])[::-1], [0.0]])
+        # the least time cost per lambda of the stages from k on: sum of dt_min^2 [s^2]
+        self._rem_sq_min = np.concatenate([np.cumsum((self._dt_min**2)[::-1])[::-1], [0.0]])
         veh = scenario.vehicle
         dt_max = float(np.max(self._dt_max))
         self.penalty = PENALTY_PER_LAMBDA * max(self.lam, LAMBDA_FLOOR)
@@ -380,7 +382,7 @@ class EcoPlanner:
         # a row is read by every stage that moves into it: the one before, and up to
         # move_stages_max before (moves over several stages take at most the slowest one-stage
         # time, so the same shift bounds them)
-        plan_kernels.time_ranges(int(k0), float(t0), t_hi, self._dt_min, self._dt_max, self._rem_min,
+        plan_kernels.time_ranges(int(k0), float(t0), t_hi, self._dt_min, self._dt_max, self._rem_min, self._rem_sq_min,
                                  float(self.t_f), -1.0 if bound is None else float(bound), float(self.lam),
                                  float(self.dt_grid), RANGE_MARGIN_CELLS, int(top), int(self.grid.move_stages_max),
                                  int(self._max_shift), int(self._n_t), lo, hi, fill_lo, fill_hi)
@@ -544,8 +546,8 @@ class EcoPlanner:
         """An upper bound on the optimal cost from ``state`` for the range pruning, or None.
 
         The cost of a feasible plan from the same state is one: that of a coarse pre-solve
-        (speed step x COARSE_DV_FACTOR, time step x COARSE_DT_FACTOR, same stages, so its plan
-        is a plan of this grid too), times BOUND_SLACK so that states somewhat off the optimum
+        (speed step x the first of COARSE_DV_FACTORS that keeps the terminal speed on its grid,
+        time step x COARSE_DT_FACTOR, same stages), times BOUND_SLACK so that states somewhat off the optimum
         (delays in traffic) stay inside the computed ranges.
         """
         if not self._use_bound or self.lam <= 0.0:
@@ -563,13 +565,23 @@ class EcoPlanner:
             return None
         if self._coarse is None:
             eco = self.scenario.eco
-            dv = eco.dv_mps * COARSE_DV_FACTOR
             v_end = self.scenario.final_speed_mps
-            on_grid = abs(v_end / dv - round(v_end / dv)) < 1e-9 and eco.min_speed_mps <= dv + 1e-9
-            try:
-                sc = self.scenario.with_eco(dv_mps=dv, min_speed_mps=max(eco.min_speed_mps, dv)) if on_grid else None
-            except ConfigError:
-                sc = None
+            g = self.grid
+            v_term = float(g.v_mps[g.terminal_j])  # the terminal speed on this grid
+            sc = None
+            # the coarsest speed step whose grid ends on the same terminal speed (that of a road
+            # ending at 12.8 m/s is not a multiple of 0.6 m/s: 0.4, or the fine step itself);
+            # the terminal index as grid.build_grid rounds it
+            for factor in COARSE_DV_FACTORS:
+                dv = eco.dv_mps * factor
+                j_end = min(int(round(v_end / dv)), int(math.floor(float(g.v_max_mps[-1]) / dv + 1e-9)))
+                if abs(j_end * dv - v_term) >= 1e-9:
+                    continue
+                try:
+                    sc = self.scenario.with_eco(dv_mps=dv, min_speed_mps=max(eco.min_speed_mps, dv))
+                except ConfigError:
+                    continue
+                break
             if sc is None:
                 self._coarse = False
                 return None

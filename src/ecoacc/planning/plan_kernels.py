@@ -16,8 +16,8 @@ from ecoacc.planning.kernel import lookahead, move_profile, window_distance
 
 
 @njit(cache=True)
-def time_ranges(k0, t0, t_hi0, dt_min, dt_max, rem_min, t_f, bound, lam, dtg, margin, top, reach, max_shift, n_t,
-                lo, hi, fill_lo, fill_hi):
+def time_ranges(k0, t0, t_hi0, dt_min, dt_max, rem_min, rem_sq_min, t_f, bound, lam, dtg, margin, top, reach,
+                max_shift, n_t, lo, hi, fill_lo, fill_hi):
     """The planner's time-cell ranges (``EcoPlanner._ranges``) of stages ``k0..N`` into ``lo``,
     ``hi``, ``fill_lo``, ``fill_hi`` (``bound < 0``: no branch-and-bound cap). No ``fastmath``:
     the same IEEE operations, in the same order, as the loop it replaces."""
@@ -30,7 +30,9 @@ def time_ranges(k0, t0, t_hi0, dt_min, dt_max, rem_min, t_f, bound, lam, dtg, ma
             t_hi += dt_max[k - 1] if k - 1 >= k0 else 0.0
         cap = t_f - rem_min[k]
         if bound >= 0.0 and lam > 0.0 and k > k0:
-            cap = min(cap, t0 + np.sqrt(bound * (k - k0) / lam))
+            # what the stages from k on cost at least (each at its least time) is not left for k0..k
+            room = max(bound / lam - rem_sq_min[k], 0.0)
+            cap = min(cap, t0 + np.sqrt(room * (k - k0)))
         hi_t = max(min(t_hi, cap), t_lo)
         lo[k] = max(int(np.floor(t_lo / dtg)) - margin, 1)
         hi[k] = min(max(int(np.ceil(hi_t / dtg)) + margin, lo[k] + 1), top)
