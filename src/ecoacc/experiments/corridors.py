@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from ecoacc.config.scenario import GradeProfile, Pmf, RoadConfig, Scenario, SignalConfig, SpeedZone
+from ecoacc.models.signals import SignalForecast
 
 LENGTH_M = (1000.0, 4000.0)  # [m] range of road lengths
 SIGNALS = (3, 9)  # [-] range of the number of signals
@@ -31,6 +32,9 @@ ZONE_PROB = 0.2  # [-] probability of one lower speed zone
 ZONE_FACTOR = (0.6, 0.9)  # [-] its limit / the road's limit
 ZONE_END_MARGIN_M = 150.0  # [m] least road left after the zone
 DEADLINE_MARGIN_S = 120.0  # [s] deadline = free-flow time + every red + this
+WINDOW_PAD_S = 200.0  # [s] the planner's windows are listed this far past a bound's horizon
+GAP_SHARES = ("rules", "information", "control")  # the parts of ECO-ACC's gap to the bound (evaluate_corridor)
+GAP_SPLIT_PCT = 5.0  # [%] corridors with a larger gap are listed with its parts
 
 
 def _u(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:
@@ -125,10 +129,44 @@ def corridor_facts(sc: Scenario) -> dict:
             "speed_zones": len(sc.road.speed_zones)}
 
 
+def planner_reds(sc: Scenario, horizon_s: float, *, queue_delays: bool = True) -> list[np.ndarray]:
+    """What the planner may not cross, as red intervals ``[start, end)`` of every signal for
+    :func:`~ecoacc.planning.bound.clairvoyant_curve`: the complement of its crossing windows
+    ``[onset + max(q_eta, crossing_hold_s), red onset - yellow_margin_s]`` from the timing sheet
+    (``queue_delays=False``: no queue delay, only the hold and the yellow margin, i.e. the
+    windows of a lane seen empty).
+    """
+    eta, margin, hold = sc.eco.reliability, sc.eco.yellow_margin_s, sc.crossing_hold_s
+    t1 = horizon_s + WINDOW_PAD_S
+    out = []
+    for sg in sc.signals:
+        cfg = sg if queue_delays else dataclasses.replace(sg, queue_delay_s=Pmf())
+        w = SignalForecast(cfg).crossing_windows(0.0, t1, eta, margin, hold)
+        edges = np.concatenate([[0.0], w.ravel(), [t1]]).reshape(-1, 2)  # [end of one window, start of the next)
+        out.append(edges[edges[:, 1] > edges[:, 0]])
+    return out
+
+
+def _bound_at(curve, t: float) -> float:
+    """E*(T) at equal final speed; a trip faster than the curve's grid compares with its fastest
+    (E* is non-increasing in T)."""
+    return float(curve.energy_kwh_at_equal_final_speed_by(max(t, curve.fastest_arrival_s)))
+
+
 def evaluate_corridor(sc: Scenario, *, traffic_seeds: tuple[int, ...] = (0,), bound: bool = True) -> dict:
     """ECO-ACC and ACC-only on ``sc`` without traffic and with built-in traffic (each seed of
     ``traffic_seeds``), and the clairvoyant bound at each controller's arrival time without
-    traffic."""
+    traffic.
+
+    ECO-ACC's gap to the bound is split by two more bounds at its arrival time, on the same grid:
+    E_rules with the planner's windows of a lane seen empty (crossing no earlier than
+    ``crossing_hold_s`` after the onset, up to ``yellow_margin_s`` before red), E_info with its
+    windows from the timing sheet (the learned queue delay's eta quantile as well). ``rules_pct``
+    = E_rules / E* - 1 is what the ACC's hold and the yellow margin cost, ``information_pct`` =
+    E_info / E_rules - 1 what not knowing the queue costs before the lane is seen (an upper
+    estimate: in radar range the planner sees the lane, ``eco.see_queues``), ``control_pct`` =
+    E / E_info - 1 the closed loop (negative where what it sees en route beats the sheet).
+    """
     rec: dict = {"corridor": corridor_facts(sc), "none": {}, "builtin": {}}
     for c in BENCH_CONTROLLERS:
         rec["none"][c] = _trip(sc, c, "none", 0)
@@ -144,12 +182,34 @@ def evaluate_corridor(sc: Scenario, *, traffic_seeds: tuple[int, ...] = (0,), bo
             if not math.isfinite(curve.fastest_arrival_s):  # the terminal speed is out of reach
                 rec["bound"][c] = {"arrival_s": t, "energy_kwh": None, "gap_kwh": None, "gap_pct": math.nan}
                 continue
-            # E* is non-increasing in T: a trip faster than the bound's grid compares with its fastest
-            e_b = float(curve.energy_kwh_at_equal_final_speed_by(max(t, curve.fastest_arrival_s)))
+            e_b = _bound_at(curve, t)
             e = rec["none"][c]["energy_kwh"]
             rec["bound"][c] = {"arrival_s": t, "energy_kwh": e_b, "gap_kwh": e - e_b,
                                "gap_pct": 100.0 * (e / e_b - 1.0) if e_b > 0 else math.nan}
+        if math.isfinite(curve.fastest_arrival_s):
+            rec["bound"]["eco-acc"].update(_gap_shares(sc, curve, rec["none"]["eco-acc"]))
     return rec
+
+
+def _gap_shares(sc: Scenario, curve, trip: dict) -> dict:
+    """E_rules, E_info and the shares of ECO-ACC's gap (:func:`evaluate_corridor`) [kWh, %]."""
+    from ecoacc.planning.bound import clairvoyant_curve
+
+    t, e = trip["travel_time_s"], trip["energy_kwh"]
+    e_free = _bound_at(curve, t)
+    out = {}
+    for name, queue_delays in (("rules", False), ("information", True)):
+        c = clairvoyant_curve(sc, red_windows=planner_reds(sc, curve.horizon_s, queue_delays=queue_delays),
+                              horizon_s=curve.horizon_s)
+        out[f"{name}_energy_kwh"] = _bound_at(c, t) if math.isfinite(c.fastest_arrival_s) else math.nan
+    e_rules, e_info = out["rules_energy_kwh"], out["information_energy_kwh"]
+
+    def pct(a: float, b: float) -> float:
+        return 100.0 * (a / b - 1.0) if b > 0 and math.isfinite(a) and math.isfinite(b) else math.nan
+
+    out["rules_pct"], out["information_pct"], out["control_pct"] = pct(e_rules, e_free), pct(e_info, e_rules), pct(
+        e, e_info)
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,6 +288,17 @@ def summarise(records: list[dict]) -> dict:
     worst_gap = sorted(((r["bound"]["eco-acc"]["gap_pct"], r["corridor"]["name"], r["corridor"]["grade"])
                         for r in ok if "bound" in r and math.isfinite(r["bound"]["eco-acc"]["gap_pct"])), reverse=True)
     out["worst_bound_gap"] = [{"gap_pct": g, "corridor": n, "grade": gr} for g, n, gr in worst_gap[:3]]
+    # where ECO-ACC's gap comes from (evaluate_corridor): the ACC's hold and yellow margin, the
+    # queue delay not yet seen, the closed loop; and every corridor above GAP_SPLIT_PCT
+    split = [r for r in ok if "bound" in r and "rules_pct" in r["bound"]["eco-acc"]]
+    out["bound_gap_shares_pct"] = {name: _dist([r["bound"]["eco-acc"][f"{name}_pct"] for r in split])
+                                   for name in GAP_SHARES}
+    out["bound_gap_above"] = [
+        {"corridor": r["corridor"]["name"], "grade": r["corridor"]["grade"],
+         "gap_pct": r["bound"]["eco-acc"]["gap_pct"],
+         **{f"{name}_pct": r["bound"]["eco-acc"][f"{name}_pct"] for name in GAP_SHARES}}
+        for r in sorted(split, key=lambda r: -r["bound"]["eco-acc"]["gap_pct"])
+        if r["bound"]["eco-acc"]["gap_pct"] > GAP_SPLIT_PCT]
     trips = [t for r in ok for traffic in ("none", "builtin") for c in BENCH_CONTROLLERS
              for t in (r[traffic][c] if isinstance(r[traffic][c], list) else [r[traffic][c]])]
     out["trips"] = len(trips)
@@ -255,4 +326,12 @@ def format_summary(s: dict) -> str:
         if g.get("n"):
             lines.append(f"gap to the clairvoyant bound, {c}: median {g['median']:.1f} %, p90 {g['p90']:.1f} %, "
                          f"max {g['max']:.1f} %")
+    shares = s.get("bound_gap_shares_pct", {})
+    if shares.get("rules", {}).get("n"):
+        lines.append("eco-acc's gap, median (max) share: " + ", ".join(
+            f"{name} {shares[name]['median']:.1f} % ({shares[name]['max']:.1f})" for name in GAP_SHARES))
+        for r in s["bound_gap_above"]:
+            parts = " + ".join(f"{name} {r[f'{name}_pct']:.1f}" for name in GAP_SHARES)
+            lines.append(f"  above {GAP_SPLIT_PCT:g} %: {r['corridor']}{' (graded)' if r['grade'] else ''} "
+                         f"{r['gap_pct']:.1f} % = {parts}")
     return "\n".join(lines)
