@@ -6,7 +6,9 @@ Run: ``python benchmarks/bench_corridors.py [--count 50] [--seed 7] [--workers N
 (:func:`ecoacc.experiments.corridors.random_fixed_corridor`: 1-4 km, 3-9 signals, limits
 11-20 m/s, random cycles, splits, yellows, offsets and queue-delay PMFs, some grades and lower
 speed zones) is driven by both controllers without traffic and with built-in traffic, and the
-clairvoyant bound is computed at each controller's arrival time without traffic. Prints the
+clairvoyant bound is computed at each controller's arrival time without traffic, with ECO-ACC's
+gap split into what the ACC's crossing hold and yellow margin, the unseen queue delay and the
+closed loop cost (``evaluate_corridor``). Prints the
 distributions and writes ``benchmarks/results/corridors.json`` (every row, the summary, the
 machine, the options).
 
