@@ -24,6 +24,8 @@ Measured, on arcadia:
 
 - cold: constructor + first solve of a new planner, on a corridor new to the process and on a
   known one (the stage tables are remembered per corridor).
+- corridors: the first ``--corridors`` (12) corridors of ``bench_corridors.py``: constructor +
+  first solve of a new planner on each (median and sum) and its full solve (least of 3, median).
 
 Targets ([speed], benchmarks/README.md): median full solve <= 50 ms, re-solve <= 3 ms, constructor
 + first solve <= 150 ms, memory <= 150 MB.
@@ -59,6 +61,9 @@ RESOLVES = 20  # [-] timed mid-route re-solves (>= 15)
 SCALING_SOLVES = 5  # [-] timed solves per scaling point
 CONSTRUCTIONS = 3  # [-] timed constructor calls
 QUICK_REPS = 3  # [-] repetitions of everything with --quick
+CORRIDORS = 12  # [-] benchmark corridors timed (--corridors)
+CORRIDOR_SOLVES = 3  # [-] full solves per corridor, the least kept
+CORRIDOR_SEED = 7  # [-] bench_corridors.py's default seed
 RESOLVE_AT_M = 400.0  # [m] where the mid-route state is taken from the plan
 ONSET_DELAY_S = 3.0  # [s] revealed green onset minus the nominal one
 WARMUP_GRID = {"ds_m": 20.0, "dv_mps": 0.5, "dt_s": 0.5}  # coarse: compiles, allocates little
@@ -170,6 +175,28 @@ def measure_cold(sc: Scenario, n_reps: int) -> dict:
     return out
 
 
+def measure_corridors(sc: Scenario, count: int, n_solves: int) -> dict:
+    """The first ``count`` corridors of ``bench_corridors.py`` (its seed): constructor + first
+    solve of a new planner on each, and its full solve (every stage of both passes recomputed),
+    the least of ``n_solves``."""
+    from ecoacc.experiments.corridors import corridor_set
+
+    first, full, rows = [], [], []
+    for c in corridor_set(sc, count, CORRIDOR_SEED):
+        c = c.with_eco(trade_off=sc.eco.trade_off)
+        gc.collect()
+        t0 = time.perf_counter()
+        planner = EcoPlanner(c)
+        res = planner.solve()
+        first.append(time.perf_counter() - t0)
+        best = min(_full_solve(planner)[1] for _ in range(n_solves))
+        full.append(best)
+        rows.append({"corridor": c.name, "length_m": c.road.length_m, "signals": len(c.signals),
+                     "first_ms": first[-1] * MS_PER_S, "full_solve_ms": best * MS_PER_S, "feasible": res.feasible})
+    return {"count": count, "seed": CORRIDOR_SEED, "first_solve": _stats_ms(first),
+            "first_solve_total_s": float(sum(first)), "full_solve": _stats_ms(full), "rows": rows}
+
+
 def measure_scaling(sc: Scenario, n_solves: int) -> dict:
     table: dict[str, list[dict]] = {}
     for axis, values in SCALING.items():
@@ -265,6 +292,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--quick", action="store_true", help=f"{QUICK_REPS} repetitions of everything")
     ap.add_argument("--trade-off", default="time-budget", choices=("time-budget", "lambda"),
                     help="eco.trade_off (default time-budget: a fastest pass and the energy pass per solve)")
+    ap.add_argument("--corridors", type=int, default=CORRIDORS,
+                    help=f"time the first N corridors of bench_corridors.py too (default {CORRIDORS}; 0: none)")
     args = ap.parse_args(argv)
     reps = QUICK_REPS if args.quick else None
     sc = load_scenario(SCENARIO).with_eco(trade_off=args.trade_off)
@@ -276,6 +305,8 @@ def main(argv: list[str] | None = None) -> dict:
     out["resolve"] = measure_resolve(sc, reps or RESOLVES)
     out["cold"] = measure_cold(sc, reps or CONSTRUCTIONS)
     out["scaling"] = measure_scaling(sc, reps or SCALING_SOLVES)
+    if args.corridors > 0:
+        out["corridors"] = measure_corridors(sc, args.corridors, reps or CORRIDOR_SOLVES)
     out["meets"] = {
         "full_solve": out["full_solve"]["meets_target"],
         "resolve": out["resolve"]["meets_target"],
