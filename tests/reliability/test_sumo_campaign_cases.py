@@ -119,6 +119,42 @@ def test_the_ego_is_inserted_on_a_fast_drawn_road_and_the_cleared_stretch_covers
     assert s["completed"] and s["collisions"] == 0 and s["red_light_violations"] == 0
 
 
+@pytest.mark.parametrize("index", [148, 169])
+def test_a_follower_above_the_limit_that_cannot_stop_behind_the_start_is_cleared(index, tmp_path, monkeypatch):
+    """Runs 148 and 169 of the 200-run SUMO campaign (drawn roads at 27.9 and 28.6 m/s): a demand
+    vehicle on the first edge, faster than the limit by its speed factor and beyond the stretch
+    the limit's braking distance clears, could not stop behind the standing ego, and SUMO refused
+    to insert it even with every lane cleared. The third attempt removes such followers: the ego
+    starts at rest where it should, every vehicle left behind it on the first edge can brake to a
+    stop behind its tail at its own deceleration (v^2 / 2 b, oracle), the start is deterministic,
+    and the trip completes without a collision or a red-light violation."""
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path / "cache"))
+    spec = _spec(index)
+    sc, parts = spec_parts(spec)
+    env = SumoCorridorEnv(sc, options=parts["env_options"])
+    try:
+        obs = env.reset(spec["seed"])
+        assert env.start_cleared_every_lane and env.start_cleared_followers
+        assert obs.t_s == 0.0 and obs.s_m == 0.0 and obs.v_mps == 0.0
+        sim, api = env._ep.sim, env._ep.sim.api
+        lane = env.net.route_lanes[0].lane_id
+        edge = sim.call(api.lane.getEdgeID, lane)
+        tail = env.net.ego_start_pos_m - sc.vehicle.length_m
+        behind = 0
+        for k in range(int(sim.call(api.edge.getLaneNumber, edge))):
+            for vid in sim.call(api.lane.getLastStepVehicleIDs, f"{edge}_{k}"):
+                pos = sim.call(api.vehicle.getLanePosition, vid)
+                if vid != "ego" and pos < tail:
+                    v = sim.call(api.vehicle.getSpeed, vid)
+                    assert tail - pos >= v**2 / (2.0 * sim.call(api.vehicle.getDecel, vid)), vid
+                    behind += 1
+        assert env.reset(spec["seed"]) == obs  # deterministic: the same start again
+    finally:
+        env.close()
+    s = run_spec(spec).result.summary.to_dict()
+    assert s["completed"] and s["collisions"] == 0 and s["red_light_violations"] == 0
+
+
 def test_a_lead_turning_off_in_the_junction_does_not_stop_the_ego_behind_the_line():
     spec = _spec(147)
     assert spec["controller"] == "acc-only" and spec["env_options"]["signals"] == "actuated"

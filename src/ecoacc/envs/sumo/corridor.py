@@ -188,6 +188,7 @@ class SumoCorridor:
         self.collisions = 0  # SUMO collisions of the current episode (all vehicles)
         self.junction_false_alarms = 0  # SUMO junction reports dismissed (_overlaps_on_route)
         self.start_cleared_every_lane = False  # the last reset needed the start cleared on every lane
+        self.start_cleared_followers = False  # ... and the followers that could not stop behind the ego
         self.ego_collisions: list[dict] = []  # SUMO collisions involving the ego (see _log_hit)
         self.backend = resolve_backend(opt.backend)
 
@@ -220,24 +221,29 @@ class SumoCorridor:
             rng = np.random.default_rng(signal_ss)
             self._timelines = tuple(SignalTimeline.sample(sg, rng, self._horizon_s()) for sg in self.scenario.signals)
         # a vehicle changing into the cleared slot from the next lane can block the insertion:
-        # then the same (deterministic) start is redone with the slot cleared on every lane
-        for every_lane in (False, True):
+        # then the same (deterministic) start is redone with the slot cleared on every lane; a
+        # follower faster than the limit (SUMO's speed factors) that cannot stop behind a standing
+        # ego as SUMO's insertion check asks: then every such follower is removed too
+        attempts = ((False, False), (True, False), (True, True))
+        for every_lane, followers in attempts:
             sim = SumoProcess(self.backend, id(self), self.sumo_command(sumo_seed, t0))
             try:
                 self._ep = self._start_episode(sim, t0, np.random.default_rng(sensor_ss),
-                                               every_lane=every_lane)
+                                               every_lane=every_lane, followers=followers)
                 break
             except _InsertionFailed:
                 sim.close()
                 self._ep = None
-                if every_lane:
-                    raise SimulatorError("SUMO could not insert the ego at the route start "
-                                         "(even with the start cleared on every lane)") from None
+                if followers:
+                    raise SimulatorError("SUMO could not insert the ego at the route start (even with "
+                                         "the start and every follower that could not stop behind it "
+                                         "cleared on every lane)") from None
             except BaseException:
                 sim.close()
                 self._ep = None
                 raise
         self.start_cleared_every_lane = every_lane
+        self.start_cleared_followers = followers
         obs, _ = self._observe(())
         return obs
 
@@ -269,6 +275,7 @@ class SumoCorridor:
             "ego_collision_reports": len(self.ego_collisions),
             "junction_false_alarms": int(self.junction_false_alarms),
             "start_cleared_every_lane": bool(self.start_cleared_every_lane),
+            "start_cleared_followers": bool(self.start_cleared_followers),
         }
 
     def surrounding_vehicles(self) -> SurroundingVehicles | None:
@@ -338,7 +345,7 @@ class SumoCorridor:
         ]
 
     def _start_episode(self, sim: SumoProcess, t0: float, sensor_rng, *,
-                       every_lane: bool = False) -> SumoEpisode:
+                       every_lane: bool = False, followers: bool = False) -> SumoEpisode:
         api, dt = sim.api, self.dt_s
         net = self.net
         self.load_programs(sim)
@@ -346,7 +353,7 @@ class SumoCorridor:
             sim.call(api.simulationStep, t0 - dt)
         while sim.call(api.simulation.getTime) < t0 - dt - CLOCK_TOL_S:
             sim.call(api.simulationStep)
-        self._clear_start(sim, every_lane=every_lane)
+        self._clear_start(sim, every_lane=every_lane, followers=followers)
         sim.call(api.vehicletype.copy, "DEFAULT_VEHTYPE", EGO_TYPE)
         for fn, val in self._ego_vtype(api):
             sim.call(fn, EGO_TYPE, val)
@@ -380,10 +387,14 @@ class SumoCorridor:
             self._programs[links.tls_id] = [(ph.state, float(ph.minDur if actuated else ph.duration),
                                              float(ph.maxDur if actuated else ph.duration)) for ph in logic.phases]
 
-    def _clear_start(self, sim: SumoProcess, *, every_lane: bool = False) -> None:
+    def _clear_start(self, sim: SumoProcess, *, every_lane: bool = False, followers: bool = False) -> None:
         """Remove the vehicles where the standing ego is inserted (deterministic): on the ego's
         lane, or with ``every_lane`` on every lane of the first edge (no lane changer can then
-        move into the slot during the insertion step)."""
+        move into the slot during the insertion step). With ``followers`` also every vehicle
+        behind the start whose gap to the standing ego's tail is less than SUMO's secure gap at
+        its own speed (``vehicle.getSecureGap``, a leader at rest) plus its ``minGap`` and
+        ``CLEAR_AHEAD_M``: a demand vehicle's speed factor takes it above the limit, beyond the
+        stretch that the limit's braking distance clears."""
         api = sim.api
         start = self.net.ego_start_pos_m
         first_lane = self.net.route_lanes[0].lane_id
@@ -396,11 +407,18 @@ class SumoCorridor:
         # a standing ego: on a fast road more than CLEAR_BEHIND_M is cleared
         v_lim = self.scenario.road.speed_limit_at(0.0)
         behind = max(CLEAR_BEHIND_M, v_lim**2 / (2.0 * FOLLOWER_DECEL_MPS2) + CLEAR_AHEAD_M)
+        tail = start - self.scenario.vehicle.length_m
         for lane in lanes:
             for vid in sim.call(api.lane.getLastStepVehicleIDs, lane):
                 pos = sim.call(api.vehicle.getLanePosition, vid)
                 if start - behind <= pos <= start + ahead:
                     sim.call(api.vehicle.remove, vid)
+                elif followers and pos < start - behind:
+                    v = sim.call(api.vehicle.getSpeed, vid)
+                    need = (sim.call(api.vehicle.getSecureGap, vid, v, 0.0, self.scenario.vehicle.accel_min_mps2 * -1.0)
+                            + sim.call(api.vehicle.getMinGap, vid) + CLEAR_AHEAD_M)
+                    if tail - pos < need:
+                        sim.call(api.vehicle.remove, vid)
 
     # -- per step -------------------------------------------------------------------------------
     def _t(self, ep: SumoEpisode) -> float:
