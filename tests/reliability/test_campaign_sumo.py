@@ -152,7 +152,7 @@ def test_sumo_campaign_writes_counts_and_a_replay_reruns_a_run_exactly(base, tmp
         assert rec["status"] == "ok" and rec["traffic"] == "sumo"
         ev = rec["evaluation"]
         assert set(ev["simulator"]) == {"collisions_all_vehicles", "ego_collision_reports", "junction_false_alarms",
-                                  "start_cleared_every_lane"}
+                                  "start_cleared_every_lane", "start_cleared_followers"}
         assert ev["collisions_avoidable"] + ev["collisions_unavoidable"] == len(ev["collisions"])
         assert (rec["summary"]["collisions"] == 0) == (ev["collisions"] == [])  # SUMO's reports counted too
         assert ev["min_gap_m"] == pytest.approx(rec["summary"]["min_gap_m"])  # truth rows = the loop's truth

@@ -61,6 +61,7 @@ from ecoacc.envs.sumo import build as sumo_build
 from ecoacc.envs.sumo import network as sn
 from ecoacc.envs.sumo.backend import BACKENDS, SumoProcess, resolve_backend
 from ecoacc.envs.sumo.geometry import bodies_overlap
+from ecoacc.envs.sumo.insertion import CLEAR_AHEAD_M, CLEAR_BEHIND_M, FOLLOWER_DECEL_MPS2, clear_start  # noqa: F401
 from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalTimeline
@@ -68,9 +69,6 @@ from ecoacc.models.signals import Phase, SignalTimeline
 EGO_ID = "ego"
 EGO_TYPE = "ego_t"
 EGO_ROUTE = "ego_route"
-CLEAR_BEHIND_M = 80.0  # [m] vehicles this far behind the ego's start are removed at reset
-CLEAR_AHEAD_M = 15.0  # [m] ... and this far ahead (room to insert a standing ego)
-FOLLOWER_DECEL_MPS2 = 4.5  # [m/s^2] SUMO's default deceleration of the demand's vehicles
 LEADER_LOOKAHEAD_M = 500.0  # [m] the true gap is looked up this far ahead
 CLOCK_TOL_S = 1e-6  # [s]
 SUMO_TIME_RES_S = 1e-3  # [s] SUMO's clock resolution
@@ -220,12 +218,10 @@ class SumoCorridor:
         if self.options.signals == "fixed":  # an adaptive signal's red extensions, drawn per episode
             rng = np.random.default_rng(signal_ss)
             self._timelines = tuple(SignalTimeline.sample(sg, rng, self._horizon_s()) for sg in self.scenario.signals)
-        # a vehicle changing into the cleared slot from the next lane can block the insertion:
-        # then the same (deterministic) start is redone with the slot cleared on every lane; a
-        # follower faster than the limit (SUMO's speed factors) that cannot stop behind a standing
-        # ego as SUMO's insertion check asks: then every such follower is removed too
-        attempts = ((False, False), (True, False), (True, True))
-        for every_lane, followers in attempts:
+        # a lane changer into the cleared slot, or a follower above the limit that cannot stop
+        # behind the standing ego, can block the insertion: the same (deterministic) start is
+        # redone with the slot cleared on every lane, then with those followers removed too
+        for every_lane, followers in ((False, False), (True, False), (True, True)):
             sim = SumoProcess(self.backend, id(self), self.sumo_command(sumo_seed, t0))
             try:
                 self._ep = self._start_episode(sim, t0, np.random.default_rng(sensor_ss),
@@ -235,9 +231,8 @@ class SumoCorridor:
                 sim.close()
                 self._ep = None
                 if followers:
-                    raise SimulatorError("SUMO could not insert the ego at the route start (even with "
-                                         "the start and every follower that could not stop behind it "
-                                         "cleared on every lane)") from None
+                    raise SimulatorError("SUMO could not insert the ego at the route start (even with the "
+                                         "start and the followers unable to stop cleared)") from None
             except BaseException:
                 sim.close()
                 self._ep = None
@@ -353,7 +348,7 @@ class SumoCorridor:
             sim.call(api.simulationStep, t0 - dt)
         while sim.call(api.simulation.getTime) < t0 - dt - CLOCK_TOL_S:
             sim.call(api.simulationStep)
-        self._clear_start(sim, every_lane=every_lane, followers=followers)
+        clear_start(sim, self.net, self.scenario, every_lane=every_lane, followers=followers)
         sim.call(api.vehicletype.copy, "DEFAULT_VEHTYPE", EGO_TYPE)
         for fn, val in self._ego_vtype(api):
             sim.call(fn, EGO_TYPE, val)
@@ -386,39 +381,6 @@ class SumoCorridor:
                          if lg.programID == sn.PROGRAM_ID)
             self._programs[links.tls_id] = [(ph.state, float(ph.minDur if actuated else ph.duration),
                                              float(ph.maxDur if actuated else ph.duration)) for ph in logic.phases]
-
-    def _clear_start(self, sim: SumoProcess, *, every_lane: bool = False, followers: bool = False) -> None:
-        """Remove the vehicles where the standing ego is inserted (deterministic): on the ego's
-        lane, or with ``every_lane`` on every lane of the first edge (no lane changer can then
-        move into the slot during the insertion step). With ``followers`` also every vehicle
-        behind the start whose gap to the standing ego's tail is less than SUMO's secure gap at
-        its own speed (``vehicle.getSecureGap``, a leader at rest) plus its ``minGap`` and
-        ``CLEAR_AHEAD_M``: a demand vehicle's speed factor takes it above the limit, beyond the
-        stretch that the limit's braking distance clears."""
-        api = sim.api
-        start = self.net.ego_start_pos_m
-        first_lane = self.net.route_lanes[0].lane_id
-        lanes = [first_lane]
-        if every_lane:
-            edge = sim.call(api.lane.getEdgeID, first_lane)
-            lanes = [f"{edge}_{k}" for k in range(int(sim.call(api.edge.getLaneNumber, edge)))]
-        ahead = CLEAR_AHEAD_M + self.scenario.vehicle.length_m
-        # a follower closer than its braking distance at the limit makes SUMO refuse to insert
-        # a standing ego: on a fast road more than CLEAR_BEHIND_M is cleared
-        v_lim = self.scenario.road.speed_limit_at(0.0)
-        behind = max(CLEAR_BEHIND_M, v_lim**2 / (2.0 * FOLLOWER_DECEL_MPS2) + CLEAR_AHEAD_M)
-        tail = start - self.scenario.vehicle.length_m
-        for lane in lanes:
-            for vid in sim.call(api.lane.getLastStepVehicleIDs, lane):
-                pos = sim.call(api.vehicle.getLanePosition, vid)
-                if start - behind <= pos <= start + ahead:
-                    sim.call(api.vehicle.remove, vid)
-                elif followers and pos < start - behind:
-                    v = sim.call(api.vehicle.getSpeed, vid)
-                    need = (sim.call(api.vehicle.getSecureGap, vid, v, 0.0, self.scenario.vehicle.accel_min_mps2 * -1.0)
-                            + sim.call(api.vehicle.getMinGap, vid) + CLEAR_AHEAD_M)
-                    if tail - pos < need:
-                        sim.call(api.vehicle.remove, vid)
 
     # -- per step -------------------------------------------------------------------------------
     def _t(self, ep: SumoEpisode) -> float:
