@@ -107,7 +107,7 @@ def test_ego_insertion_blocked_by_a_lane_changer_is_redone_with_every_lane_clear
 
 
 def test_the_ego_is_inserted_on_a_fast_drawn_road_and_the_cleared_stretch_covers_braking(tmp_path, monkeypatch):
-    from ecoacc.envs.sumo.corridor import FOLLOWER_DECEL_MPS2
+    from ecoacc.envs.sumo.insertion import FOLLOWER_DECEL_MPS2
 
     monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path / "cache"))
     spec = _spec(32)

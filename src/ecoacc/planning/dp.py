@@ -74,7 +74,7 @@ from ecoacc.models.signals import SignalForecast
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.planning import kernel, plan_kernels
 from ecoacc.planning.budget import check_planner_size
-from ecoacc.planning.grid import J_PER_KJ, TERMINALS, StageGrid, build_grid, kernel_params
+from ecoacc.planning.grid import J_PER_KJ, TERMINALS, StageGrid, build_grid, kernel_params, terminal_index
 from ecoacc.units import J_PER_KWH
 
 PENALTY_PER_LAMBDA = 200.0  # [1/s] initial exact-penalty slope per unit of lambda
@@ -570,12 +570,10 @@ class EcoPlanner:
             v_term = float(g.v_mps[g.terminal_j])  # the terminal speed on this grid
             sc = None
             # the coarsest speed step whose grid ends on the same terminal speed (that of a road
-            # ending at 12.8 m/s is not a multiple of 0.6 m/s: 0.4, or the fine step itself);
-            # the terminal index as grid.build_grid rounds it
+            # ending at 12.8 m/s is not a multiple of 0.6 m/s: 0.4, or the fine step itself)
             for factor in COARSE_DV_FACTORS:
                 dv = eco.dv_mps * factor
-                j_end = min(int(round(v_end / dv)), int(math.floor(float(g.v_max_mps[-1]) / dv + 1e-9)))
-                if abs(j_end * dv - v_term) >= 1e-9:
+                if abs(terminal_index(v_end, float(g.v_max_mps[-1]), dv) * dv - v_term) >= 1e-9:
                     continue
                 try:
                     sc = self.scenario.with_eco(dv_mps=dv, min_speed_mps=max(eco.min_speed_mps, dv))

@@ -130,6 +130,12 @@ def stage_boundaries(length_m: float, stop_lines_m: list[float], ds_max_m: float
     return np.asarray(out)
 
 
+def terminal_index(v_end_mps: float, v_max_end_mps: float, dv_mps: float) -> int:
+    """Index of the terminal speed on a grid ``dv_mps`` apart: ``v_end_mps`` rounded to it, no
+    higher than the limit at the road end allows."""
+    return min(int(round(v_end_mps / dv_mps)), int(math.floor(v_max_end_mps / dv_mps + 1e-9)))
+
+
 def speed_grid_count(scenario: Scenario) -> int:
     """Number of speeds of the DP grid: 0 to the highest limit of the road, ``eco.dv_mps`` apart."""
     road = scenario.road
@@ -248,9 +254,7 @@ def _build_geometry(scenario: Scenario, terminal: str = "exact") -> dict:
     v_max = np.array(
         [min(road.speed_limit_at(max(x - eps_m, 0.0)), road.speed_limit_at(min(x + eps_m, road.length_m))) for x in s]
     )
-    v_end = scenario.final_speed_mps
-    terminal_j = int(round(v_end / eco.dv_mps))
-    terminal_j = min(terminal_j, int(math.floor(v_max[-1] / eco.dv_mps + 1e-9)))
+    terminal_j = terminal_index(scenario.final_speed_mps, float(v_max[-1]), eco.dv_mps)
 
     # admissibility of a speed at boundary k (k >= 1): v_min <= v <= v_max(k)
     allowed = (v[None, :] >= eco.min_speed_mps - SPEED_EPS) & (v[None, :] <= v_max[:, None] + SPEED_EPS)

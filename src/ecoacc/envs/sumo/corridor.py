@@ -61,7 +61,7 @@ from ecoacc.envs.sumo import build as sumo_build
 from ecoacc.envs.sumo import network as sn
 from ecoacc.envs.sumo.backend import BACKENDS, SumoProcess, resolve_backend
 from ecoacc.envs.sumo.geometry import bodies_overlap
-from ecoacc.envs.sumo.insertion import CLEAR_AHEAD_M, CLEAR_BEHIND_M, FOLLOWER_DECEL_MPS2, clear_start  # noqa: F401
+from ecoacc.envs.sumo.insertion import clear_start
 from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.models.observation import Observation
 from ecoacc.models.signals import Phase, SignalTimeline

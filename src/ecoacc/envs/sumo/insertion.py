@@ -31,12 +31,12 @@ def clear_start(sim: SumoProcess, net: CorridorNet, scenario: Scenario, *, every
     if every_lane:
         edge = sim.call(api.lane.getEdgeID, first_lane)
         lanes = [f"{edge}_{k}" for k in range(int(sim.call(api.edge.getLaneNumber, edge)))]
-    ahead = CLEAR_AHEAD_M + scenario.vehicle.length_m
+    veh = scenario.vehicle
+    ahead = CLEAR_AHEAD_M + veh.length_m
     # a follower closer than its braking distance at the limit makes SUMO refuse to insert
     # a standing ego: on a fast road more than CLEAR_BEHIND_M is cleared
     v_lim = scenario.road.speed_limit_at(0.0)
     behind = max(CLEAR_BEHIND_M, v_lim**2 / (2.0 * FOLLOWER_DECEL_MPS2) + CLEAR_AHEAD_M)
-    veh = scenario.vehicle
     tail = start - veh.length_m
     for lane in lanes:
         for vid in sim.call(api.lane.getLastStepVehicleIDs, lane):
