@@ -2,15 +2,19 @@
 
 Run: ``python benchmarks/bench_mpc.py``. Prints JSON and writes ``benchmarks/results/mpc.json``.
 
-1. ``closed_loop``: wall clock of ``AccMpc.solve`` (vector updates + OSQP) over the closed-loop
-   solves of the ACC maneuvers of ``tests/control/acc_loop.py`` (free road, red stop, red to
-   green, yellow, following, lead braking, stop and go, cut-in), repeated to at least
-   ``MIN_SOLVES``; iterations; every status other than ``solved``, each with its maneuver and
-   state (``not_solved_detail``), and what the controller commanded on those steps (its
-   fallback's source, first round of the maneuvers).
-2. ``backends``: the QPs of those solves are recorded (``q``, ``l``, ``u`` and the matrix values
-   of each) and replayed, in this process, on each backend, timing only the solver calls
-   (update, warm start, solve):
+1. ``closed_loop``: for each backend (``acc.qp_solver``: ``daqp``, the default, and ``osqp``),
+   wall clock of ``AccMpc.solve`` (vector updates + the solver) over the closed-loop solves of
+   the ACC maneuvers of ``tests/control/acc_loop.py`` (free road, red stop, red to green,
+   yellow, following, lead braking, stop and go, cut-in), repeated to at least ``MIN_SOLVES``;
+   iterations; every status other than ``solved``, each with its maneuver and state
+   (``not_solved_detail``), and what the controller commanded on those steps (its fallback's
+   source, first round of the maneuvers). The figures of the default backend are ``closed_loop``
+   itself; ``closed_loop_by_backend`` holds both.
+2. ``backends``: the QPs of the default backend's solves are recorded (``q``, ``l``, ``u`` and
+   the matrix values of each) and replayed, in this process, on each backend, timing only the
+   solver calls (update, warm start, solve; for DAQP the condensing and the rebuilt solution too):
+
+   - ``daqp``: :class:`ecoacc.control.qp_daqp.DaqpQp` as ``AccMpc`` uses it;
 
    - ``osqp_shifted``: OSQP warm-started from the previous solution shifted one step (primal
      and dual), as ``AccMpc`` does;
@@ -33,6 +37,7 @@ except where the state admits no solution.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import os
 import sys
@@ -70,11 +75,12 @@ def _stats(ms: np.ndarray) -> dict:
             "p99_ms": float(np.percentile(ms, 99)), "max_ms": float(ms.max())}
 
 
-def record() -> tuple[dict, list[dict], dict]:
-    """Run the maneuvers; return the closed-loop figures, the QP stream and the problem data."""
+def record(qp_solver: str | None = None) -> tuple[dict, list[dict], dict]:
+    """Run the maneuvers (on ``qp_solver``, default the scenario's); return the closed-loop
+    figures, the QP stream and the problem data."""
     rec: list[dict] = []
     problem: dict = {}
-    orig_fill, orig_solve = mpc_module.AccMpc._fill, mpc_module.AccMpc.solve
+    orig_fill, orig_solve, orig_init = mpc_module.AccMpc._fill, mpc_module.AccMpc.solve, mpc_module.AccMpc.__init__
     maneuver = {"title": ""}
     fallbacks: list[dict] = []
 
@@ -90,7 +96,12 @@ def record() -> tuple[dict, list[dict], dict]:
         rec[-1].update(time_s=res.solve_time_s, iterations=res.iterations, status=res.status)
         return res
 
-    mpc_module.AccMpc._fill, mpc_module.AccMpc.solve = fill, solve
+    def init(self, scenario, **kw):
+        if qp_solver is not None:
+            scenario = scenario.replace(acc=dataclasses.replace(scenario.acc, qp_solver=qp_solver))
+        orig_init(self, scenario, **kw)
+
+    mpc_module.AccMpc._fill, mpc_module.AccMpc.solve, mpc_module.AccMpc.__init__ = fill, solve, init
     try:
         rounds = 0
         while len(rec) < MIN_SOLVES:
@@ -104,7 +115,7 @@ def record() -> tuple[dict, list[dict], dict]:
                                                               strict=True) if st != "solved")
             rounds += 1
     finally:
-        mpc_module.AccMpc._fill, mpc_module.AccMpc.solve = orig_fill, orig_solve
+        mpc_module.AccMpc._fill, mpc_module.AccMpc.solve, mpc_module.AccMpc.__init__ = orig_fill, orig_solve, orig_init
     ms = np.array([r["time_s"] for r in rec]) * MS_PER_S
     iters = np.array([r["iterations"] for r in rec])
     statuses = [r["status"] for r in rec]
@@ -113,7 +124,7 @@ def record() -> tuple[dict, list[dict], dict]:
                "gap_m": float(r["x0"][1]), "speed_mps": float(r["x0"][2]), "d_min_m": d_min,
                "time_ms": r["time_s"] * MS_PER_S} for r in rec if r["status"] != "solved"]
     closed = {
-        "solves": len(rec), "rounds": rounds, **_stats(ms),
+        "qp_solver": problem["mpc"].qp_solver, "solves": len(rec), "rounds": rounds, **_stats(ms),
         "mean_iterations": float(iters.mean()), "p99_iterations": float(np.percentile(iters, 99)),
         "max_iterations": int(iters.max()),
         "not_solved": {s: statuses.count(s) for s in sorted(set(statuses)) if s != "solved"},
@@ -156,6 +167,26 @@ def _replay_osqp(mpc, rec: list[dict], shifted: bool) -> dict:
         ok = status == "solved"
         prev = (res.x, res.y) if ok else None
         out["torque0"].append(float(res.x[mpc.layout.v("torque", 0)]) if ok else np.nan)
+    return out
+
+
+def _replay_daqp(mpc, rec: list[dict]) -> dict:
+    """DAQP on the recorded stream, one workspace per controller instance (as in the loop)."""
+    from ecoacc.control.qp_daqp import DaqpQp
+
+    out = {"time_s": [], "iterations": [], "status": [], "torque0": []}
+    qp, instance = None, None
+    for r in rec:
+        if r["instance"] != instance:
+            qp, instance = DaqpQp(mpc), r["instance"]
+        t0 = time.perf_counter()
+        sol = qp.solve(r["q"], r["l"], r["u"], r["Ax"], r["refresh"])
+        out["time_s"].append(time.perf_counter() - t0)
+        out["iterations"].append(sol.iterations)
+        out["status"].append(sol.status)
+        out["torque0"].append(float(sol.z[mpc.layout.v("torque", 0)]) if sol.status == "solved" else np.nan)
+        if sol.status != "solved":
+            qp.forget()
     return out
 
 
@@ -258,9 +289,14 @@ def main() -> dict:
     cal0 = calibrate()
     t0 = time.perf_counter()
     closed, rec, problem = record()
+    by_backend = {closed["qp_solver"]: closed}
+    for other in ("daqp", "osqp"):
+        if other not in by_backend:
+            by_backend[other] = record(other)[0]
     mpc = problem["mpc"]
     runs = {"osqp_shifted": _replay_osqp(mpc, rec, shifted=True),
-            "osqp_previous": _replay_osqp(mpc, rec, shifted=False)}
+            "osqp_previous": _replay_osqp(mpc, rec, shifted=False),
+            "daqp": _replay_daqp(mpc, rec)}
     piqp_run = _replay_piqp(mpc, rec)
     if piqp_run is not None:
         runs["piqp"] = piqp_run
@@ -272,6 +308,9 @@ def main() -> dict:
     cal_ms = 0.5 * (cal0["calibration_ms"] + cal1["calibration_ms"])
     out = {
         "closed_loop": closed,
+        "closed_loop_by_backend": {k: {f: v[f] for f in ("median_ms", "p99_ms", "max_ms", "p99_iterations",
+                                                         "max_iterations", "not_solved", "solved_max_ms")}
+                                   for k, v in by_backend.items()},
         "backends": backends,
         "targets_ms": TARGETS_MS,
         "meets": {"p99": closed["p99_ms"] <= TARGETS_MS["p99"], "max": closed["max_ms"] <= TARGETS_MS["max"],

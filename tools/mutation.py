@@ -109,6 +109,17 @@ NAMED: tuple[Named, ...] = (
     Named("the MPC's d_min row dropped", "src/ecoacc/control/mpc.py",
           '            lo[rows("front_gap")] = acc.d_min_m\n', '            lo[rows("front_gap")] = -INF\n',
           ("tests/control/test_mpc_rows.py",)),
+    Named("a drag-slope refresh lost when its solve ends before the solver", "src/ecoacc/control/mpc.py",
+          "        self._refresh_A = self._refresh_A or refresh\n", "        self._refresh_A = refresh\n",
+          ("tests/control/test_mpc_warm_start.py::"
+           "test_a_drag_slope_refreshed_on_a_solve_the_solver_never_saw_reaches_the_next_one",)),
+    Named("DAQP's soft rows as hard rows", "src/ecoacc/control/qp_daqp.py",
+          "        self._sense[len(self._iw) + n_hard:] = SENSE_SOFT\n",
+          "        self._sense[len(self._iw) + n_hard:] = 0\n",
+          ("tests/control/test_qp_daqp.py", "tests/control/test_mpc_slacks.py")),
+    Named("a freed bound kept in DAQP's working set", "src/ecoacc/control/qp_daqp.py",
+          "            reseeded = stale or not self._trust_set\n", "            reseeded = not self._trust_set\n",
+          ("tests/control/test_qp_daqp.py",)),
 )
 
 

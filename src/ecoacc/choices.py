@@ -16,6 +16,7 @@ PROCESS_EXCLUSIVE_TRAFFIC = ("sumo",)  # a run needs a process of its own (libsu
 TRADE_OFFS = ("time-budget", "lambda")  # how the planner trades travel time for energy (ecoacc.planning.dp)
 SEE_QUEUES = ("shorter", "all", "off")  # how the planner uses the queue its radar sees (eco.see_queues)
 RED_EXTENSION_MODELS = ("fixed-cycle", "stretch")  # how an adaptive signal's red extension moves its schedule
+QP_SOLVERS = ("osqp", "daqp")  # backends of the ACC's QP (ecoacc.control.mpc, ecoacc.control.qp_daqp)
 SIGNAL_CONTROLS = ("fixed", "actuated", "coordinated")  # how a signal decides its phases (built-in environment)
 SUMO_SIGNAL_MODES = ("fixed", "actuated")  # SUMO signal programs (ecoacc.envs.sumo.network)
 HISTORY_LANES = ("ego", "all")  # lanes whose queue is measured by ``ecoacc history simulate``

@@ -419,7 +419,8 @@ def test_a_solved_step_reports_what_the_mpc_did():
     res = ctrl.step(_at(0.0, 100.0, 10.0, spat=[_spat(0, 160.0, Phase.RED)]), np.full(N + 1, 10.0))
     assert (res.success, res.status, res.source, res.decision, res.emergency) == (True, "solved", "mpc", "stop",
                                                                                   False)
-    assert res.message == "OSQP: solved" and len(res.predicted_v_mps) == N + 1 and len(res.predicted_torque_nm) == N
+    assert res.message == f"{sc.acc.qp_solver.upper()}: solved"
+    assert len(res.predicted_v_mps) == N + 1 and len(res.predicted_torque_nm) == N
     assert res.torque_nm == pytest.approx(res.predicted_torque_nm[0], abs=1e-6)
     # a lead 2 m/s slower 3.5 m ahead: an emergency (4 m/s^2 needed), comfort off
     emerg = AccController(_road(), realtime=False).step(_at(0.0, 100.0, 15.0, gap=3.5, v_lead=13.0),

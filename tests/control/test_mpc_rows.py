@@ -8,17 +8,20 @@ model of the module docstring, not from the QP's matrices:
 - the speed, torque, ``d_min``, hard-red and terminal-set bounds hold, and in a case built to
   make each one bind, it binds (so a dropped or loosened row shows).
 
-Solved with OSQP at eps 1e-7 and polishing: rows hold to ``ROW_TOL`` (1e-4 in the row's unit,
-far below anything the plant notices, far above the solver's 1e-7).
+Each check runs on both QP backends: OSQP at eps 1e-7 with polishing, and DAQP (exact, on the
+condensed QP with the slacks as soft rows): rows hold to ``ROW_TOL`` (1e-4 in the row's unit, far
+below anything the plant notices, far above the solvers' 1e-7).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
+from ecoacc.choices import QP_SOLVERS
 from ecoacc.config.scenario import GradeProfile, RoadConfig, SpeedZone, load_scenario
 from ecoacc.control.mpc import RED_LINE_MARGIN_M, TL_GO, TL_HARD, TL_SOFT, AccMpc, MpcInputs
 from ecoacc.units import GRAVITY_MPS2
@@ -27,10 +30,22 @@ SC = load_scenario("arcadia").replace(road=RoadConfig(length_m=2000.0, speed_lim
 ACC, VEH = SC.acc, SC.vehicle
 N, TS = ACC.horizon_steps, ACC.dt_s
 ROW_TOL = 1e-4
+BACKEND = {"qp_solver": QP_SOLVERS[0]}
+
+
+@pytest.fixture(autouse=True, params=QP_SOLVERS)
+def qp_solver(request):
+    """Every test of the module on each backend (the tests of OSQP's own failure paths pin theirs)."""
+    BACKEND["qp_solver"] = request.param
+    return request.param
+
+
+def _on(sc, qp_solver):
+    return sc.replace(acc=dataclasses.replace(sc.acc, qp_solver=qp_solver))
 
 
 def _solve(x0, *, sc=SC, v_ref=15.0, v_max=15.0, lead=None, modes=None, terminal=False, comfort=True, s0=None):
-    mpc = AccMpc(sc, eps=1e-7, polish=True, enforce_deadline=False)
+    mpc = AccMpc(_on(sc, BACKEND["qp_solver"]), eps=1e-7, polish=True, enforce_deadline=False)
     mode = np.zeros(N + 1, dtype=int)
     if modes is not None:
         mode[1:] = modes
@@ -171,17 +186,26 @@ def test_a_lower_zone_ahead_caps_the_speed_where_the_path_enters_it():
 
 # ---- edges found by mutation testing --------------------------------------------------------------
 
-def test_a_solver_that_raises_is_a_failed_result_and_the_next_solve_works(monkeypatch):
-    mpc = AccMpc(SC, enforce_deadline=False)
+def _patch_backend(monkeypatch, mpc, solve):
+    """Replace the backend's solve call: OSQP's own, or the DAQP wrapper's."""
+    if mpc.qp_solver == "osqp":
+        monkeypatch.setattr(mpc._solver, "solve", lambda **kw: solve())
+    else:
+        monkeypatch.setattr(mpc._daqp, "solve", lambda *a, **kw: solve())
+
+
+def test_a_solver_that_raises_is_a_failed_result_and_the_next_solve_works(monkeypatch, qp_solver):
+    mpc = AccMpc(_on(SC, qp_solver), enforce_deadline=False)
     inp = MpcInputs(x0=np.array([0.0, 0.0, 10.0]), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, 10.0),
                     v_max_mps=15.0, lead_speed_mps=None, tl_mode=np.zeros(N + 1, dtype=int))
 
-    def boom(**kwargs):
+    def boom():
         raise RuntimeError("solver down")
 
-    monkeypatch.setattr(mpc._solver, "solve", boom)
+    _patch_backend(monkeypatch, mpc, boom)
     res = mpc.solve(inp)
-    assert (res.success, res.status, res.message) == (False, "solver_failed", "OSQP raised RuntimeError('solver down')")
+    assert (res.success, res.status, res.message) == (False, "solver_failed",
+                                                      f"{qp_solver.upper()} raised RuntimeError('solver down')")
     assert res.solve_time_s >= 0.0 and res.torque_nm.size == 0
     monkeypatch.undo()
     assert mpc.solve(inp).success
@@ -191,8 +215,8 @@ def test_without_a_stop_line_mode_the_qp_has_no_signal_rows():
     """MpcInputs' tl_mode defaults to None: the same plan as an all-TL_NONE mode."""
     base = dict(x0=np.array([50.0, 0.0, 10.0]), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, 15.0), v_max_mps=15.0,
                 lead_speed_mps=None)
-    a = AccMpc(SC, eps=1e-7, polish=True, enforce_deadline=False).solve(MpcInputs(**base))
-    b = AccMpc(SC, eps=1e-7, polish=True, enforce_deadline=False).solve(
+    a = AccMpc(_on(SC, BACKEND["qp_solver"]), eps=1e-7, polish=True, enforce_deadline=False).solve(MpcInputs(**base))
+    b = AccMpc(_on(SC, BACKEND["qp_solver"]), eps=1e-7, polish=True, enforce_deadline=False).solve(
         MpcInputs(**base, tl_mode=np.zeros(N + 1, dtype=int)))
     assert a.success and b.success
     np.testing.assert_allclose(a.torque_nm, b.torque_nm, atol=1e-6)
@@ -230,7 +254,7 @@ def test_the_comfort_rows_apply_from_exactly_the_minimum_speed():
     assert COMFORT_MIN_SPEED_MPS == 1.0
 
     def first_torque(v0):
-        mpc = AccMpc(SC, eps=1e-7, polish=True, enforce_deadline=False)
+        mpc = AccMpc(_on(SC, BACKEND["qp_solver"]), eps=1e-7, polish=True, enforce_deadline=False)
         inp = MpcInputs(x0=np.array([0.0, 0.0, v0]), torque_prev_nm=1500.0, v_ref_mps=np.zeros(N + 1),
                         v_max_mps=15.0, lead_speed_mps=None, tl_mode=np.zeros(N + 1, dtype=int), comfort=True)
         res = mpc.solve(inp)
@@ -247,7 +271,7 @@ def _plain_inputs(v0=10.0):
                      v_max_mps=15.0, lead_speed_mps=None, tl_mode=np.zeros(N + 1, dtype=int))
 
 
-def test_the_solver_time_limit_is_the_deadline_unless_it_is_off():
+def test_the_solver_time_limit_is_the_deadline_unless_it_is_off():  # OSQP's setting (DAQP: the wall clock only)
     from ecoacc.control.mpc import NO_TIME_LIMIT_S
 
     assert AccMpc(SC).enforce_deadline is True  # the default: a realtime solver
@@ -255,30 +279,32 @@ def test_the_solver_time_limit_is_the_deadline_unless_it_is_off():
     assert AccMpc(SC, enforce_deadline=False)._settings["time_limit"] == NO_TIME_LIMIT_S
 
 
-def test_a_solved_result_says_so_with_its_objective():
-    res = AccMpc(SC, enforce_deadline=False).solve(_plain_inputs())
-    assert (res.success, res.status, res.message) == (True, "solved", "OSQP: solved")
+def test_a_solved_result_says_so_with_its_objective(qp_solver):
+    res = AccMpc(_on(SC, qp_solver), enforce_deadline=False).solve(_plain_inputs())
+    assert (res.success, res.status, res.message) == (True, "solved", f"{qp_solver.upper()}: solved")
     assert math.isfinite(res.objective) and res.iterations >= 1
 
 
-def test_a_solve_slower_than_the_deadline_is_late_and_failed(monkeypatch):
-    """The wall clock (mocked: 1 s per reading) exceeds max_solve_ms although OSQP solved."""
+def test_a_solve_slower_than_the_deadline_is_late_and_failed(monkeypatch, qp_solver):
+    """The wall clock (mocked: 1 s per reading) exceeds max_solve_ms although the solver solved."""
     import ecoacc.control.mpc as mpc_mod
+    import ecoacc.control.qp_daqp as daqp_mod
 
-    mpc = AccMpc(SC, enforce_deadline=True)
+    mpc = AccMpc(_on(SC, qp_solver), enforce_deadline=True)
     clock = iter(float(k) for k in range(1000))
     monkeypatch.setattr(mpc_mod.time, "perf_counter", lambda: next(clock))
+    monkeypatch.setattr(daqp_mod.time, "perf_counter", lambda: next(clock))
     res = mpc.solve(_plain_inputs())
-    assert (res.success, res.status, res.message) == (False, "late", "OSQP: solved")
-    assert res.solve_time_s == 1.0 and isinstance(res.iterations, int) and res.iterations >= 1
+    assert (res.success, res.status, res.message) == (False, "late", f"{qp_solver.upper()}: solved")
+    assert res.solve_time_s >= 1.0 and isinstance(res.iterations, int) and res.iterations >= 1
     monkeypatch.undo()
-    assert AccMpc(SC, enforce_deadline=False).solve(_plain_inputs()).status == "solved"
+    assert AccMpc(_on(SC, qp_solver), enforce_deadline=False).solve(_plain_inputs()).status == "solved"
 
 
 def test_an_unknown_solver_status_is_a_solver_failure(monkeypatch):
     from types import SimpleNamespace
 
-    mpc = AccMpc(SC, enforce_deadline=False)
+    mpc = AccMpc(_on(SC, "osqp"), enforce_deadline=False)  # DAQP's exit flags: tests/control/test_qp_daqp.py
     info = SimpleNamespace(status_val=-12345, status="unheard of", run_time=0.001, iter=7, obj_val=0.0)
     monkeypatch.setattr(mpc._solver, "solve", lambda **kw: SimpleNamespace(info=info, x=None))
     res = mpc.solve(_plain_inputs())

@@ -9,8 +9,10 @@
 - the robust front row keeps ``(d_f,1, v_1)`` in ``C_f`` of the lead's current speed, the lead's
   predicted first-step travel taken out (it may brake instead), and binds behind a close lead.
 
-Solved with OSQP at eps 1e-7 and polishing. The objective is compared to 1e-6 relative (OSQP
-evaluates it at the same ``z``; only rounding separates the two sums); rows hold to ``ROW_TOL``.
+Each check runs on both QP backends: OSQP at eps 1e-7 with polishing, and DAQP (on the condensed
+QP, the slacks as soft rows: its objective and slacks are rebuilt from the torques, so this is
+also the check of that rebuild). The objective is compared to 1e-6 relative (evaluated at the
+same ``z``; only rounding separates the two sums); rows hold to ``ROW_TOL``.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from ecoacc.choices import QP_SOLVERS
 from ecoacc.config.scenario import RoadConfig, load_scenario
 from ecoacc.control.mpc import COMFORT_QUAD_WEIGHT, TL_GO, TL_HARD, TL_SOFT, AccMpc, MpcInputs
 from ecoacc.models.comfort import decel_limit_mps2
@@ -30,9 +33,18 @@ ACC, VEH = SC.acc, SC.vehicle
 N, TS = ACC.horizon_steps, ACC.dt_s
 ROW_TOL = 1e-4
 KD = 0.5 * VEH.air_density_kgpm3 * VEH.frontal_area_m2 * VEH.drag_coef / VEH.mass_kg
+BACKEND = {"qp_solver": QP_SOLVERS[0]}
+
+
+@pytest.fixture(autouse=True, params=QP_SOLVERS)
+def qp_solver(request):
+    """Every test of the module on each backend."""
+    BACKEND["qp_solver"] = request.param
+    return request.param
 
 
 def _solve(x0, *, sc=SC, v_ref=15.0, lead=None, modes=None, comfort=True, torque_prev_nm=0.0):
+    sc = sc.replace(acc=dataclasses.replace(sc.acc, qp_solver=BACKEND["qp_solver"]))
     mpc = AccMpc(sc, eps=1e-7, polish=True, enforce_deadline=False)
     mode = np.zeros(N + 1, dtype=int)
     if modes is not None:

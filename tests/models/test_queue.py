@@ -14,6 +14,7 @@ next stop line, the windows the planner plans on with it, and the tracker that k
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -59,6 +60,15 @@ def test_a_standing_queue_gives_the_delay_of_the_position_behind_it():
         got = seen_queue_delay_s(_obs(ego, radar=_standing(120.0 - rear)), VIEW)
         assert got == pytest.approx({1: 4.0, 2: 6.0, 3: 8.0, 5: 12.0, 6: 14.0}[n]), (rear, n)
         assert TABLE.vehicles_ahead(rear) == n
+
+
+def test_an_invalid_radar_track_shows_nothing():
+    """A NaN gap or relative speed (an invalid-value fault the ACC rejects) is no information,
+    not an error (campaign run 307 of seed 2019 raised here)."""
+    for track in (RadarTrack(gap_m=math.nan, rel_speed_mps=-10.0), RadarTrack(gap_m=40.0, rel_speed_mps=math.nan),
+                  RadarTrack(gap_m=math.inf, rel_speed_mps=-10.0)):
+        assert seen_queue_delay_s(_obs(STOP_M - 100.0, radar=track), VIEW) is None
+    assert seen_queue_delay_s(_obs(STOP_M - 100.0, radar=_standing(40.0), v=math.nan), VIEW) is None
 
 
 def test_a_moving_lead_hides_the_queue():

@@ -30,7 +30,7 @@ pytest.importorskip("cantools")
 from ecoacc.config.scenario import load_scenario  # noqa: E402
 from ecoacc.experiments.runs import run_one  # noqa: E402
 from ecoacc.models.comfort import ISO_DECEL_MPS2  # noqa: E402
-from ecoacc.sil.equivalence import compare_episodes  # noqa: E402
+from ecoacc.sil.equivalence import compare_episodes, deterministic_reference  # noqa: E402
 from ecoacc.sil.launcher import SilOptions, run_sil  # noqa: E402
 from ecoacc.sil.recording import iter_messages, summarize  # noqa: E402
 from ecoacc.sil.safe_stop import COMFORT_DECEL_MPS2  # noqa: E402
@@ -38,8 +38,8 @@ from ecoacc.sil.safe_stop import COMFORT_DECEL_MPS2  # noqa: E402
 SCENARIO = Path(__file__).with_name("short_corridor.toml")
 LOCKSTEP_SCALE = 20.0  # at most 20 simulated seconds a second: 10 ms of wall time per step at least
 REALTIME_SCALE = 2.0  # 100 ms of wall time per 200 ms step
-TIME_TOL_S = 0.2 + 1e-9  # one control step
-ENERGY_TOL = 0.01  # the CAN frame's torque resolution and the first instant's repeats
+TIME_TOL_S = 1e-9  # [s] the same trip (against ecoacc run without the CAN resolution: one step)
+ENERGY_TOL = 1e-9  # [-] the same trip
 
 
 CLEAN_STEP_TIMEOUT_S = 10.0  # [s] the clean trip's lockstep step timeout (clean_trip)
@@ -80,14 +80,19 @@ def clean_trip(scenario, tmp_path_factory):
 
 
 def _equals_deterministic_run(res, scenario, traffic: str) -> dict:
-    """The SIL trip ``res`` against ``ecoacc run`` of the same scenario, seed 0 and traffic: the
-    same planner, ACC, plant, seed and signals; what remains is the torque's CAN resolution.
-    Returns the comparison for the caller's own checks."""
+    """The SIL trip ``res`` against the deterministic closed loop (``ecoacc run``) of the same
+    scenario, seed 0 and traffic with the torque commands at the CAN frame's 1 N*m resolution:
+    the same planner, ACC, plant, seed and signals, so the same trip to the digit on the lockstep
+    clock. (Against ``ecoacc run`` itself the travel time is within a step; the energy is not
+    bounded: a re-plan from a state a few mm/s away may pick a neighbouring speed cell.) Returns
+    the comparison for the caller's own checks."""
     assert res.ok, res.message
-    ref = run_one(scenario, controller="eco-acc", traffic=traffic, seed=0, fuel=False)
+    ref = deterministic_reference(scenario, controller="eco-acc", traffic=traffic, seed=0, can_torque=True)
     c = compare_episodes(res.episode, ref, scenario)
     assert abs(c["travel_time_s"] - c["reference_travel_time_s"]) <= TIME_TOL_S, c
     assert abs(c["energy_rel"]) <= ENERGY_TOL, c
+    plain = run_one(scenario, controller="eco-acc", traffic=traffic, seed=0, fuel=False)
+    assert abs(plain.summary.travel_time_s - c["travel_time_s"]) <= scenario.acc.dt_s + 1e-9
     return c
 
 

@@ -32,7 +32,7 @@ from typing import Any
 
 import tomli_w
 
-from ecoacc.choices import RED_EXTENSION_MODELS, SEE_QUEUES, SIGNAL_CONTROLS, TRADE_OFFS
+from ecoacc.choices import QP_SOLVERS, RED_EXTENSION_MODELS, SEE_QUEUES, SIGNAL_CONTROLS, TRADE_OFFS
 from ecoacc.config.extends import resolve_extends
 from ecoacc.config.schema import field, from_mapping, to_mapping
 from ecoacc.errors import ConfigError
@@ -470,6 +470,12 @@ class AccConfig:
         1.0, doc="... and opens the missing gap with this time constant [s]", gt=0.0, le=60.0)
     solver_eps: float = field(1.0e-3, doc="OSQP absolute and relative tolerance [-]", gt=0.0, le=1.0e-1)
     solver_max_iter: int = field(4000, doc="OSQP iteration limit [-]", ge=10, le=1_000_000)
+    qp_solver: str = field(
+        "daqp", doc="the QP backend: osqp (the sparse QP to solver_eps) or daqp (dual active set on the condensed "
+        "QP, exact; ecoacc.control.qp_daqp)", choices=QP_SOLVERS)
+    daqp_iter_limit: int = field(
+        1000, doc="DAQP iteration limit (each adds or removes one active constraint; about 10 us at the default "
+        "horizon) [-]", ge=10, le=100_000)
     plan_v_tol_mps: float = field(
         0.5,
         doc="a shifted plan is consistent if its speed is within this of the measurement [m/s]",
@@ -489,6 +495,14 @@ class AccConfig:
         step later. The planner's crossing windows open no earlier (``Scenario.crossing_hold_s``),
         so that the ACC never brakes for a crossing the plan scheduled."""
         return self.green_margin_s + self.dt_s
+
+    def __post_init__(self) -> None:
+        if self.qp_solver == "daqp":  # a soft row of DAQP has a quadratic weight (an L1-only slack has none)
+            for quad, lin in (("w_phi", "w_phi_lin"), ("w_gap", "w_gap_lin")):
+                if getattr(self, quad) == 0.0 and getattr(self, lin) > 0.0:
+                    raise ConfigError(f"acc.{quad}", 0.0,
+                                      f"a weight > 0 with acc.qp_solver = \"daqp\" and acc.{lin} > 0 "
+                                      "(or acc.qp_solver = \"osqp\")")
 
 
 TRAFFIC_EVENT_KINDS = ("cut_in", "hard_brake", "slow_vehicle")

@@ -1,4 +1,4 @@
-"""ACC model predictive controller (paper eq. 13-19) as one sparse QP solved by OSQP.
+"""ACC model predictive controller (paper eq. 13-19) as one sparse QP, solved by DAQP or OSQP.
 
 States ``x = (d_TL, d_f, v)`` (distance to the stop line, gap to the lead, speed), input the
 wheel torque ``T_w`` in kN*m, sampling time ``t_s``, horizon ``N = N_p``. Dynamics (eq. 13-14)
@@ -64,6 +64,16 @@ hold off at step 1 makes the QP infeasible by eq. 18 alone: that is checked befo
 (:meth:`AccMpc.gap_short_of_d_min_m`), instead of OSQP's 200-550 iterations to detect it. The
 iteration cap ``AccConfig.solver_max_iter`` and, in real time, the deadline ``max_solve_ms`` end a
 solve that runs long; either makes the step a fallback step.
+
+Backends (``AccConfig.qp_solver``): ``daqp`` (the default) solves this QP exactly with a dual
+active-set method after condensing out the states and turning the slacks into soft rows
+(:mod:`ecoacc.control.qp_daqp`; iteration cap ``daqp_iter_limit``, warm-started from the last
+working set); ``osqp`` solves the sparse QP itself to ``solver_eps`` (the warm start above). On
+the ACC maneuvers of ``benchmarks/bench_mpc.py`` DAQP's first torque is within 0.1 N*m of the
+exact optimum where OSQP's is off by up to 1.2 kN*m (the first solve after a cut-in's fallback).
+
+Size: the QP is declared, built, filled and solved here as one unit (its rows, their bounds and
+the solution's reading must be read together); each backend's own part is small.
 """
 
 from __future__ import annotations
@@ -77,6 +87,7 @@ import scipy.sparse as sp
 
 from ecoacc.config.scenario import Scenario
 from ecoacc.control.invariant_sets import FrontVehicleSet, StoppingSet, build_sets
+from ecoacc.control.qp_daqp import DaqpQp
 from ecoacc.control.qp_layout import QpLayout, SparseTriplets
 from ecoacc.models.comfort import decel_limit_mps2, jerk_limit_mps3
 from ecoacc.models.vehicle import VehicleModel
@@ -234,6 +245,7 @@ class AccMpc:
         self._q, self._l, self._u = self._constant_vectors()
         self._vectors0 = (self._q.copy(), self._l.copy(), self._u.copy())  # as set up (reset)
         self._vA = np.zeros(self.N)  # speeds whose drag slope is in A
+        self._refresh_A = False  # A's values changed since the solver last got them
         self._settings = dict(
             eps_abs=eps if eps is not None else acc.solver_eps,
             eps_rel=eps if eps is not None else acc.solver_eps,
@@ -244,7 +256,11 @@ class AccMpc:
             time_limit=acc.max_solve_ms / 1000.0 if enforce_deadline else NO_TIME_LIMIT_S,
             check_termination=5,
         )
-        self._solver = self._new_solver()
+        self.qp_solver = acc.qp_solver
+        if self.qp_solver not in ("osqp", "daqp"):
+            raise ValueError(f"acc.qp_solver: got {self.qp_solver!r}; allowed: 'osqp', 'daqp'")
+        self._daqp = DaqpQp(self) if self.qp_solver == "daqp" else None
+        self._solver = self._new_solver() if self._daqp is None else None
         self._v_prev: np.ndarray | None = None
         self._z_prev: np.ndarray | None = None  # primal and dual of the last solution
         self._y_prev: np.ndarray | None = None
@@ -398,7 +414,11 @@ class AccMpc:
         self._Ax = self._Ax0.copy()
         self._q, self._l, self._u = (x.copy() for x in self._vectors0)  # OSQP scales by them
         self._vA = np.zeros(self.N)
-        self._solver = self._new_solver()
+        self._refresh_A = False
+        if self._daqp is not None:
+            self._daqp.reset()
+        else:
+            self._solver = self._new_solver()
 
     def _new_solver(self) -> osqp.OSQP:
         """OSQP set up on the QP as built: its own copies of the data (its updates write the
@@ -414,6 +434,8 @@ class AccMpc:
         self._v_prev = None
         self._z_prev = None
         self._y_prev = None
+        if self._daqp is not None:
+            self._daqp.forget()
 
     def gap_short_of_d_min_m(self) -> float:
         """How far the largest gap to the lead the QP allows at step 1 (its dynamics row with
@@ -480,8 +502,11 @@ class AccMpc:
         # drag k v^2 / m ~ k (vbar^2 + 2 vA (v - vbar)) / m: exact value at vbar, slope taken at vA,
         # the speeds last written into A (refreshed, with a refactorisation, when vbar drifts).
         vb = vbar[:N]
-        self._refresh_A = bool(np.max(np.abs(vb - self._vA)) > acc.drag_slope_refresh_mps)
-        if self._refresh_A:
+        refresh = bool(np.max(np.abs(vb - self._vA)) > acc.drag_slope_refresh_mps)
+        # the solver gets the new values at its next solve, even if this one ends before it (a lead
+        # inside d_min, found without the solver): the vectors below assume them from now on
+        self._refresh_A = self._refresh_A or refresh
+        if refresh:
             self._vA = vb.copy()
             gamma = 2.0 * self.kd_per_m * vb
             self._Ax[self._pos_travel[:, 0]] = ts - 0.5 * ts * ts * gamma
@@ -553,8 +578,11 @@ class AccMpc:
                 return MpcResult(success=False, status="infeasible",
                                  message=f"the lead is {short:.2f} m inside d_min at step 1 even at full braking",
                                  solve_time_s=time.perf_counter() - t0)
+            if self._daqp is not None:
+                return self._solve_daqp(t0)
             if self._refresh_A:
                 self._solver.update(q=self._q, l=self._l, u=self._u, Ax=self._Ax)
+                self._refresh_A = False
             else:
                 self._solver.update(q=self._q, l=self._l, u=self._u)
             if self._z_prev is not None:
@@ -564,7 +592,7 @@ class AccMpc:
             res = self._solver.solve(raise_error=False)
         except Exception as exc:  # noqa: BLE001 - the solver must never take the loop down
             self.forget()
-            return MpcResult(success=False, status="solver_failed", message=f"OSQP raised {exc!r}",
+            return MpcResult(success=False, status="solver_failed", message=f"{self.qp_solver.upper()} raised {exc!r}",
                              solve_time_s=time.perf_counter() - t0)
         info = res.info
         status = _STATUS.get(info.status_val, "solver_failed")
@@ -575,18 +603,36 @@ class AccMpc:
             self.forget()
             return MpcResult(success=False, status=status, message=f"OSQP: {info.status}",
                              solve_time_s=wall, solver_time_s=info.run_time, iterations=info.iter)
-        z = res.x
-        self._z_prev, self._y_prev = z, res.y
+        return self._result(res.x, res.y, wall, info.run_time, info.iter, float(info.obj_val), "OSQP: solved")
+
+    def _solve_daqp(self, t0: float) -> MpcResult:
+        sol = self._daqp.solve(self._q, self._l, self._u, self._Ax, self._refresh_A)
+        self._refresh_A = False
+        wall = time.perf_counter() - t0
+        status = sol.status
+        if status == "solved" and self.enforce_deadline and wall * 1000.0 > self.acc.max_solve_ms:
+            status = "late"
+        if status != "solved":
+            self.forget()
+            flag = "" if sol.status == "solved" else f" (exit flag {sol.exitflag})"
+            return MpcResult(success=False, status=status, message=f"DAQP: {sol.status}{flag}",
+                             solve_time_s=wall, solver_time_s=sol.solver_time_s, iterations=sol.iterations)
+        return self._result(sol.z, None, wall, sol.solver_time_s, sol.iterations, sol.objective, "DAQP: solved")
+
+    def _result(self, z: np.ndarray, y: np.ndarray | None, wall: float, solver_s: float, iters: int, obj: float,
+                message: str) -> MpcResult:
+        """The result of a solved QP from its variables ``z`` (``y``: OSQP's duals, its warm start)."""
+        self._z_prev, self._y_prev = z, y
         N, L = self.N, self.layout
         xs = z[L.var("x")].reshape(N + 1, 3)
         v = xs[:, 2].copy()
         self._v_prev = v
         slack = float(max(np.max(np.abs(z[L.var("phi")])), z[L.v("sigma")], 0.0))
         return MpcResult(
-            success=True, status="solved", message="OSQP: solved", solve_time_s=wall,
-            solver_time_s=info.run_time, iterations=info.iter,
+            success=True, status="solved", message=message, solve_time_s=wall,
+            solver_time_s=solver_s, iterations=iters,
             torque_nm=z[L.var("torque")] * NM_PER_KNM, v_mps=v, d_tl_m=xs[:, 0].copy(),
-            d_f_m=xs[:, 1].copy(), slack_max_m=slack, objective=float(info.obj_val),
+            d_f_m=xs[:, 1].copy(), slack_max_m=slack, objective=obj,
             stop_line_slack_m=z[L.var("phi")].copy(), time_gap_slack_m=z[L.var("psi")].copy(),
             safety_slack_m=float(z[L.v("sigma")]), comfort_decel_slack_mps2=z[L.var("xi")].copy(),
             comfort_jerk_slack_mps2=z[L.var("zeta")].copy(),

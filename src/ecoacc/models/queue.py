@@ -103,6 +103,8 @@ def seen_queue_delay_s(obs: Observation, view: QueueView) -> float | None:
     r = obs.radar
     if r is None:
         return 0.0 if d <= view.range_m else None
+    if not (math.isfinite(r.gap_m) and math.isfinite(r.lead_speed_mps(obs.v_mps))):
+        return None  # an invalid track (a sensor fault the ACC's checks reject) shows nothing
     if r.gap_m >= d:
         return 0.0  # the closest vehicle is past the stop line: nobody stands before it
     if r.lead_speed_mps(obs.v_mps) >= QUEUED_SPEED_MPS:
