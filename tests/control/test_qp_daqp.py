@@ -188,3 +188,15 @@ def test_a_backend_is_a_scenario_field_checked_on_load():
     data["acc"]["qp_solver"] = "osqp"
     assert scenario_from_mapping(data).acc.qp_solver == "osqp"
     assert mpc_module.AccMpc(scenario_from_mapping(data))._daqp is None
+
+
+def test_a_red_line_too_close_to_stop_for_is_infeasible_on_both_backends():
+    """15 m/s, a hard red 5 m ahead (stopping needs 22 m/s^2): no input keeps the car behind the
+    line, and both backends say so (DAQP from its dual: an infeasibility it proves, not a cap)."""
+    inp = MpcInputs(x0=np.array([5.0, 0.0, 15.0]), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, 15.0),
+                    v_max_mps=15.0, tl_mode=np.full(N + 1, TL_HARD), v_lin_mps=np.full(N + 1, 15.0))
+    daqp_res = AccMpc(_daqp(SC), enforce_deadline=False).solve(inp)
+    assert (daqp_res.success, daqp_res.status) == (False, "infeasible")
+    assert daqp_res.iterations < SC.acc.daqp_iter_limit
+    osqp_sc = SC.replace(acc=dataclasses.replace(SC.acc, qp_solver="osqp"))
+    assert AccMpc(osqp_sc, enforce_deadline=False).solve(inp).status == "infeasible"
