@@ -52,8 +52,9 @@ def _exact(mpc, q, lo, up, Ax):
     return res.x, float(res.info.obj_val)
 
 
-@pytest.mark.parametrize("maneuver", MANEUVERS, ids=lambda m: m.title)
-def test_daqp_solves_the_sparse_qp_to_its_exact_optimum_along_a_maneuver(maneuver):
+def _solved_qps(maneuver):
+    """Drive ``maneuver`` with a DAQP controller; its MPC and every QP it solved, as
+    ``(q, l, u, A values, result)``."""
     sc = _daqp(scenario_with_signal(maneuver.signal))
     mpc = AccMpc(sc, enforce_deadline=False)
     seen = []
@@ -67,6 +68,12 @@ def test_daqp_solves_the_sparse_qp_to_its_exact_optimum_along_a_maneuver(maneuve
 
     mpc.solve = recording
     run(maneuver, controller=AccController(sc, mpc=mpc, realtime=False))
+    return mpc, seen
+
+
+@pytest.mark.parametrize("maneuver", MANEUVERS, ids=lambda m: m.title)
+def test_daqp_solves_the_sparse_qp_to_its_exact_optimum_along_a_maneuver(maneuver):
+    mpc, seen = _solved_qps(maneuver)
     assert len(seen) >= 60
     err = []
     for q, lo, up, Ax, res in seen[::2]:
@@ -80,20 +87,7 @@ def test_daqp_solves_the_sparse_qp_to_its_exact_optimum_along_a_maneuver(maneuve
 def test_osqp_at_its_default_tolerance_is_further_from_the_optimum_than_daqp():
     """The cut-in: the same QPs, OSQP at eps 1e-3 as a fresh solver from zero against the exact
     optimum; its worst first torque is off by more than 1 N*m where DAQP's is within 0.1."""
-    maneuver = MANEUVERS[0]
-    sc = _daqp(scenario_with_signal(maneuver.signal))
-    mpc = AccMpc(sc, enforce_deadline=False)
-    seen = []
-    original = mpc.solve
-
-    def recording(inp):
-        res = original(inp)
-        if res.success:
-            seen.append((mpc._q.copy(), mpc._l.copy(), mpc._u.copy(), mpc._Ax.copy(), res))
-        return res
-
-    mpc.solve = recording
-    run(maneuver, controller=AccController(sc, mpc=mpc, realtime=False))
+    mpc, seen = _solved_qps(MANEUVERS[0])
     worst_osqp = worst_daqp = 0.0
     for q, lo, up, Ax, res in seen[::3]:
         t_ref = _exact(mpc, q, lo, up, Ax)[0][mpc.layout.v("torque", 0)] * 1000.0

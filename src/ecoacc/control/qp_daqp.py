@@ -45,7 +45,6 @@ from scipy.linalg import solve_triangular
 if TYPE_CHECKING:  # pragma: no cover
     from ecoacc.control.mpc import AccMpc
 
-DAQP_INF = 1e30  # [-] DAQP's infinite bound
 SENSE_SOFT = 8  # DAQP constraint flag: soft
 MODE_CACHE_SIZE = 256  # [-] stop-line mode patterns remembered (each a few kB)
 # (slack block, the row block it relaxes, the row block that bounds it)
@@ -297,8 +296,8 @@ class DaqpQp:
             if reseeded:
                 kw["sense"] = self._seed(blower, bupper)
             self._model.update(f=f, bupper=bupper, blower=blower, **kw)
-        # (each mode pattern's weights are one cached object; DAQP scales them by its rows' norms,
-        # so a new matrix needs them again: stale weights gave a wrong optimum, found by the tests)
+        # (each mode pattern's weights are one cached object; they are set again with a new matrix
+        # or working set as a precaution, DAQP normalising its rows: about 8 us)
         if weights is not self._weights or refresh or reseeded:
             n_hard = self.n_vars + len(self._general) + self._n_soft  # simple bounds first, then the rows
             rho = np.full(self.n_vars + self.n_rows, 1.0)
@@ -320,8 +319,8 @@ class DaqpQp:
         w = np.asarray(x, dtype=float)
         z = self._full(w, c, lo, up, modes)
         s_ = z[self._slack_cols]
-        xc = c if self._Pxx_diag is None else None
-        const = 0.5 * (c @ (self._Pxx @ c) if xc is not None else c @ (self._Pxx_diag * c)) + q[self._ix] @ c
+        Pc = self._Pxx_diag * c if self._Pxx_diag is not None else self._Pxx @ c
+        const = 0.5 * c @ Pc + q[self._ix] @ c  # the states' cost at w = 0
         obj = float(0.5 * w @ self._H @ w + f @ w + const + s_ @ (0.5 * self._p_slack * s_ + q[self._slack_cols]))
         return DaqpSolution(status, int(flag), z, obj, iters, wall)
 
