@@ -112,7 +112,12 @@ def test_run_prints_the_fuel_it_writes_and_skips_figures_when_asked(tmp_path, ca
     assert (out / "trace.csv").exists() and not list(out.glob("*.png"))
 
 
-def test_run_without_out_leaves_fuel_not_computed():
+def test_run_without_out_prints_fuel_too(capsys):
+    assert main(["run", "--traffic", "none", "--controller", "acc-only"]) == 0
+    assert "equivalent fuel  " in capsys.readouterr().out
+
+
+def test_run_one_without_fuel_leaves_fuel_not_computed():
     from ecoacc.config.scenario import load_scenario
     from ecoacc.experiments.runs import format_summary, run_one
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -66,16 +69,11 @@ def test_uphill_costs_more_than_flat():
 
 
 def test_without_fastsim_values_are_null_with_install_hint(monkeypatch):
-    import builtins
-
-    real_import = builtins.__import__
-
-    def no_fastsim(name, *args, **kwargs):
-        if name == "fastsim" or name.startswith("fastsim."):
-            raise ImportError("No module named 'fastsim'")
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_fastsim)
+    # None in sys.modules makes both the core load and ``import fastsim`` fail as if uninstalled
+    monkeypatch.setitem(sys.modules, "fastsim", None)
+    monkeypatch.setitem(sys.modules, "fastsim.fastsim", None)
+    monkeypatch.setattr(fuel, "_fastsim_api", functools.lru_cache(maxsize=1)(fuel._fastsim_api.__wrapped__))
+    assert not fuel.fastsim_available()
     r = fuel_from_trace(*cruise_cycle())
     assert r.status == "unavailable" and not r.success
     assert (
@@ -96,3 +94,54 @@ def test_bad_inputs_are_config_errors():
 def test_soc_outside_battery_window_is_rejected():
     with pytest.raises(ConfigError, match="soc_start"):
         fuel_from_trace(*cruise_cycle(), soc_start=0.05)
+
+
+@needs_fastsim
+def test_core_load_gives_the_numbers_of_fastsims_public_api():
+    """The compiled core loaded alone (no pandas/plotly) and ``import fastsim`` agree exactly."""
+    import fastsim
+
+    t, v = cruise_cycle()
+    r = fuel_from_trace(t, v, grade=0.01)
+    # the same run through FASTSim's public to_dict/from_dict helpers
+    tt, vv = fuel.resample(t, np.maximum(v, 0.0))
+    veh = fastsim.Vehicle.from_file(
+        str(fuel.resources.files("ecoacc.data").joinpath("fastsim", fuel.VEHICLE_FILE))
+    ).to_dict()
+    res = veh["pt_type"]["PHEV"]["res"]
+    res["state"]["soc"] = fuel.DEFAULT_SOC_START
+    params = fastsim.SimParams.default().to_dict()
+    params["trace_miss_opts"] = "Allow"
+    cyc = {
+        "time_seconds": (tt - tt[0]).tolist(),
+        "speed_meters_per_second": vv.tolist(),
+        "grade": [0.01] * len(tt),
+    }
+    sd = fastsim.SimDrive(
+        fastsim.Vehicle.from_dict(veh),
+        fastsim.Cycle.from_dict(cyc),
+        fastsim.SimParams.from_dict(params),
+    )
+    sd.run_once()
+    ph = sd.to_dict()["veh"]["pt_type"]["PHEV"]
+    fuel_g = ph["fc"]["history"]["energy_fuel_joules"][-1] / fuel.J_PER_KWH * GASOLINE_G_PER_KWH
+    assert r.fuel_g == fuel_g
+    assert r.soc_end == ph["res"]["history"]["soc"][-1]
+    assert fastsim.__version__ in r.message
+
+
+@needs_fastsim
+def test_a_fuel_run_does_not_import_fastsims_plotting_stack():
+    """The reason for the core load: pandas, polars and plotly stay out of an ``ecoacc run``."""
+    code = (
+        "import sys, numpy as np\n"
+        "from ecoacc.fuel.fastsim import fuel_from_trace\n"
+        "t = np.arange(0.0, 60.0, 0.2)\n"
+        "r = fuel_from_trace(t, np.minimum(t, 10.0))\n"
+        "assert r.status == 'ok', r.message\n"
+        "print(sorted(m for m in ('pandas', 'polars', 'plotly') if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr

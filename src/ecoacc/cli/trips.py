@@ -83,8 +83,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       unit="m") as bar:
         result = run_one(scenario, controller=args.controller, traffic=args.traffic, seed=int(args.seed),
                          lam=args.lam, reliability=args.reliability, realtime=args.realtime,
-                         time_scale=float(args.time_scale), progress=lambda s_m, _len_m: bar.set(round(s_m)),
-                         fuel=out is not None)
+                         time_scale=float(args.time_scale), progress=lambda s_m, _len_m: bar.set(round(s_m)))
     print(format_summary(result.summary.to_dict()))
     if out is not None:
         try:

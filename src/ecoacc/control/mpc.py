@@ -78,11 +78,11 @@ the solution's reading must be read together); each backend's own part is small.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 
 from ecoacc.config.scenario import Scenario
@@ -102,16 +102,28 @@ RED_LINE_MARGIN_M = 0.3  # [m] hard-red constraint d_TL >= this (capped by the c
 NO_TIME_LIMIT_S = 1e10  # [s] OSQP 1.x default: no time limit
 INF = np.inf
 
-_STATUS = {
-    osqp.SolverStatus.OSQP_SOLVED: "solved",
-    osqp.SolverStatus.OSQP_SOLVED_INACCURATE: "inaccurate",
-    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE: "infeasible",
-    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE: "infeasible",
-    osqp.SolverStatus.OSQP_DUAL_INFEASIBLE: "solver_failed",
-    osqp.SolverStatus.OSQP_DUAL_INFEASIBLE_INACCURATE: "solver_failed",
-    osqp.SolverStatus.OSQP_MAX_ITER_REACHED: "max_iter",
-    osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED: "late",
-}
+
+def _osqp():
+    """The ``osqp`` module, imported on first use (the default backend is DAQP)."""
+    import osqp
+
+    return osqp
+
+
+@functools.lru_cache(maxsize=1)
+def _osqp_status() -> dict:
+    """OSQP's status values as this module's statuses."""
+    S = _osqp().SolverStatus
+    return {
+        S.OSQP_SOLVED: "solved",
+        S.OSQP_SOLVED_INACCURATE: "inaccurate",
+        S.OSQP_PRIMAL_INFEASIBLE: "infeasible",
+        S.OSQP_PRIMAL_INFEASIBLE_INACCURATE: "infeasible",
+        S.OSQP_DUAL_INFEASIBLE: "solver_failed",
+        S.OSQP_DUAL_INFEASIBLE_INACCURATE: "solver_failed",
+        S.OSQP_MAX_ITER_REACHED: "max_iter",
+        S.OSQP_TIME_LIMIT_REACHED: "late",
+    }
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -420,12 +432,12 @@ class AccMpc:
         else:
             self._solver = self._new_solver()
 
-    def _new_solver(self) -> osqp.OSQP:
+    def _new_solver(self):
         """OSQP set up on the QP as built: its own copies of the data (its updates write the
         matrix it was given in place, and its scaling depends on the data it is set up with)."""
         A = self._A.copy()
         A.data[:] = self._Ax0
-        solver = osqp.OSQP()
+        solver = _osqp().OSQP()
         solver.setup(self._P.copy(), self._q.copy(), A, self._l.copy(), self._u.copy(), **self._settings)
         return solver
 
@@ -595,7 +607,7 @@ class AccMpc:
             return MpcResult(success=False, status="solver_failed", message=f"{self.qp_solver.upper()} raised {exc!r}",
                              solve_time_s=time.perf_counter() - t0)
         info = res.info
-        status = _STATUS.get(info.status_val, "solver_failed")
+        status = _osqp_status().get(info.status_val, "solver_failed")
         wall = time.perf_counter() - t0
         if status == "solved" and self.enforce_deadline and wall * 1000.0 > self.acc.max_solve_ms:
             status = "late"

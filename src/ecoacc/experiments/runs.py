@@ -36,8 +36,8 @@ def run_one(scenario: Scenario, *, controller: str, traffic: str, seed: int, lam
             progress: Callable[[float, float], None] | None = None, fuel: bool = True) -> EpisodeResult:
     """One closed-loop episode (builds the environment, runs, closes it), with its equivalent fuel.
 
-    ``fuel=False`` leaves the summary's fuel ``"not computed"`` (FASTSim's import alone takes
-    about half a second: ``ecoacc run`` without ``--out`` shows no fuel and skips it).
+    ``fuel=False`` leaves the summary's fuel ``"not computed"`` (FASTSim adds about 30 ms to a
+    trip: its compiled core is loaded alone, see :mod:`ecoacc.fuel.fastsim`).
 
     ``controller`` is one of :data:`~ecoacc.choices.CONTROLLERS` (the closed loop with our ACC)
     or an external baseline (:data:`~ecoacc.choices.EXTERNAL_CONTROLLERS`: ``"glosa"``, SUMO's

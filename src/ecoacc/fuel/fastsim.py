@@ -34,12 +34,28 @@ Choices, and why
 
 FASTSim is optional (``pip install 'ecoacc[fuel]'``). Without it every value is ``None`` and
 ``status="unavailable"`` with the install hint: no number is ever made up.
+
+**Import.** ``import fastsim`` runs the package's ``__init__``, which imports pandas, polars and
+plotly for its plotting and dataframe helpers: about half a second, more than the rest of an
+``ecoacc run`` needs to start. What this module calls (``Vehicle``, ``Cycle``, ``SimParams``,
+``SimDrive`` and their ``to_msg_pack``/``from_msg_pack`` serialisation) all lives in FASTSim's
+compiled core ``fastsim.fastsim``, so :func:`_fastsim_api` loads that extension by itself (a few
+ms), unless ``fastsim`` is already imported, and falls back to ``import fastsim`` if the core
+cannot be found or loaded that way. The dict conversions are the msgpack round trips that
+FASTSim's own ``to_dict``/``from_dict`` perform, so the numbers are the same either way
+(``tests/fuel/test_fuel.py`` checks it on a trace).
 """
 
 from __future__ import annotations
 
 import functools
+import importlib.machinery
+import importlib.metadata
+import importlib.util
 import math
+import os
+import sys
+import types
 from dataclasses import dataclass
 from importlib import resources
 
@@ -97,12 +113,68 @@ class FuelResult:
 
 
 def fastsim_available() -> bool:
-    """True when FASTSim 3 can be imported."""
+    """True when FASTSim 3 can be loaded."""
+    return _fastsim_api() is not None
+
+
+def _load_core() -> types.ModuleType | None:
+    """FASTSim's compiled core ``fastsim.fastsim`` loaded without the package's ``__init__``.
+
+    None when the package is not installed (or made unimportable through ``sys.modules``); the
+    caller then tries the full import. The interpreter keeps one instance of an extension
+    module, so a later ``import fastsim`` binds the same classes.
+    """
     try:
-        import fastsim  # noqa: F401
-    except ImportError:
-        return False
-    return True
+        spec = importlib.util.find_spec("fastsim")
+    except (ImportError, ValueError):
+        return None
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    for folder in spec.submodule_search_locations:
+        for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+            path = os.path.join(folder, "fastsim" + suffix)
+            if not os.path.isfile(path):
+                continue
+            core_spec = importlib.util.spec_from_file_location("fastsim.fastsim", path)
+            if core_spec is None or core_spec.loader is None:
+                continue
+            core = importlib.util.module_from_spec(core_spec)
+            core_spec.loader.exec_module(core)
+            return core
+    return None
+
+
+@functools.lru_cache(maxsize=1)
+def _fastsim_api() -> types.SimpleNamespace | None:
+    """FASTSim's classes and version, or None when FASTSim is not installed (once per process)."""
+    module = sys.modules.get("fastsim")
+    if module is None and "fastsim" not in sys.modules:
+        try:
+            module = _load_core()
+        except Exception:  # an unexpected layout of the package: use its public import
+            module = None
+    if module is None:
+        try:
+            import fastsim as module
+        except ImportError:
+            return None
+    try:
+        import msgpack
+    except ImportError:  # a FASTSim dependency; without it FASTSim itself cannot convert
+        return None
+    try:
+        version = importlib.metadata.version("fastsim")
+    except importlib.metadata.PackageNotFoundError:
+        version = getattr(module, "__version__", "unknown")
+    return types.SimpleNamespace(
+        Vehicle=module.Vehicle,
+        Cycle=module.Cycle,
+        SimParams=module.SimParams,
+        SimDrive=module.SimDrive,
+        to_dict=lambda obj: msgpack.loads(obj.to_msg_pack()),
+        from_dict=lambda cls, d: cls.from_msg_pack(msgpack.packb(d), skip_init=False),
+        version=version,
+    )
 
 
 def _null(status: str, message: str, soc_start: float | None = None) -> FuelResult:
@@ -112,11 +184,10 @@ def _null(status: str, message: str, soc_start: float | None = None) -> FuelResu
 @functools.lru_cache(maxsize=1)
 def _vehicle_dict() -> dict:
     """The Sonata PHEV as FASTSim's dict (parsed once per process)."""
-    import fastsim
-
+    api = _fastsim_api()
     path = resources.files("ecoacc.data").joinpath("fastsim", VEHICLE_FILE)
     with resources.as_file(path) as p:
-        return fastsim.Vehicle.from_file(str(p)).to_dict()
+        return api.to_dict(api.Vehicle.from_file(str(p)))
 
 
 def resample(
@@ -163,9 +234,8 @@ def fuel_from_trace(t_s, v_mps, *, soc_start: float | None = None, grade=None) -
             "t_s", "non-increasing or non-finite values", "strictly increasing finite times"
         )
     soc0 = DEFAULT_SOC_START if soc_start is None else float(soc_start)
-    try:
-        import fastsim
-    except ImportError:
+    api = _fastsim_api()
+    if api is None:
         return _null("unavailable", FASTSIM_INSTALL_HINT, soc0)
     veh = _vehicle_dict()
     res_cfg = veh["pt_type"]["PHEV"]["res"]
@@ -190,15 +260,15 @@ def fuel_from_trace(t_s, v_mps, *, soc_start: float | None = None, grade=None) -
                 "res": {**res_cfg, "state": {**res_cfg["state"], "soc": soc0}},
             }
         }
-        params = fastsim.SimParams.default().to_dict()
+        params = api.to_dict(api.SimParams.default())
         params["trace_miss_opts"] = "Allow"
-        sd = fastsim.SimDrive(
-            fastsim.Vehicle.from_dict(d),
-            fastsim.Cycle.from_dict(cyc),
-            fastsim.SimParams.from_dict(params),
+        sd = api.SimDrive(
+            api.from_dict(api.Vehicle, d),
+            api.from_dict(api.Cycle, cyc),
+            api.from_dict(api.SimParams, params),
         )
         sd.run_once()  # not run(): that resets a PHEV to max_soc (charge-depleting)
-        out = sd.to_dict()["veh"]
+        out = api.to_dict(sd)["veh"]
     except BaseException as exc:  # FASTSim raises Rust panics as BaseException subclasses
         if isinstance(exc, KeyboardInterrupt | SystemExit):
             raise
@@ -215,7 +285,7 @@ def fuel_from_trace(t_s, v_mps, *, soc_start: float | None = None, grade=None) -
     miss = float(np.max(np.abs(np.asarray(out["history"]["speed_ach_meters_per_second"]) - vv)))
     status, message = (
         "ok",
-        f"FASTSim {fastsim.__version__}, {VEHICLE_FILE}, {len(tt)} steps of {FASTSIM_DT_S:g} s",
+        f"FASTSim {api.version}, {VEHICLE_FILE}, {len(tt)} steps of {FASTSIM_DT_S:g} s",
     )
     if miss > TRACE_MISS_TOL_MPS:
         status = "trace_missed"
