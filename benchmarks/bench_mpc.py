@@ -161,7 +161,7 @@ def _replay_osqp(mpc, rec: list[dict], shifted: bool) -> dict:
                 solver.warm_start(x=prev[0][iz], y=prev[1][iy])
         res = solver.solve(raise_error=False)
         out["time_s"].append(time.perf_counter() - t0)
-        status = mpc_module._STATUS.get(res.info.status_val, "solver_failed")
+        status = mpc_module._osqp_status().get(res.info.status_val, "solver_failed")
         out["iterations"].append(res.info.iter)
         out["status"].append(status)
         ok = status == "solved"

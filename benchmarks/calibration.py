@@ -20,6 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ecoacc.blas_threads import blas_threads_in_use, limit_blas_threads
+
+# the benchmarks measure what the ecoacc command runs: one BLAS thread (ecoacc.blas_threads);
+# a user's OPENBLAS_NUM_THREADS is kept and recorded in machine()
+limit_blas_threads()
+
 RESULTS = Path(__file__).resolve().parent / "results"
 
 CALIBRATION_REPS = 15  # [-] repetitions; the median is reported
@@ -87,6 +93,7 @@ def machine() -> dict:
         "cpu_count": os.cpu_count(),
         "cpus_usable": usable,
         "load_average_1m": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        "blas": blas_threads_in_use(),
     }
 
 

@@ -20,7 +20,7 @@ MAX_MODULE_LINES = 600  # [lines] longer modules must say why in their docstring
 # packages of lower layers only; the packages of one layer are independent rooms.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("ecoacc", "ecoacc.errors", "ecoacc.units", "ecoacc.choices", "ecoacc.io", "ecoacc.jit_cache",
-     "ecoacc.progress"),
+     "ecoacc.progress", "ecoacc.blas_threads"),
     ("ecoacc.config",),
     ("ecoacc.models",),
     ("ecoacc.fuel", "ecoacc.plotting", "ecoacc.evaluation", "ecoacc.v2i"),

@@ -25,6 +25,7 @@ import os
 import sys
 
 from ecoacc import __version__
+from ecoacc.blas_threads import limit_blas_threads
 from ecoacc.cli import bound, campaign, experiments, history, plan, scenario, sil, trips
 from ecoacc.cli.logs import add_verbosity_to_leaves, command_logging
 from ecoacc.cli.options import (
@@ -76,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
 
     0 on success; 2 for a usage error or any ``EcoAccError`` (printed as one line on stderr).
     """
+    limit_blas_threads()  # ecoacc.blas_threads: faster, and the same numbers on every machine
     parser = build_parser()
     if argv is None:  # the console command (a caller passing argv keeps its own signal handling)
         _exit_on_sigterm()

@@ -28,6 +28,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol, runtime_checkable
 
+from ecoacc.blas_threads import limit_blas_threads
 from ecoacc.errors import ConfigError
 from ecoacc.progress import capture_warnings
 
@@ -69,7 +70,9 @@ WARNINGS_KEY = "warnings"  # a record's warnings logged while its job ran (ecoac
 def _execute(job: Job, context: Any) -> Record:
     """Worker entry point (top level, so that it pickles). The warnings the job logs are not
     printed by the worker: they come back in the record (:data:`WARNINGS_KEY`) for the parent
-    to collect (:func:`ecoacc.progress.forward_warnings`)."""
+    to collect (:func:`ecoacc.progress.forward_warnings`). Its BLAS runs on one thread
+    (:mod:`ecoacc.blas_threads`), in a local pool's process and on a Dask worker alike."""
+    limit_blas_threads()
     with capture_warnings() as caught:
         rec = job.run(context)
     if caught and isinstance(rec, dict):

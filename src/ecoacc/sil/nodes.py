@@ -56,6 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ecoacc.blas_threads import limit_blas_threads
 from ecoacc.errors import ConfigError
 from ecoacc.models.observation import Observation
 from ecoacc.models.vehicle import VehicleModel
@@ -544,6 +545,7 @@ NODE_TYPES: dict[str, type[Node]] = {"traffic": TrafficNode, "planner": PlannerN
 def main(argv: list[str] | None = None) -> int:
     """``python -m ecoacc.sil.nodes NAME CONFIG.json``: run one node until it is done or told to stop."""
     argv = sys.argv[1:] if argv is None else argv
+    limit_blas_threads()  # as `ecoacc run` (ecoacc.blas_threads): the SIL trip equals it to the digit
     if len(argv) != 2 or argv[0] not in NODE_TYPES:
         print("usage: python -m ecoacc.sil.nodes {" + ",".join(NODE_NAMES) + "} CONFIG.json", file=sys.stderr)
         return 2
