@@ -94,7 +94,7 @@ def _fake_run_one(scenario, *, controller, traffic, seed, lam=None, reliability=
 
 
 def _fake_compare(scenario, *, traffic, seeds, lam=None, reliability=None, out_dir=None, controllers=None,
-                  progress=None):
+                  progress=None, workers=1):
     from ecoacc.experiments.runs import make_env
 
     make_env(scenario, traffic).close()

@@ -7,6 +7,7 @@ The handlers parse and delegate to :mod:`ecoacc.experiments.runs` (and, for ``ru
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from ecoacc.choices import CONTROLLERS, EXTERNAL_CONTROLLERS, TRAFFIC_MODES
@@ -130,6 +131,8 @@ def _add_compare_parser(subparsers: argparse._SubParsersAction) -> None:
     _add_common(p)
     add_number_option(p, "--seeds", default=10, ge=1, le=10_000, integer=True, metavar="N",
                       help="number of seeds 0..N-1 (default 10)")
+    add_number_option(p, "--workers", default=None, ge=1, le=1024, integer=True, metavar="N",
+                      help="run the trips on N processes (default: the CPU count; the results do not depend on it)")
     p.add_argument("--out", metavar="DIR", default=None, help="write the outputs into DIR (created if missing)")
     p.set_defaults(func=_cmd_compare)
 
@@ -143,7 +146,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     # the total is compare's own (it runs one seed where every seed gives the same trip)
     with progress_bar(args, len(seeds), desc=f"compare on {scenario.name}") as bar:
         result = compare(scenario, traffic=args.traffic, seeds=seeds, lam=args.lam, reliability=args.reliability,
-                         out_dir=out, progress=lambda done, total, note: bar.set(done, note, total=total))
+                         out_dir=out, progress=lambda done, total, note: bar.set(done, note, total=total),
+                         workers=int(args.workers) if args.workers is not None else (os.cpu_count() or 1))
     print(result.text)
     if out is not None:
         print(f"wrote {out / 'compare.json'}, {out / 'compare.csv'}, {out / 'compare.txt'}, "

@@ -22,7 +22,7 @@ from ecoacc import __version__
 from ecoacc.choices import CONTROLLERS, EXTERNAL_CONTROLLER_TRAFFIC, EXTERNAL_CONTROLLERS
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.envs.factory import make_env
-from ecoacc.errors import ConfigError
+from ecoacc.errors import ConfigError, EcoAccError, SimulatorError
 from ecoacc.io import atomic_write_files, atomic_write_text, to_json
 from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
 from ecoacc.sim.summary import TRACE_COLUMNS, FuelSummary
@@ -312,39 +312,111 @@ def seed_independent(scenario: Scenario, traffic: str) -> bool:
     return traffic == "none" and all(s.control == "fixed" and not s.adaptive for s in scenario.signals)
 
 
+@dataclass(frozen=True)
+class CompareJob:
+    """One run of a comparison (a :class:`~ecoacc.experiments.executor.Job`): the episode, its
+    folder written by the worker, and back its summary (and the episode itself where ``keep``:
+    the first seed's, drawn in compare.png)."""
+
+    scenario: Scenario
+    controller: str
+    traffic: str
+    seed: int
+    lam: float | None
+    reliability: float | None
+    out_dir: str | None
+    first_seed: bool
+
+    @property
+    def key(self) -> str:
+        return f"{self.controller}_seed{self.seed}"
+
+    @property
+    def needs_own_process(self) -> bool:
+        return self.traffic == "sumo"  # libsumo holds one simulation per process
+
+    def run(self, context=None) -> dict:
+        try:
+            res = run_one(self.scenario, controller=self.controller, traffic=self.traffic, seed=self.seed,
+                          lam=self.lam, reliability=self.reliability)
+            if self.out_dir is not None:
+                write_run(res, self.scenario, Path(self.out_dir) / self.key, figures=self.first_seed)
+        except EcoAccError as exc:  # raised again in the caller's process (error_from_record)
+            return {"key": self.key, "error": _error_fields(exc)}
+        # compare.png draws the first seed's trajectories: its summary, trace and red periods go back
+        episode = dataclasses.replace(res, initial_plan=None, truth=None, evaluation=None, spat=(),
+                                      surrounding=None) if self.first_seed else None
+        return {"key": self.key, "summary": res.summary.to_dict(), "episode": episode}
+
+    def error_record(self, message: str) -> dict:
+        return {"key": self.key, "error": {"type": "SimulatorError", "message": f"{self.key}: {message}"}}
+
+
+def _error_fields(exc: EcoAccError) -> dict:
+    """An ecoacc error as plain values (a ConfigError does not unpickle from its message alone)."""
+    if isinstance(exc, ConfigError):
+        return {"type": "ConfigError", "field": exc.field, "value": exc.value, "allowed": exc.allowed}
+    return {"type": type(exc).__name__, "message": str(exc)}
+
+
+def _raise_error(err: dict) -> None:
+    if err["type"] == "ConfigError":
+        raise ConfigError(err["field"], err["value"], err["allowed"])
+    raise SimulatorError(err["message"])
+
+
 def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: float | None = None,
             reliability: float | None = None, out_dir: Path | None = None,
             controllers: Sequence[str] | None = None,
-            progress: Callable[[int, int, str], None] | None = None) -> CompareResult:
+            progress: Callable[[int, int, str], None] | None = None, workers: int = 1) -> CompareResult:
     """Run every controller on the same scenario, traffic and seeds; write per-run folders.
 
     Default controllers: eco-acc, acc-only, eco-offline, and SUMO's GLOSA with ``traffic="sumo"``.
     Where every seed gives the same trip (:func:`seed_independent`) only the first seed runs,
     and the table says so. ``progress(done, total, note)`` after each run.
+
+    ``workers`` > 1 runs the trips on a local pool of that many processes
+    (:func:`ecoacc.experiments.executor.run_local`; SUMO trips on a fresh process each). Every
+    trip is determined by its scenario, controller, traffic and seed, so the results are those of
+    ``workers=1`` to the last bit (``tests/experiments/test_compare_workers.py``); only the order
+    of the ``progress`` calls follows the completions.
     """
     if controllers is None:
         controllers = controllers_for(traffic)
     asked = list(seeds)
     one_seed = seed_independent(scenario, traffic) and len(asked) > 1
     seeds = asked[:1] if one_seed else asked
-    runs = []
-    overlay = {}  # the first seed's episodes, for the trajectory panel of compare.png
-    total = len(controllers) * len(seeds)
-    done = 0
-    for seed in seeds:
-        for c in controllers:
-            res = run_one(scenario, controller=c, traffic=traffic, seed=seed, lam=lam, reliability=reliability)
-            if out_dir is not None:
-                write_run(res, scenario, Path(out_dir) / f"{c}_seed{seed}", figures=(seed == seeds[0]))
-            runs.append(res.summary.to_dict())
-            if seed == seeds[0]:
-                overlay[c] = res
-            done += 1
-            if progress is not None:
-                s = res.summary.to_dict()
-                progress(done, total, f"{c} seed {seed}: {s['travel_time_s']:.1f} s, "
-                         f"{s['wheel_energy_kwh_at_equal_final_speed']:.3f} kWh at equal final speed, "
-                         f"stops {s['stops']}")
+    jobs = [CompareJob(scenario, c, traffic, seed, lam, reliability, None if out_dir is None else str(out_dir),
+                       seed == seeds[0]) for seed in seeds for c in controllers]
+    total = len(jobs)
+    records: dict[str, dict] = {}
+
+    def done(rec: dict) -> None:
+        if "error" in rec:
+            _raise_error(rec["error"])
+        from ecoacc.experiments.executor import WARNINGS_KEY
+        from ecoacc.progress import forward_warnings
+
+        forward_warnings(rec.get(WARNINGS_KEY), rec["key"])
+        records[rec["key"]] = rec
+        if progress is not None:
+            s = rec["summary"]
+            c, seed = rec["key"].rsplit("_seed", 1)
+            progress(len(records), total, f"{c} seed {seed}: {s['travel_time_s']:.1f} s, "
+                     f"{s['wheel_energy_kwh_at_equal_final_speed']:.3f} kWh at equal final speed, "
+                     f"stops {s['stops']}")
+
+    if workers < 1:
+        raise ConfigError("workers", workers, "an integer >= 1")
+    if workers == 1 or total == 1:  # in this process, one run after the other
+        for job in jobs:
+            done(job.run())
+    else:
+        from ecoacc.experiments.executor import run_local
+
+        run_local(jobs, None, workers=min(workers, total), on_done=done)
+    runs = [records[j.key]["summary"] for j in jobs]
+    overlay = {j.controller: records[j.key]["episode"] for j in jobs if j.first_seed}
     rows = aggregate(runs, controllers)
     bound = add_bound_gaps(scenario, runs, rows) if traffic == "none" else None
     text = format_table(rows, traffic=traffic, n_seeds=len(seeds))
