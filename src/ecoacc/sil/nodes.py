@@ -98,7 +98,9 @@ class TrafficNode(Node):
         super().__init__(config)
         self.pubs = {t: Publisher(self, t) for t in ("state", "radar", "spat")}
         self._act_lock = threading.Condition()
-        self._actuation: tuple[Command, int] | None = None  # (command, arrival time_ns)
+        # (command, arrival on this process's monotonic clock [ns]: an NTP step of the wall clock must
+        # not make a fresh command look older than the state it answers)
+        self._actuation: tuple[Command, int] | None = None
         self._ready: dict[str, str] = {}
         self.bus.subscribe("actuation", Command, self._on_actuation)
         for n in self.WAIT_FOR:
@@ -115,12 +117,12 @@ class TrafficNode(Node):
 
     def _on_actuation(self, cmd: Command) -> None:
         with self._act_lock:
-            self._actuation = (cmd, time.time_ns())
+            self._actuation = (cmd, time.monotonic_ns())
             self._act_lock.notify_all()
 
     def _wait_actuation(self, stamp_s: float, after_ns: int, timeout_s: float) -> tuple[Command, int] | None:
         """Lockstep: the last actuation once one answering the instant ``stamp_s`` came in after
-        ``after_ns`` (or ``timeout_s`` of wall time passed: the last there is)."""
+        ``after_ns`` (monotonic clock; or ``timeout_s`` of wall time passed: the last there is)."""
         deadline = time.perf_counter() + timeout_s
         with self._act_lock:
             while self._actuation is None or self._actuation[0].stamp_s < stamp_s - 1e-9 \
@@ -219,9 +221,9 @@ class TrafficNode(Node):
             silent = 0  # steps without a fresh actuation
             while not clock.over(obs) and not self.stop.is_set():
                 self.t_sim = obs.t_s
-                pub_ns = time.time_ns()
+                pub_ns = time.monotonic_ns()  # orders this step's actuation (the message carries the wall clock)
                 released = time.perf_counter()
-                self._publish_obs(obs, pub_ns)
+                self._publish_obs(obs, time.time_ns())
                 k += 1
                 if self.lockstep:  # the step's actuation (or the timeout), and no faster than the time scale
                     act = self._wait_actuation(obs.t_s, pub_ns, self.step_timeout_s)
