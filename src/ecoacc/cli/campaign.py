@@ -38,6 +38,9 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler address")
     add_number_option(p, "--workers", default=None, ge=1, le=1024, integer=True, metavar="N",
                       help="local pool size (default: the CPU count)")
+    p.add_argument("--paired", action="store_true",
+                   help="run each draw with ECO-ACC and with ACC-only (the same corridor, timing, traffic seed and "
+                   "faults; 2N runs) and compare their trip times and energies draw by draw in campaign.json")
     p.add_argument("--out", required=True, metavar="DIR", help="campaign folder (created; resumed if it exists)")
     p.set_defaults(func=_cmd_campaign)
 
@@ -52,11 +55,15 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     out = out_dir_arg("--out", args.out)
     result = run_campaign(scenario, runs=runs, seed=int(args.seed), traffic=args.traffic, out_dir=out,
                           scheduler=args.scheduler, workers=None if args.workers is None else int(args.workers),
-                          progress=not args.quiet)
+                          progress=not args.quiet, paired=bool(args.paired))
     keys = ("runs", "failed_runs", "errors", "collisions_avoidable", "collisions_unavoidable",
             "red_light_violations", "strandings", "comfort_exceedances", "speed_limit_violations",
             "max_speed_excess_mps", "d_min_violations_avoidable", "d_min_violations_unavoidable",
             "fallback_activations", "min_time_gap_s")
     print(json.dumps({k: result.get(k) for k in keys}, indent=2))
+    if args.paired:
+        pc = result["paired"]
+        print(json.dumps({k: pc.get(k) for k in ("draws", "time_change_pct", "energy_change_pct",
+                                                  "median_trip_s_eco-acc", "median_trip_s_acc-only")}, indent=2))
     print(f"wrote {out / 'campaign.json'}")
     return EXIT_OK

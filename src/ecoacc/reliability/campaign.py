@@ -89,16 +89,25 @@ COUNTED = (
 
 
 MAX_RUNS = CAMPAIGN_MAX_RUNS
+PAIRED_CONTROLLERS = ("eco-acc", "acc-only")  # a paired campaign's controllers, compared draw by draw
 SPEC_CHUNK = 500  # [-] specs drawn and handed to the executor at a time (streamed, not all in memory)
 
 
-def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "builtin") -> list[dict]:
+def campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "builtin",
+                   paired: bool = False) -> list[dict]:
     """The run specifications (replay documents) of a campaign (module docstring), as a list."""
-    return list(iter_campaign_specs(scenario, runs=runs, seed=seed, traffic=traffic))
+    return list(iter_campaign_specs(scenario, runs=runs, seed=seed, traffic=traffic, paired=paired))
 
 
-def iter_campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "builtin") -> Iterator[dict]:
-    """The run specifications, drawn one at a time (arguments checked at the call)."""
+def iter_campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: str = "builtin",
+                        paired: bool = False) -> Iterator[dict]:
+    """The run specifications, drawn one at a time (arguments checked at the call).
+
+    ``paired``: each of the ``runs`` draws twice, once per controller of
+    :data:`PAIRED_CONTROLLERS`, keys ``<run key>-<controller>``: the same corridor, timing,
+    traffic seed, environment options and faults (the draw of the unpaired campaign's run ``i``,
+    its controller replaced), so that the controllers' trip times and energies compare draw by
+    draw (:func:`paired_comparison`)."""
     if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= MAX_RUNS:
         raise ConfigError("runs", runs, f"an integer in [1, {MAX_RUNS}]")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
@@ -107,7 +116,18 @@ def iter_campaign_specs(scenario: Scenario, *, runs: int, seed: int, traffic: st
         raise traffic_error("traffic", traffic)
     draws = DRAWS[traffic]
     draws.check(scenario)
-    return _draw_specs(scenario, draws, runs, seed, traffic)
+    specs = _draw_specs(scenario, draws, runs, seed, traffic)
+    return _paired(specs) if paired else specs
+
+
+def _paired(specs: Iterator[dict]) -> Iterator[dict]:
+    for spec in specs:
+        for c in PAIRED_CONTROLLERS:
+            yield {**spec, "key": _paired_key(spec["key"], c), "controller": c, "paired": True}
+
+
+def _paired_key(key: str, controller: str) -> str:
+    return f"{key}-{controller}"
 
 
 def _draw_specs(scenario: Scenario, draws, runs: int, seed: int, traffic: str) -> Iterator[dict]:
@@ -154,11 +174,14 @@ def _chunks(items: Iterator[dict], n: int) -> Iterator[list[dict]]:
 
 
 SLIM_DROPPED = ("summary", "traceback", "faults")  # record fields the aggregate does not read
+TRIP_FIELDS = ("completed", "travel_time_s", "wheel_energy_kwh_at_equal_final_speed")  # kept for paired_comparison
 
 
 def _slim(rec: dict) -> dict:
     """The part of a record the aggregate reads (a million records stay in memory)."""
     out = {k: v for k, v in rec.items() if k not in SLIM_DROPPED}
+    if rec.get("paired") and isinstance(rec.get("summary"), dict):
+        out["trip"] = {k: rec["summary"].get(k) for k in TRIP_FIELDS}
     ev = out.get("evaluation")
     if isinstance(ev, dict):
         out["evaluation"] = {k: v for k, v in ev.items() if not isinstance(v, list)}
@@ -190,6 +213,9 @@ def campaign_run(spec: dict) -> dict:
     """Run one campaign spec and return its record; never raises (worker entry point)."""
     t0 = time.perf_counter()
     rec = {k: spec.get(k) for k in ("key", "index", "seed", "controller", "fault_families", "faults", "traffic")}
+    if spec.get("paired"):
+        rec["paired"] = True
+        rec["signal_control"] = (spec.get("env_options") or {}).get("signals")
     try:
         ep = run_spec(spec)
         ev = ep.evaluation
@@ -212,6 +238,7 @@ def campaign_run(spec: dict) -> dict:
                     "control_sources",
                     "min_gap_m",
                     "steps",
+                    "wheel_energy_kwh_at_equal_final_speed",
                 )
             },
         )
@@ -325,6 +352,64 @@ def aggregate(records: list[dict], *, runs: int, seed: int, traffic: str) -> dic
     return out
 
 
+def _pct(a: float, b: float) -> float:
+    return 100.0 * (a / b - 1.0)
+
+
+def _spread(values: list[float]) -> dict | None:
+    if not values:
+        return None
+    v = np.asarray(values, dtype=float)
+    return {"median": float(np.median(v)), "mean": float(v.mean()), "p10": float(np.percentile(v, 10)),
+            "p90": float(np.percentile(v, 90)), "min": float(v.min()), "max": float(v.max())}
+
+
+def paired_comparison(records: list[dict]) -> dict:
+    """ECO-ACC against ACC-only draw by draw in a paired campaign's records (their ``trip``s).
+
+    A draw counts where both runs are ``ok`` and completed; per draw, the relative change of
+    ECO-ACC's travel time and of its wheel energy at equal final speed against ACC-only's
+    (``time_change_pct``, ``energy_change_pct``: median, mean, p10, p90, min, max), both
+    controllers' median trips, and the same split by the draw's signal control where the
+    environment draws one (SUMO: ``fixed`` / ``actuated``). ``worst_time`` lists the five draws
+    with the largest time change."""
+    by_draw: dict[int, dict[str, dict]] = {}
+    for r in records:
+        if r.get("paired") and r.get("status") == "ok" and isinstance(r.get("trip"), dict):
+            by_draw.setdefault(int(r["index"]), {})[r["controller"]] = r
+    eco, base = PAIRED_CONTROLLERS
+    rows = []
+    for i in sorted(by_draw):
+        pair = by_draw[i]
+        if eco not in pair or base not in pair:
+            continue
+        a, b = pair[eco]["trip"], pair[base]["trip"]
+        if not (a.get("completed") and b.get("completed")):
+            continue
+        ea, eb = a.get("wheel_energy_kwh_at_equal_final_speed"), b.get("wheel_energy_kwh_at_equal_final_speed")
+        rows.append({"index": i, "signal_control": pair[eco].get("signal_control"),
+                     "time_s": (a["travel_time_s"], b["travel_time_s"]),
+                     "time_change_pct": _pct(a["travel_time_s"], b["travel_time_s"]),
+                     "energy_change_pct": _pct(ea, eb) if ea is not None and eb else None})
+
+    def summary(sel: list[dict]) -> dict:
+        return {"draws": len(sel),
+                "time_change_pct": _spread([r["time_change_pct"] for r in sel]),
+                "energy_change_pct": _spread([r["energy_change_pct"] for r in sel
+                                              if r["energy_change_pct"] is not None]),
+                f"median_trip_s_{eco}": float(np.median([r["time_s"][0] for r in sel])) if sel else None,
+                f"median_trip_s_{base}": float(np.median([r["time_s"][1] for r in sel])) if sel else None}
+
+    out = {"controllers": list(PAIRED_CONTROLLERS), "draws_with_both_runs": sum(len(p) == 2 for p in by_draw.values()),
+           **summary(rows)}
+    controls = sorted({r["signal_control"] for r in rows if r["signal_control"] is not None})
+    if controls:
+        out["by_signal_control"] = {c: summary([r for r in rows if r["signal_control"] == c]) for c in controls}
+    out["worst_time"] = [{k: r[k] for k in ("index", "signal_control", "time_s", "time_change_pct")}
+                         for r in sorted(rows, key=lambda r: -r["time_change_pct"])[:5]]
+    return out
+
+
 def run_campaign(
     scenario: Scenario,
     *,
@@ -335,22 +420,27 @@ def run_campaign(
     scheduler=None,
     workers: int | None = None,
     progress: bool = False,
+    paired: bool = False,
 ) -> dict:
     """Run (or resume) a campaign and write ``out_dir/campaign.json``; returns its content.
 
     ``scheduler``: a Dask scheduler address, ``distributed.Client`` or cluster (default: a local
-    pool of spawned processes, ``workers`` of them, default the CPU count).
+    pool of spawned processes, ``workers`` of them, default the CPU count). ``paired``: each of
+    the ``runs`` draws runs once per controller (:func:`iter_campaign_specs`), ``2 runs``
+    records, and ``campaign.json`` adds ``paired`` (:func:`paired_comparison`).
     """
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ConfigError("out_dir", str(out), "a directory (created if missing), not a file")
-    specs = iter_campaign_specs(scenario, runs=runs, seed=seed, traffic=traffic)
+    specs = iter_campaign_specs(scenario, runs=runs, seed=seed, traffic=traffic, paired=paired)
     workers = int(workers) if workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         raise ConfigError("workers", workers, "an integer >= 1")
     runs_dir, rep_dir = out / "runs", out / "replays"
     runs_dir.mkdir(parents=True, exist_ok=True)
-    keys = {_key(i) for i in range(runs)}
+    all_keys = [_paired_key(_key(i), c) for i in range(runs) for c in PAIRED_CONTROLLERS] if paired \
+        else [_key(i) for i in range(runs)]
+    keys = set(all_keys)
     done: dict[str, dict] = {}  # key -> the record's slim copy (what the aggregate needs)
     for p in sorted(runs_dir.glob("*.json")):
         if p.stem not in keys:
@@ -379,7 +469,7 @@ def run_campaign(
                                             if rec.get("failed") else "ok"))
 
     ran = 0
-    bar = ProgressBar(runs, desc="campaign", unit="runs", initial=len(done), enabled=progress)
+    bar = ProgressBar(len(all_keys), desc="campaign", unit="runs", initial=len(done), enabled=progress)
     try:
         for chunk in _chunks(specs, SPEC_CHUNK):
             by_key = {sp["key"]: sp for sp in chunk}
@@ -389,8 +479,11 @@ def run_campaign(
             ran += len(todo)
     finally:
         bar.close()
-    records = [done[k] for k in map(_key, range(runs)) if k in done]
-    result = aggregate(records, runs=runs, seed=seed, traffic=traffic)
+    records = [done[k] for k in all_keys if k in done]
+    result = aggregate(records, runs=len(all_keys), seed=seed, traffic=traffic)
+    if paired:
+        result["draws"] = runs
+        result["paired"] = paired_comparison(records)
     result["wall_time_s"] = time.perf_counter() - t0
     result["ran"] = ran
     atomic_write_text(out / "campaign.json", to_json(result))
