@@ -35,7 +35,7 @@ REQUIRED = (
 )
 SEED = 377  # its first two runs: acc-only on drawn roads of 161 and 198 m, fixed-time programs; run 1 with faults
 SUMMARY_KEYS = ("completed", "travel_time_s", "stops", "collisions", "red_light_violations", "fallback_steps",
-                "control_sources", "min_gap_m", "steps")
+                "control_sources", "min_gap_m", "steps", "wheel_energy_kwh_at_equal_final_speed")
 
 
 @pytest.fixture(scope="module")
