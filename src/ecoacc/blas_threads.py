@@ -61,12 +61,9 @@ def limit_blas_threads() -> bool:
     for name in BLAS_THREAD_VARIABLES:
         os.environ[name] = str(BLAS_THREADS)  # libraries loaded from now on, and child processes
     os.environ["ECOACC_BLAS_THREADS_SET"] = "1"  # ours, not the user's: children limit themselves too
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # a dependency; without it only the libraries loaded later are limited
-        pass
-    else:
-        threadpool_limits(limits=BLAS_THREADS, user_api="blas")  # those loaded already
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=BLAS_THREADS, user_api="blas")  # those loaded already
     _limited_in_pid = os.getpid()
     return True
 

@@ -32,6 +32,9 @@ class ConfigError(EcoAccError, ValueError):
         self.allowed = allowed
         super().__init__(f"{field}: got {value!r}; allowed: {allowed}")
 
+    def __reduce__(self):  # pickled by its fields (a worker process's error reaches its caller whole)
+        return type(self), (self.field, self.value, self.allowed)
+
 
 class InfeasibleError(EcoAccError):
     """Raised only on explicit request (``result.raise_for_status()``) for an infeasible plan."""

@@ -22,7 +22,7 @@ from ecoacc import __version__
 from ecoacc.choices import CONTROLLERS, EXTERNAL_CONTROLLER_TRAFFIC, EXTERNAL_CONTROLLERS
 from ecoacc.config.scenario import Scenario, scenario_to_toml
 from ecoacc.envs.factory import make_env
-from ecoacc.errors import ConfigError, EcoAccError, SimulatorError
+from ecoacc.errors import ConfigError, SimulatorError
 from ecoacc.io import atomic_write_files, atomic_write_text, to_json
 from ecoacc.sim.loop import EpisodeResult, LoopOptions, run_episode
 from ecoacc.sim.summary import TRACE_COLUMNS, FuelSummary
@@ -315,8 +315,8 @@ def seed_independent(scenario: Scenario, traffic: str) -> bool:
 @dataclass(frozen=True)
 class CompareJob:
     """One run of a comparison (a :class:`~ecoacc.experiments.executor.Job`): the episode, its
-    folder written by the worker, and back its summary (and the episode itself where ``keep``:
-    the first seed's, drawn in compare.png)."""
+    folder written by the worker, and back its summary (and, for the first seed, the episode
+    drawn in compare.png). A bad option raises its ConfigError, in the caller's process too."""
 
     scenario: Scenario
     controller: str
@@ -336,33 +336,17 @@ class CompareJob:
         return self.traffic == "sumo"  # libsumo holds one simulation per process
 
     def run(self, context=None) -> dict:
-        try:
-            res = run_one(self.scenario, controller=self.controller, traffic=self.traffic, seed=self.seed,
-                          lam=self.lam, reliability=self.reliability)
-            if self.out_dir is not None:
-                write_run(res, self.scenario, Path(self.out_dir) / self.key, figures=self.first_seed)
-        except EcoAccError as exc:  # raised again in the caller's process (error_from_record)
-            return {"key": self.key, "error": _error_fields(exc)}
+        res = run_one(self.scenario, controller=self.controller, traffic=self.traffic, seed=self.seed,
+                      lam=self.lam, reliability=self.reliability)
+        if self.out_dir is not None:
+            write_run(res, self.scenario, Path(self.out_dir) / self.key, figures=self.first_seed)
         # compare.png draws the first seed's trajectories: its summary, trace and red periods go back
         episode = dataclasses.replace(res, initial_plan=None, truth=None, evaluation=None, spat=(),
                                       surrounding=None) if self.first_seed else None
         return {"key": self.key, "summary": res.summary.to_dict(), "episode": episode}
 
     def error_record(self, message: str) -> dict:
-        return {"key": self.key, "error": {"type": "SimulatorError", "message": f"{self.key}: {message}"}}
-
-
-def _error_fields(exc: EcoAccError) -> dict:
-    """An ecoacc error as plain values (a ConfigError does not unpickle from its message alone)."""
-    if isinstance(exc, ConfigError):
-        return {"type": "ConfigError", "field": exc.field, "value": exc.value, "allowed": exc.allowed}
-    return {"type": type(exc).__name__, "message": str(exc)}
-
-
-def _raise_error(err: dict) -> None:
-    if err["type"] == "ConfigError":
-        raise ConfigError(err["field"], err["value"], err["allowed"])
-    raise SimulatorError(err["message"])
+        return {"key": self.key, "error": f"{self.key}: {message}"}  # its worker process died every time
 
 
 def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: float | None = None,
@@ -381,6 +365,8 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
     ``workers=1`` to the last bit (``tests/experiments/test_compare_workers.py``); only the order
     of the ``progress`` calls follows the completions.
     """
+    if workers < 1:
+        raise ConfigError("workers", workers, "an integer >= 1")
     if controllers is None:
         controllers = controllers_for(traffic)
     asked = list(seeds)
@@ -393,7 +379,7 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
 
     def done(rec: dict) -> None:
         if "error" in rec:
-            _raise_error(rec["error"])
+            raise SimulatorError(rec["error"])
         from ecoacc.experiments.executor import WARNINGS_KEY
         from ecoacc.progress import forward_warnings
 
@@ -406,8 +392,6 @@ def compare(scenario: Scenario, *, traffic: str, seeds: Sequence[int], lam: floa
                      f"{s['wheel_energy_kwh_at_equal_final_speed']:.3f} kWh at equal final speed, "
                      f"stops {s['stops']}")
 
-    if workers < 1:
-        raise ConfigError("workers", workers, "an integer >= 1")
     if workers == 1 or total == 1:  # in this process, one run after the other
         for job in jobs:
             done(job.run())
