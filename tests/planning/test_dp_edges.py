@@ -227,15 +227,18 @@ def test_the_range_pruning_is_exact(arcadia, lam):
     _same_plan(EcoPlanner(sc, lam=lam).solve(), EcoPlanner(sc, lam=lam, prune=False).solve())
 
 
-@pytest.mark.parametrize("corridor, coarse_factor", [(None, 3), (2, 2), (7, 1)])
-def test_the_range_pruning_is_exact_for_the_fastest_pass(arcadia, corridor, coarse_factor):
+@pytest.mark.parametrize("corridor, coarse_step", [(None, 0.6), (2, 13.6 / 23), (7, 16.6 / 28)])
+def test_the_range_pruning_is_exact_for_the_fastest_pass(arcadia, corridor, coarse_step):
     """The pruning is tightest at lambda = 1000 (the time budget's fastest pass), where it counts
     what every stage still to go costs at least (``lambda dt_min^2`` each) against the bound: on
     arcadia and two graded corridors of the benchmark its plan equals the unpruned planner's,
     and it computes fewer cells than the Cauchy-Schwarz cap alone would. The corridors end at
-    13.6 and 16.6 m/s, not multiples of the coarse pre-solve's usual 0.6 m/s step: the bound
-    comes from a 0.4 m/s and a 0.2 m/s grid (before, they had none and were not pruned)."""
+    their limits, 13.6 and 16.6 m/s, not multiples of the coarse pre-solve's usual 0.6 m/s step:
+    every speed grid ends on the road's highest limit, so the coarse grid's step is the largest
+    at most 0.6 m/s that ends there (0.591 and 0.593 m/s) and its terminal speed is the fine
+    grid's."""
     from ecoacc.experiments.corridors import corridor_set
+    from ecoacc.planning.grid import speed_grid_step_mps
 
     sc = arcadia if corridor is None else corridor_set(arcadia, corridor + 1, 2019)[corridor]
     assert corridor is None or sc.road.grade is not None
@@ -243,7 +246,8 @@ def test_the_range_pruning_is_exact_for_the_fastest_pass(arcadia, corridor, coar
     pruned = EcoPlanner(sc, lam=1000.0)
     plan = pruned.solve()
     _same_plan(plan, EcoPlanner(sc, lam=1000.0, prune=False).solve())
-    assert pruned._coarse.scenario.eco.dv_mps == pytest.approx(coarse_factor * sc.eco.dv_mps, rel=1e-12)
+    assert pruned._coarse.scenario.eco.dv_mps == pytest.approx(3 * sc.eco.dv_mps, rel=1e-12)
+    assert speed_grid_step_mps(pruned._coarse.scenario) == pytest.approx(coarse_step, rel=1e-12)
     # the cap without the stages to go: t0 + sqrt(bound k / lambda), the same bound
     bound = pruned._cost_bound(None, None)
     lo, hi, _, _ = pruned._ranges(0, 0.0, bound)

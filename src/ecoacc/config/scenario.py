@@ -380,7 +380,8 @@ class EcoConfig:
         10.0,
         doc="max space step of the DP [m] (stages also break at every stop line)",
         gt=0.0, le=100.0)
-    dv_mps: float = field(0.2, doc="speed grid step [m/s]", gt=0.0, le=5.0)
+    dv_mps: float = field(0.2, doc="largest speed grid step; the step used is the largest at most this that "
+                                   "puts the road's highest limit on the grid [m/s]", gt=0.0, le=5.0)
     move_stages_max: int = field(
         4,
         doc="longest constant-acceleration move of the DP [stages]: besides one-stage moves to any "

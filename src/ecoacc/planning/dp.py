@@ -74,7 +74,15 @@ from ecoacc.models.signals import SignalForecast
 from ecoacc.models.vehicle import VehicleModel
 from ecoacc.planning import kernel, plan_kernels
 from ecoacc.planning.budget import check_planner_size
-from ecoacc.planning.grid import J_PER_KJ, TERMINALS, StageGrid, build_grid, kernel_params, terminal_index
+from ecoacc.planning.grid import (
+    J_PER_KJ,
+    TERMINALS,
+    StageGrid,
+    build_grid,
+    kernel_params,
+    speed_grid_step_mps,
+    terminal_index,
+)
 from ecoacc.units import J_PER_KWH
 
 PENALTY_PER_LAMBDA = 200.0  # [1/s] initial exact-penalty slope per unit of lambda
@@ -573,12 +581,14 @@ class EcoPlanner:
             # ending at 12.8 m/s is not a multiple of 0.6 m/s: 0.4, or the fine step itself)
             for factor in COARSE_DV_FACTORS:
                 dv = eco.dv_mps * factor
-                if abs(terminal_index(v_end, float(g.v_max_mps[-1]), dv) * dv - v_term) >= 1e-9:
-                    continue
                 try:
-                    sc = self.scenario.with_eco(dv_mps=dv, min_speed_mps=max(eco.min_speed_mps, dv))
+                    cand = self.scenario.with_eco(dv_mps=dv, min_speed_mps=max(eco.min_speed_mps, dv))
                 except ConfigError:
                     continue
+                step = speed_grid_step_mps(cand)
+                if abs(terminal_index(v_end, float(g.v_max_mps[-1]), step) * step - v_term) >= 1e-9:
+                    continue
+                sc = cand
                 break
             if sc is None:
                 self._coarse = False
@@ -716,7 +726,7 @@ class EcoPlanner:
             computed_stages=computed, trajectory=traj, crossings=tuple(crossings), policy=policy,
             lam=self.lam, reliability=self.reliability, terminal=self.terminal, final_speed_mps=v,
             target_final_speed_mps=v_end,
-            grid_info={"ds_m": self.scenario.eco.ds_m, "dv_mps": self.scenario.eco.dv_mps, "dt_s": self.dt_grid,
+            grid_info={"ds_m": self.scenario.eco.ds_m, "dv_mps": float(g.v_mps[1] - g.v_mps[0]), "dt_s": self.dt_grid,
                        "n_stages": g.n_stages, "n_speeds": len(g.v_mps), "n_times": self._n_t,
                        "penalty_per_s": self.penalty, "value_function_mb": self._V.nbytes / 1e6},
         )

@@ -136,11 +136,27 @@ def terminal_index(v_end_mps: float, v_max_end_mps: float, dv_mps: float) -> int
     return min(int(round(v_end_mps / dv_mps)), int(math.floor(v_max_end_mps / dv_mps + 1e-9)))
 
 
-def speed_grid_count(scenario: Scenario) -> int:
-    """Number of speeds of the DP grid: 0 to the highest limit of the road, ``eco.dv_mps`` apart."""
+def speed_grid_top_mps(scenario: Scenario) -> float:
+    """The highest speed of the DP grid: the highest limit of the road."""
     road = scenario.road
-    v_top = max([road.speed_limit_mps, *(z.limit_mps for z in road.speed_zones)])
-    return int(math.floor(v_top / scenario.eco.dv_mps + 1e-9)) + 1
+    return max([road.speed_limit_mps, *(z.limit_mps for z in road.speed_zones)])
+
+
+def speed_grid_step_mps(scenario: Scenario) -> float:
+    """Step of the DP speed grid: the largest at most ``eco.dv_mps`` that puts the road's highest
+    limit on the grid (0, dv, ..., v_top). A grid of exactly ``eco.dv_mps`` would top out up to
+    one step below a limit that is not a multiple of it, and a plan cruising 0.1-0.2 m/s under
+    the limit reaches a stop line 1-2 % later than a driver at the limit: on a long block, a
+    whole cycle later when the green ends between the two (a campaign draw at 9.16 m/s missed
+    a green that ACC-only took 0.9 s before its end)."""
+    dv, v_top = scenario.eco.dv_mps, speed_grid_top_mps(scenario)
+    return v_top / max(math.ceil(v_top / dv - 1e-9), 1)
+
+
+def speed_grid_count(scenario: Scenario) -> int:
+    """Number of speeds of the DP grid: 0 to the highest limit of the road,
+    :func:`speed_grid_step_mps` apart."""
+    return int(round(speed_grid_top_mps(scenario) / speed_grid_step_mps(scenario))) + 1
 
 
 GEOMETRY_MEMO_SIZE = 4  # [-] scenarios whose lambda-free tables are remembered (LRU)
@@ -244,7 +260,8 @@ def _build_geometry(scenario: Scenario, terminal: str = "exact") -> dict:
     s = stage_boundaries(road.length_m, [sg.position_m for sg in scenario.signals], eco.ds_m)
     n = len(s) - 1
     n_v = speed_grid_count(scenario)
-    v = np.arange(n_v) * eco.dv_mps
+    dv = speed_grid_step_mps(scenario)
+    v = np.arange(n_v) * dv
 
     signal_at = np.full(n + 1, -1, dtype=np.int64)
     for idx, sg in enumerate(scenario.signals):
@@ -254,7 +271,7 @@ def _build_geometry(scenario: Scenario, terminal: str = "exact") -> dict:
     v_max = np.array(
         [min(road.speed_limit_at(max(x - eps_m, 0.0)), road.speed_limit_at(min(x + eps_m, road.length_m))) for x in s]
     )
-    terminal_j = terminal_index(scenario.final_speed_mps, float(v_max[-1]), eco.dv_mps)
+    terminal_j = terminal_index(scenario.final_speed_mps, float(v_max[-1]), dv)
 
     # admissibility of a speed at boundary k (k >= 1): v_min <= v <= v_max(k)
     allowed = (v[None, :] >= eco.min_speed_mps - SPEED_EPS) & (v[None, :] <= v_max[:, None] + SPEED_EPS)
