@@ -175,7 +175,7 @@ class AccController:
             problem = self._check(obs, v_ref_mps)
             if problem:
                 return self._fallback(obs, "invalid_input", problem, 0.0, None)
-            stop = self.signal_logic.plan(obs)
+            stop = self.signal_logic.plan(obs, v_ref_mps)
             inputs = self._inputs(obs, np.asarray(v_ref_mps, dtype=float), stop, planned)
             res = self.mpc.solve(inputs)
             if res.success:

@@ -24,11 +24,22 @@ Decision (sticky per signal; re-checked every step):
   if it clears before red at all; otherwise ``stop`` if the brakes can still make it; otherwise
   ``go`` (the dilemma zone, which the paper's assumption ``yellow_s >= t_stop^max`` rules out);
 - green with the red inside the horizon: ``go`` if the ego clears with that margin at its
-  current speed, else ``stop`` if the brakes can make it, else ``go``.
-- a ``go`` that can no longer clear turns into ``stop`` while the brakes can still make it; a
-  ``stop`` stays a stop unless the brakes can no longer make it and the ego can clear, or the
-  light is still green and the ego now clears with the margin (it sped up towards a crossing
-  its plan had scheduled on the yellow).
+  current speed, or following its reference (below), else ``stop`` if the brakes can make it,
+  else ``go``.
+- a ``go`` that can no longer clear (at its current speed or following its reference) turns
+  into ``stop`` while the brakes can still make it; a ``stop`` stays a stop unless the brakes
+  can no longer make it and the ego can clear, or the light is still green and the ego now
+  clears with the margin (it sped up towards a crossing its plan had scheduled on the yellow,
+  or its reference moves it off a standstill at the line).
+
+Following the reference (``plan(obs, v_ref_mps)``): the reference rolled out with the
+acceleration capped at ``GO_ACCEL_FRACTION`` of the vehicle's limit, at most the speed limit,
+and no closer to a radar lead (at its speed) than ``d_min_m``. The current-speed test alone never
+lets a car standing at the line go, however long the green lasts (a SPaT outage stopped one
+0.6 m before a line and held it there through 2.5 s of green and the yellow: a whole red more),
+and it holds back a car that a queue released slowly near the end of its green. A reference
+that slows for a later green does not pass, so the ACC still never takes a yellow its plan
+did not mean to take.
 
 Close signals (a double intersection, stop lines 15-60 m apart): the nearest line that needs
 a ``stop`` binds, not only the nearest line. When the nearest is ``none`` or ``go`` and a later
@@ -60,6 +71,7 @@ from ecoacc.units import GRAVITY_MPS2
 
 DECISION_NONE, DECISION_STOP, DECISION_GO = "none", "stop", "go"
 BRAKE_RESERVE = 0.9  # [-] fraction of the brake limit the decision logic may count on
+GO_ACCEL_FRACTION = 0.5  # [-] fraction of accel_max the reference test counts on to clear a line
 
 
 @dataclass(frozen=True)
@@ -88,6 +100,7 @@ class SignalLogic:
         self.go_margin_s = 0.5 * scenario.eco.yellow_margin_s  # go only when clear this long before red
         self._sticky: dict[int, str] = {}  # signal index -> its sticky decision
         self._current: tuple[int, str] | None = None  # the binding signal and its decision
+        self._rollout: np.ndarray | None = None  # distance covered following the reference, k = 0..N
 
     def reset(self) -> None:
         self._sticky = {}
@@ -112,8 +125,10 @@ class SignalLogic:
             return ttc, ttc + red
         return 0.0, ttc
 
-    def plan(self, obs: Observation) -> StopLinePlan:
-        """The binding stop line's plan (module docstring: close signals)."""
+    def plan(self, obs: Observation, v_ref_mps: np.ndarray | None = None) -> StopLinePlan:
+        """The binding stop line's plan (module docstring: close signals); ``v_ref_mps`` (N + 1
+        speeds, None: the current-speed tests alone): the reference the ego follows."""
+        self._rollout = self._reference_rollout(obs, v_ref_mps) if v_ref_mps is not None else None
         msgs = [m for m in obs.spat if m.position_m > obs.s_m - 1e-9] if obs.spat else []
         if not msgs:
             self._sticky, self._current = {}, None
@@ -139,6 +154,37 @@ class SignalLogic:
                 break
         self._current = (chosen.signal_index, chosen.decision) if chosen.decision != DECISION_NONE else None
         return chosen
+
+    def _reference_rollout(self, obs: Observation, v_ref_mps: np.ndarray) -> np.ndarray | None:
+        """Distance [m] the ego covers by each step k = 0..N following ``v_ref_mps`` (module
+        docstring: following the reference); None for a reference of another length."""
+        ref = np.asarray(v_ref_mps, dtype=float)
+        N, ts = self.N, self.acc.dt_s
+        if ref.shape != (N + 1,) or not np.isfinite(ref).all():
+            return None
+        veh = self.vehicle
+        a_go = GO_ACCEL_FRACTION * veh.accel_max_mps2
+        v_lim = max(self.road.speed_limit_at(max(obs.s_m, 0.0)), 0.0)
+        v = np.empty(N + 1)
+        v[0] = max(obs.v_mps, 0.0)
+        for k in range(1, N + 1):  # the acceleration also within the same fraction of the power limit
+            a = min(a_go, GO_ACCEL_FRACTION * veh.power_max_w / (veh.mass_kg * max(v[k - 1], 1.0)))
+            v[k] = min(max(ref[k], 0.0), v[k - 1] + a * ts, max(v_lim, v[k - 1]))
+        s = np.concatenate(([0.0], np.cumsum(0.5 * ts * (v[1:] + v[:-1]))))
+        if obs.radar is not None:
+            v_lead = max(obs.radar.lead_speed_mps(obs.v_mps), 0.0)
+            room = obs.radar.gap_m + v_lead * ts * np.arange(N + 1) - self.acc.d_min_m
+            s = np.minimum(s, np.maximum.accumulate(np.maximum(room, 0.0)))
+        return s
+
+    def _reference_clear_s(self, d: float) -> float:
+        """When the reference roll-out is past the line ``d`` ahead by the clear margin [s from
+        now] (inf: not within the horizon, or no reference)."""
+        s = self._rollout
+        if s is None:
+            return math.inf
+        past = np.flatnonzero(s >= d + self.acc.clear_margin_m)
+        return float(past[0]) * self.acc.dt_s if len(past) else math.inf
 
     def _clears_first(self, first: StopLinePlan, later: StopLinePlan, v: float) -> bool:
         """Braking evenly to stop before ``later``'s line, is the ego past ``first``'s line (by
@@ -168,7 +214,8 @@ class SignalLogic:
                 return None
             decision = DECISION_STOP
         else:
-            decision = self._decide(self._sticky.get(msg.signal_index, DECISION_NONE), msg.phase, d, v, t_red, brake)
+            decision = self._decide(self._sticky.get(msg.signal_index, DECISION_NONE), msg.phase, d, v, t_red, brake,
+                                    self._reference_clear_s(d))
         self._sticky[msg.signal_index] = decision
         k = np.arange(N + 1)
         red = (k * ts >= t_red - 1e-9) & ((k - 1) * ts < t_green)
@@ -201,7 +248,8 @@ class SignalLogic:
         return BRAKE_RESERVE * limit
 
     def _decide(self, prev: str, phase: Phase, d: float, v: float, t_red: float,
-                brake_mps2: float | None = None) -> str:
+                brake_mps2: float | None = None, ref_clear_s: float = math.inf) -> str:
+        """``ref_clear_s``: when the reference roll-out clears the line [s from now]."""
         acc = self.acc
         brake_mps2 = self.brake_mps2 if brake_mps2 is None else brake_mps2
         if t_red <= 0.0:
@@ -210,6 +258,10 @@ class SignalLogic:
         can_brake = required_decel_mps2(v, d - 0.5 * acc.dt_s * v) <= brake_mps2
         can_clear = d + acc.clear_margin_m <= v * t_red
         can_go = d + acc.clear_margin_m <= v * (t_red - self.go_margin_s)  # clears with the margin
+        if phase == Phase.GREEN and ref_clear_s <= t_red - self.go_margin_s:
+            can_go = True  # following the reference it clears with the margin
+        if prev == DECISION_GO and ref_clear_s <= t_red:
+            can_clear = True  # a go taken on the reference stays a go while it clears by it
         if prev == DECISION_STOP:
             if phase == Phase.GREEN and can_go:
                 return DECISION_GO
