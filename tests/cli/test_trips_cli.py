@@ -93,6 +93,12 @@ def test_campaign_writes_counts_and_replay_reruns_a_run_exactly(tmp_path, capsys
     direct = campaign_run(spec)["summary"]
     assert replayed["travel_time_s"] == pytest.approx(direct["travel_time_s"], abs=1e-9)
     assert replayed["steps"] == direct["steps"]
+    assert (tmp_path / "rep" / "trip.png").is_file()
+    # --no-figures holds for a replay too: the same run, no PNG
+    assert main(["run", "--replay", str(path), "--no-figures", "--out", str(tmp_path / "rep2")]) == 0
+    again = json.loads((tmp_path / "rep2" / "summary.json").read_text())
+    assert again["travel_time_s"] == replayed["travel_time_s"]
+    assert not list((tmp_path / "rep2").glob("*.png"))
 
 
 def test_glosa_needs_sumo_traffic(capsys):

@@ -113,7 +113,7 @@ def _run_replay(args: argparse.Namespace, out: Path | None) -> int:
 
         doc = json.loads(Path(args.replay).read_text("utf-8"))
         scenario = scenario_from_mapping(tomllib.loads(doc["scenario_toml"]))
-        for path in write_run(ep.result, scenario, out):
+        for path in write_run(ep.result, scenario, out, figures=args.figures):
             print(f"wrote {path}")
     return EXIT_OK
 
