@@ -461,3 +461,16 @@ def test_a_go_taken_on_the_reference_stays_a_go_while_the_reference_clears(logic
     other = SignalLogic(logic_scenario())
     assert other.plan(_obs(350.4, 0.0, _msg(G, 2.5)), _ramp(2.0)).decision == DECISION_GO
     assert other.plan(later).decision == DECISION_STOP
+
+
+def test_a_plan_creeping_through_the_end_of_the_green_is_not_stopped_for_its_clear_margin(logic):
+    """6 m before the line at 1.1 m/s, red in 6.5 s, the plan's reference creeping on at
+    1.1 m/s: at its speed it is not 1 m past the line with the margin (7 m > 1.1 x 6 = 6.6 m),
+    a stop by the current-speed rule, though the plan crosses at 5.5 s. Its reference reaches
+    the line at step 28 (0.22 k >= 6 m: 5.6 s <= 6.0 s) and accelerating at 1 m/s^2 it is 1 m
+    past it at step 14 (1.1 t + t^2 / 2 >= 7: 2.8 s): a go. 8 m before the line the reference
+    reaches it only at step 37 (7.4 s): a stop."""
+    creep = np.full(41, 1.1)
+    assert SignalLogic(logic_scenario()).plan(_obs(345.0, 1.1, _msg(G, 2.5))).decision == DECISION_STOP
+    assert logic.plan(_obs(345.0, 1.1, _msg(G, 2.5)), creep).decision == DECISION_GO
+    assert SignalLogic(logic_scenario()).plan(_obs(343.0, 1.1, _msg(G, 2.5)), creep).decision == DECISION_STOP

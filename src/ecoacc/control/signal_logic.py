@@ -33,13 +33,17 @@ Decision (sticky per signal; re-checked every step):
   or its reference moves it off a standstill at the line).
 
 Following the reference (``plan(obs, v_ref_mps)``): the reference rolled out with the
-acceleration capped at ``GO_ACCEL_FRACTION`` of the vehicle's limit, at most the speed limit,
-and no closer to a radar lead (at its speed) than ``d_min_m``. The current-speed test alone never
+acceleration capped at ``GO_ACCEL_FRACTION`` of the vehicle's limit (and of its power), at most
+the speed limit, and no closer to a radar lead (at its speed) than ``d_min_m``, reaches the
+line, and accelerating the same way the ego is past it by the clear margin, both half the
+yellow margin before red (a ``go`` kept: both before red). The current-speed test alone never
 lets a car standing at the line go, however long the green lasts (a SPaT outage stopped one
 0.6 m before a line and held it there through 2.5 s of green and the yellow: a whole red more),
-and it holds back a car that a queue released slowly near the end of its green. A reference
-that slows for a later green does not pass, so the ACC still never takes a yellow its plan
-did not mean to take.
+it holds back a car that a queue released slowly near the end of its green, and it stops a
+plan that creeps through the end of a yellow at 1 m/s (the clear margin alone is a second
+there: a campaign draw stood 30 s at a red its plan had crossed before). A reference that slows
+for a later green does not reach the line in time, so the ACC still never takes a yellow its
+plan did not mean to take.
 
 Close signals (a double intersection, stop lines 15-60 m apart): the nearest line that needs
 a ``stop`` binds, not only the nearest line. When the nearest is ``none`` or ``go`` and a later
@@ -100,7 +104,7 @@ class SignalLogic:
         self.go_margin_s = 0.5 * scenario.eco.yellow_margin_s  # go only when clear this long before red
         self._sticky: dict[int, str] = {}  # signal index -> its sticky decision
         self._current: tuple[int, str] | None = None  # the binding signal and its decision
-        self._rollout: np.ndarray | None = None  # distance covered following the reference, k = 0..N
+        self._rollout: tuple[np.ndarray, np.ndarray] | None = None  # distances covered, k = 0..N
 
     def reset(self) -> None:
         self._sticky = {}
@@ -155,9 +159,11 @@ class SignalLogic:
         self._current = (chosen.signal_index, chosen.decision) if chosen.decision != DECISION_NONE else None
         return chosen
 
-    def _reference_rollout(self, obs: Observation, v_ref_mps: np.ndarray) -> np.ndarray | None:
-        """Distance [m] the ego covers by each step k = 0..N following ``v_ref_mps`` (module
-        docstring: following the reference); None for a reference of another length."""
+    def _reference_rollout(self, obs: Observation, v_ref_mps: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Distances [m] covered by each step k = 0..N (module docstring: following the
+        reference): ``(following the reference, accelerating)``, both with the acceleration
+        capped, at most the speed limit and behind the radar's lead; None for a reference of
+        another length."""
         ref = np.asarray(v_ref_mps, dtype=float)
         N, ts = self.N, self.acc.dt_s
         if ref.shape != (N + 1,) or not np.isfinite(ref).all():
@@ -165,26 +171,34 @@ class SignalLogic:
         veh = self.vehicle
         a_go = GO_ACCEL_FRACTION * veh.accel_max_mps2
         v_lim = max(self.road.speed_limit_at(max(obs.s_m, 0.0)), 0.0)
-        v = np.empty(N + 1)
-        v[0] = max(obs.v_mps, 0.0)
-        for k in range(1, N + 1):  # the acceleration also within the same fraction of the power limit
-            a = min(a_go, GO_ACCEL_FRACTION * veh.power_max_w / (veh.mass_kg * max(v[k - 1], 1.0)))
-            v[k] = min(max(ref[k], 0.0), v[k - 1] + a * ts, max(v_lim, v[k - 1]))
-        s = np.concatenate(([0.0], np.cumsum(0.5 * ts * (v[1:] + v[:-1]))))
+        out = []
+        for cap in (np.maximum(ref, 0.0), np.full(N + 1, np.inf)):
+            v = np.empty(N + 1)
+            v[0] = max(obs.v_mps, 0.0)
+            for k in range(1, N + 1):  # the acceleration also within the same fraction of the power limit
+                a = min(a_go, GO_ACCEL_FRACTION * veh.power_max_w / (veh.mass_kg * max(v[k - 1], 1.0)))
+                v[k] = min(cap[k], v[k - 1] + a * ts, max(v_lim, v[k - 1]))
+            out.append(np.concatenate(([0.0], np.cumsum(0.5 * ts * (v[1:] + v[:-1])))))
         if obs.radar is not None:
             v_lead = max(obs.radar.lead_speed_mps(obs.v_mps), 0.0)
             room = obs.radar.gap_m + v_lead * ts * np.arange(N + 1) - self.acc.d_min_m
-            s = np.minimum(s, np.maximum.accumulate(np.maximum(room, 0.0)))
-        return s
+            room = np.maximum.accumulate(np.maximum(room, 0.0))
+            out = [np.minimum(s, room) for s in out]
+        return out[0], out[1]
 
-    def _reference_clear_s(self, d: float) -> float:
-        """When the reference roll-out is past the line ``d`` ahead by the clear margin [s from
-        now] (inf: not within the horizon, or no reference)."""
-        s = self._rollout
-        if s is None:
-            return math.inf
-        past = np.flatnonzero(s >= d + self.acc.clear_margin_m)
-        return float(past[0]) * self.acc.dt_s if len(past) else math.inf
+    def _reference_times_s(self, d: float) -> tuple[float, float]:
+        """``(t_line, t_clear)`` [s from now]: when the reference roll-out reaches the line ``d``
+        ahead, and when accelerating the ego is past it by the clear margin (inf: not within the
+        horizon, or no reference)."""
+        if self._rollout is None:
+            return math.inf, math.inf
+        follow, accel = self._rollout
+
+        def first(s: np.ndarray, x: float) -> float:
+            at = np.flatnonzero(s >= x)
+            return float(at[0]) * self.acc.dt_s if len(at) else math.inf
+
+        return first(follow, d), first(accel, d + self.acc.clear_margin_m)
 
     def _clears_first(self, first: StopLinePlan, later: StopLinePlan, v: float) -> bool:
         """Braking evenly to stop before ``later``'s line, is the ego past ``first``'s line (by
@@ -215,7 +229,7 @@ class SignalLogic:
             decision = DECISION_STOP
         else:
             decision = self._decide(self._sticky.get(msg.signal_index, DECISION_NONE), msg.phase, d, v, t_red, brake,
-                                    self._reference_clear_s(d))
+                                    *self._reference_times_s(d))
         self._sticky[msg.signal_index] = decision
         k = np.arange(N + 1)
         red = (k * ts >= t_red - 1e-9) & ((k - 1) * ts < t_green)
@@ -248,8 +262,10 @@ class SignalLogic:
         return BRAKE_RESERVE * limit
 
     def _decide(self, prev: str, phase: Phase, d: float, v: float, t_red: float,
-                brake_mps2: float | None = None, ref_clear_s: float = math.inf) -> str:
-        """``ref_clear_s``: when the reference roll-out clears the line [s from now]."""
+                brake_mps2: float | None = None, ref_line_s: float = math.inf,
+                accel_clear_s: float = math.inf) -> str:
+        """``ref_line_s``: when the reference reaches the line; ``accel_clear_s``: when
+        accelerating the ego clears it [s from now] (module docstring: following the reference)."""
         acc = self.acc
         brake_mps2 = self.brake_mps2 if brake_mps2 is None else brake_mps2
         if t_red <= 0.0:
@@ -258,10 +274,10 @@ class SignalLogic:
         can_brake = required_decel_mps2(v, d - 0.5 * acc.dt_s * v) <= brake_mps2
         can_clear = d + acc.clear_margin_m <= v * t_red
         can_go = d + acc.clear_margin_m <= v * (t_red - self.go_margin_s)  # clears with the margin
-        if phase == Phase.GREEN and ref_clear_s <= t_red - self.go_margin_s:
-            can_go = True  # following the reference it clears with the margin
-        if prev == DECISION_GO and ref_clear_s <= t_red:
-            can_clear = True  # a go taken on the reference stays a go while it clears by it
+        if phase == Phase.GREEN and max(ref_line_s, accel_clear_s) <= t_red - self.go_margin_s:
+            can_go = True  # its reference crosses, and it can clear, with the margin
+        if prev == DECISION_GO and max(ref_line_s, accel_clear_s) <= t_red:
+            can_clear = True  # a go its reference still takes stays a go while it can clear
         if prev == DECISION_STOP:
             if phase == Phase.GREEN and can_go:
                 return DECISION_GO
