@@ -406,7 +406,7 @@ def _ramp(a_mps2, v0=0.0, n=40, dt=0.2, cap=15.0):
     return np.minimum(v0 + a_mps2 * dt * np.arange(n + 1), cap)
 
 
-def test_a_car_standing_at_the_line_goes_on_the_green_its_reference_takes(logic):
+def test_a_car_standing_at_the_line_goes_on_the_green_its_reference_takes(scenario, logic):
     """Standing 0.6 m before signal 1 (a SPaT outage stopped it there), green for 2.5 s more and
     4 s of yellow: red in 6.5 s. Its reference ramps up at 2 m/s^2; rolled out at half of
     accel_max (1 m/s^2, 0.2 m/s a step) it covers 0.02 k^2 m by step k (trapezoids), so it is
@@ -419,38 +419,34 @@ def test_a_car_standing_at_the_line_goes_on_the_green_its_reference_takes(logic)
     go = logic.plan(_obs(350.4, 0.0, msg), _ramp(2.0))
     assert go.decision == DECISION_GO  # the sticky stop lifts on the green
     assert np.all(go.tl_mode[32:] == TL_GO)  # past the line from the last step before red (6.4 s) on
-    assert SignalLogic(logic_scenario()).plan(_obs(350.4, 0.0, msg), _ramp(2.0)).decision == DECISION_GO
+    assert SignalLogic(scenario).plan(_obs(350.4, 0.0, msg), _ramp(2.0)).decision == DECISION_GO
 
 
-def logic_scenario():
-    return load_scenario("arcadia")
-
-
-def test_the_reference_go_needs_the_margin_before_red_and_a_green():
+def test_the_reference_go_needs_the_margin_before_red_and_a_green(scenario):
     """10 m before the line at rest, a ramp reference: 1 m past it at step 24 (0.02 x 24^2 =
     11.52 m >= 11 m), 4.8 s from now. Green with red in 5.2 s: 4.8 > 5.2 - 0.5, a stop; red in
     5.4 s: 4.8 <= 4.9, a go. A fresh decision on yellow stays with the current-speed rules: at
     rest, red in 4.1 s 0.6 m before the line (clear at step 9, 1.8 s), a stop."""
-    assert SignalLogic(logic_scenario()).plan(_obs(341.0, 0.0, _msg(G, 1.2)), _ramp(2.0)).decision == DECISION_STOP
-    assert SignalLogic(logic_scenario()).plan(_obs(341.0, 0.0, _msg(G, 1.4)), _ramp(2.0)).decision == DECISION_GO
-    assert SignalLogic(logic_scenario()).plan(_obs(350.4, 0.0, _msg(Y, 4.1)), _ramp(2.0)).decision == DECISION_STOP
-    assert SignalLogic(logic_scenario()).plan(_obs(350.4, 0.0, _msg(G, 0.1)), _ramp(2.0)).decision == DECISION_GO
+    assert SignalLogic(scenario).plan(_obs(341.0, 0.0, _msg(G, 1.2)), _ramp(2.0)).decision == DECISION_STOP
+    assert SignalLogic(scenario).plan(_obs(341.0, 0.0, _msg(G, 1.4)), _ramp(2.0)).decision == DECISION_GO
+    assert SignalLogic(scenario).plan(_obs(350.4, 0.0, _msg(Y, 4.1)), _ramp(2.0)).decision == DECISION_STOP
+    assert SignalLogic(scenario).plan(_obs(350.4, 0.0, _msg(G, 0.1)), _ramp(2.0)).decision == DECISION_GO
 
 
-def test_a_slow_reference_or_a_standing_lead_keeps_the_stop(logic):
+def test_a_slow_reference_or_a_standing_lead_keeps_the_stop(scenario, logic):
     """10 m before the line at rest, red in 6.5 s: a reference creeping at 0.2 m/s covers
     1.58 m (0.02 + 0.04 x 39; not 11 m): stop. A ramp would clear (0.02 k^2 >= 11 at k = 24, 4.8 s), but a
     lead standing 3.5 m ahead leaves 0.5 m of room (3.5 - d_min 3 m): stop."""
     from ecoacc.models.observation import RadarTrack
 
     assert logic.plan(_obs(341.0, 0.0, _msg(G, 2.5)), np.full(41, 0.2)).decision == DECISION_STOP
-    assert SignalLogic(logic_scenario()).plan(_obs(341.0, 0.0, _msg(G, 2.5)), _ramp(2.0)).decision == DECISION_GO
+    assert SignalLogic(scenario).plan(_obs(341.0, 0.0, _msg(G, 2.5)), _ramp(2.0)).decision == DECISION_GO
     lead = Observation(t_s=100.0, s_m=341.0, v_mps=0.0, a_mps2=0.0, radar=RadarTrack(gap_m=3.5, rel_speed_mps=0.0),
                        spat=(_msg(G, 2.5),), done=False)
-    assert SignalLogic(logic_scenario()).plan(lead, _ramp(2.0)).decision == DECISION_STOP
+    assert SignalLogic(scenario).plan(lead, _ramp(2.0)).decision == DECISION_STOP
 
 
-def test_a_go_taken_on_the_reference_stays_a_go_while_the_reference_clears(logic):
+def test_a_go_taken_on_the_reference_stays_a_go_while_the_reference_clears(scenario, logic):
     """A go at rest 0.6 m before the line; a step later, on yellow, 0.5 m before it at 0.4 m/s
     with red in 2.5 s: at its speed it does not clear (1.5 m > 0.4 x 2.5) and it could stop,
     which alone would turn the go into a stop. Rolled out from 0.4 m/s (0.08 k + 0.02 k^2) it is
@@ -458,12 +454,12 @@ def test_a_go_taken_on_the_reference_stays_a_go_while_the_reference_clears(logic
     assert logic.plan(_obs(350.4, 0.0, _msg(G, 2.5)), _ramp(2.0)).decision == DECISION_GO
     later = _obs(350.5, 0.4, _msg(Y, 2.5, timestamp_s=100.2), t_s=100.2)
     assert logic.plan(later, _ramp(2.0, v0=0.4)).decision == DECISION_GO
-    other = SignalLogic(logic_scenario())
+    other = SignalLogic(scenario)
     assert other.plan(_obs(350.4, 0.0, _msg(G, 2.5)), _ramp(2.0)).decision == DECISION_GO
     assert other.plan(later).decision == DECISION_STOP
 
 
-def test_a_plan_creeping_through_the_end_of_the_green_is_not_stopped_for_its_clear_margin(logic):
+def test_a_plan_creeping_through_the_end_of_the_green_is_not_stopped_for_its_clear_margin(scenario, logic):
     """6 m before the line at 1.1 m/s, red in 6.5 s, the plan's reference creeping on at
     1.1 m/s: at its speed it is not 1 m past the line with the margin (7 m > 1.1 x 6 = 6.6 m),
     a stop by the current-speed rule, though the plan crosses at 5.5 s. Its reference reaches
@@ -471,6 +467,6 @@ def test_a_plan_creeping_through_the_end_of_the_green_is_not_stopped_for_its_cle
     past it at step 14 (1.1 t + t^2 / 2 >= 7: 2.8 s): a go. 8 m before the line the reference
     reaches it only at step 37 (7.4 s): a stop."""
     creep = np.full(41, 1.1)
-    assert SignalLogic(logic_scenario()).plan(_obs(345.0, 1.1, _msg(G, 2.5))).decision == DECISION_STOP
+    assert SignalLogic(scenario).plan(_obs(345.0, 1.1, _msg(G, 2.5))).decision == DECISION_STOP
     assert logic.plan(_obs(345.0, 1.1, _msg(G, 2.5)), creep).decision == DECISION_GO
-    assert SignalLogic(logic_scenario()).plan(_obs(343.0, 1.1, _msg(G, 2.5)), creep).decision == DECISION_STOP
+    assert SignalLogic(scenario).plan(_obs(343.0, 1.1, _msg(G, 2.5)), creep).decision == DECISION_STOP

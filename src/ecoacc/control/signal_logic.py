@@ -105,6 +105,7 @@ class SignalLogic:
         self._sticky: dict[int, str] = {}  # signal index -> its sticky decision
         self._current: tuple[int, str] | None = None  # the binding signal and its decision
         self._rollout: tuple[np.ndarray, np.ndarray] | None = None  # distances covered, k = 0..N
+        self._ref_input: tuple[Observation, np.ndarray] | None = None  # what the roll-out is made of
 
     def reset(self) -> None:
         self._sticky = {}
@@ -132,7 +133,8 @@ class SignalLogic:
     def plan(self, obs: Observation, v_ref_mps: np.ndarray | None = None) -> StopLinePlan:
         """The binding stop line's plan (module docstring: close signals); ``v_ref_mps`` (N + 1
         speeds, None: the current-speed tests alone): the reference the ego follows."""
-        self._rollout = self._reference_rollout(obs, v_ref_mps) if v_ref_mps is not None else None
+        self._ref_input = (obs, v_ref_mps) if v_ref_mps is not None else None  # rolled out on first use
+        self._rollout = None
         msgs = [m for m in obs.spat if m.position_m > obs.s_m - 1e-9] if obs.spat else []
         if not msgs:
             self._sticky, self._current = {}, None
@@ -170,15 +172,21 @@ class SignalLogic:
             return None
         veh = self.vehicle
         a_go = GO_ACCEL_FRACTION * veh.accel_max_mps2
+        p_go = GO_ACCEL_FRACTION * veh.power_max_w  # the same fraction of the power limit
         v_lim = max(self.road.speed_limit_at(max(obs.s_m, 0.0)), 0.0)
+        v0 = max(float(obs.v_mps), 0.0)
         out = []
-        for cap in (np.maximum(ref, 0.0), np.full(N + 1, np.inf)):
-            v = np.empty(N + 1)
-            v[0] = max(obs.v_mps, 0.0)
-            for k in range(1, N + 1):  # the acceleration also within the same fraction of the power limit
-                a = min(a_go, GO_ACCEL_FRACTION * veh.power_max_w / (veh.mass_kg * max(v[k - 1], 1.0)))
-                v[k] = min(cap[k], v[k - 1] + a * ts, max(v_lim, v[k - 1]))
-            out.append(np.concatenate(([0.0], np.cumsum(0.5 * ts * (v[1:] + v[:-1])))))
+        for cap in (np.maximum(ref, 0.0).tolist(), None):  # plain floats: a 40-step loop, every step
+            v, s, dist = v0, 0.0, [0.0]
+            for k in range(1, N + 1):
+                a = min(a_go, p_go / (veh.mass_kg * max(v, 1.0)))
+                nxt = min(v + a * ts, max(v_lim, v))
+                if cap is not None:
+                    nxt = min(nxt, cap[k])
+                s += 0.5 * ts * (v + nxt)
+                dist.append(s)
+                v = nxt
+            out.append(np.asarray(dist))
         if obs.radar is not None:
             v_lead = max(obs.radar.lead_speed_mps(obs.v_mps), 0.0)
             room = obs.radar.gap_m + v_lead * ts * np.arange(N + 1) - self.acc.d_min_m
@@ -190,6 +198,9 @@ class SignalLogic:
         """``(t_line, t_clear)`` [s from now]: when the reference roll-out reaches the line ``d``
         ahead, and when accelerating the ego is past it by the clear margin (inf: not within the
         horizon, or no reference)."""
+        if self._rollout is None and self._ref_input is not None:  # only a red in the horizon asks
+            self._rollout = self._reference_rollout(*self._ref_input)
+            self._ref_input = None
         if self._rollout is None:
             return math.inf, math.inf
         follow, accel = self._rollout
