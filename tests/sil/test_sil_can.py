@@ -76,7 +76,7 @@ def test_a_command_round_trips_within_the_dbc_resolution(a, ju, jl, torque, stop
 
 def test_the_layout_is_the_documented_one():
     # 0.5 m/s^2: raw (0.5 + 10.23) / 0.01 = 1073 = 0x431 in bits 0..10; jerks 5.0 -> raw 50 each
-    enc = encode_command(_cmd(accel_mps2=0.5, wheel_torque_nm=-100.0, stop_request=True), 9)
+    enc = encode_command(_cmd(accel_mps2=0.5, wheel_torque_nm=-100.0, stop_request=True), 9, state_seq=27)
     d = enc.frame.data
     word = int.from_bytes(d[:7], "little")
     assert word & 0x7FF == 1073
@@ -85,6 +85,7 @@ def test_the_layout_is_the_documented_one():
     assert (word >> 28) & 0x7 == COMMAND_SOURCES.index("mpc")
     assert int.from_bytes(d[4:6], "little", signed=True) == -100
     assert d[6] & 0x0F == 9
+    assert d[6] >> 4 == 27 % 16  # STATE_ECHO in bits 52..55
 
 
 @pytest.mark.parametrize("kw", [{"accel_mps2": 10.3}, {"accel_mps2": -10.3}, {"jerk_upper_mps3": 12.8},

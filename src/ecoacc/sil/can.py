@@ -32,6 +32,7 @@ docs/sil.md).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import secrets
@@ -160,6 +161,7 @@ class CommandFrame:
     enable: bool
     source: str
     wheel_torque_nm: float | None
+    state_echo: int = 0  # the seq mod 16 of the state the command answers (STATE_ECHO)
 
     @classmethod
     def of(cls, cmd: Command) -> CommandFrame:
@@ -262,13 +264,22 @@ def _decode(name: str, frame: CanFrame, last_counter: int | None) -> tuple[Frame
     return FrameResult(status, "", frame, counter=counter, lost=lost), values
 
 
-def encode_command(cmd: Command | CommandFrame, counter: int, *, channel: str = "vcan0") -> FrameResult:
-    """The ``ECOACC_ACCEL_CMD`` frame of ``cmd`` with rolling ``counter`` (``out_of_range``: not sent)."""
+def encode_command(cmd: Command | CommandFrame, counter: int, *, channel: str = "vcan0",
+                   state_seq: int | None = None) -> FrameResult:
+    """The ``ECOACC_ACCEL_CMD`` frame of ``cmd`` with rolling ``counter`` (``out_of_range``: not sent).
+
+    ``state_seq``: the seq of the state message the command answers, sent mod 16 as
+    ``STATE_ECHO`` (None: the frame's own ``state_echo``, 0 for a :class:`Command`)."""
     c = CommandFrame.of(cmd) if isinstance(cmd, Command) else cmd
+    if state_seq is not None:
+        if isinstance(state_seq, bool) or not isinstance(state_seq, int) or state_seq < 0:
+            raise ConfigError("state_seq", state_seq, "a message seq (an integer >= 0)")
+        c = dataclasses.replace(c, state_echo=state_seq % COUNTER_MODULO)
     values = {"ACCEL_REQ": c.accel_mps2, "JERK_UPPER_LIMIT": c.jerk_upper_mps3,
               "JERK_LOWER_LIMIT": c.jerk_lower_mps3, "STOP_REQ": int(c.stop_request), "ACC_ENABLE": int(c.enable),
               "TORQUE_REQ_VALID": int(c.wheel_torque_nm is not None), "CMD_SOURCE": COMMAND_SOURCES.index(c.source),
-              "WHEEL_TORQUE_REQ": 0.0 if c.wheel_torque_nm is None else c.wheel_torque_nm}
+              "WHEEL_TORQUE_REQ": 0.0 if c.wheel_torque_nm is None else c.wheel_torque_nm,
+              "STATE_ECHO": c.state_echo}
     return _encode(COMMAND_FRAME, values, counter, channel)
 
 
@@ -280,7 +291,8 @@ def decode_command(frame: CanFrame, last_counter: int | None = None) -> FrameRes
     value = CommandFrame(accel_mps2=float(v["ACCEL_REQ"]), jerk_upper_mps3=float(v["JERK_UPPER_LIMIT"]),
                          jerk_lower_mps3=float(v["JERK_LOWER_LIMIT"]), stop_request=bool(v["STOP_REQ"]),
                          enable=bool(v["ACC_ENABLE"]), source=COMMAND_SOURCES[int(v["CMD_SOURCE"])],
-                         wheel_torque_nm=float(v["WHEEL_TORQUE_REQ"]) if v["TORQUE_REQ_VALID"] else None)
+                         wheel_torque_nm=float(v["WHEEL_TORQUE_REQ"]) if v["TORQUE_REQ_VALID"] else None,
+                         state_echo=int(v["STATE_ECHO"]))
     return FrameResult(res.status, res.message, frame, value, res.counter, res.lost)
 
 
@@ -396,11 +408,11 @@ class CanLink:
         c = self._tx_counter.get(frame_id, -1) + 1
         return c % COUNTER_MODULO
 
-    def send_command(self, cmd: Command | CommandFrame) -> FrameResult:
-        """Encode and send ``cmd`` with the next rolling counter."""
+    def send_command(self, cmd: Command | CommandFrame, *, state_seq: int | None = None) -> FrameResult:
+        """Encode and send ``cmd`` with the next rolling counter (``state_seq``: see :func:`encode_command`)."""
         frame_id = load_dbc().get_message_by_name(COMMAND_FRAME).frame_id
         return self._send_encoded(frame_id, encode_command(cmd, self._next_counter(frame_id),
-                                                           channel=self.config.channel))
+                                                           channel=self.config.channel, state_seq=state_seq))
 
     def lose_command_frame(self) -> None:
         """Use up the next command counter without sending: a frame lost on the wire (a fault

@@ -259,6 +259,11 @@ class Inbox:
             q = self._recent[topic]
             return q[-1] if q else None
 
+    def recent(self, topic: str) -> list[Message]:
+        """The kept messages of ``topic``, oldest first (a copy)."""
+        with self._cv:
+            return list(self._recent[topic])
+
     def at(self, topic: str, stamp_s: float) -> Message | None:
         """The latest message of ``topic`` stamped at or before ``stamp_s`` (None: none)."""
         with self._cv:

@@ -518,7 +518,7 @@ class AccNode(Node):
             self.can["dropped_by_fault"] += 1
             self.link.lose_command_frame()
             return
-        res = self.link.send_command(cmd)
+        res = self.link.send_command(cmd, state_seq=st.seq)
         if res.status == "ok":
             self.can["sent"] += 1
         elif res.status == "bus_off":

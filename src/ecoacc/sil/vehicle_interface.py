@@ -17,12 +17,15 @@ from pathlib import Path
 import numpy as np
 
 from ecoacc.models.vehicle import VehicleModel
+from ecoacc.sil.can import COUNTER_MODULO
 from ecoacc.sil.messages import Command, EgoState, RadarTrack, Spat
 from ecoacc.sil.node import ACCEL_FRAME_LIMITS, Inbox, Node, Publisher, torque_within_limits_nm
 
 WATCHDOG_STEPS = 3  # control steps without a valid command before the controlled stop ...
 RATE_TOL_MPS3 = 0.5  # [m/s^3] above the frame's jerk limits: a rate exceedance (the frame's 0.1 resolution and more)
 WATCHDOG_MIN_WALL_S = 0.1  # [s] ... and at least this much wall time (five 20 ms CAN cycles)
+STATE_WAIT_S = 0.1  # [s] of wall time a frame waits for the state it answers (see `answered_state`)
+ECHO_BEHIND_MAX = 7  # states behind the newest a frame's echo may name; further: a state still to come
 
 
 class VehicleInterfaceNode(Node):
@@ -62,7 +65,7 @@ class VehicleInterfaceNode(Node):
             self.frames["accepted"] += 1
             self.frames["lost"] += res.lost
             cmd = res.value
-            st = self.inbox.get("state")
+            st = self.answered_state(cmd.state_echo)
             if st is None:
                 continue
             with self._lock:
@@ -84,6 +87,31 @@ class VehicleInterfaceNode(Node):
                 torque = float(np.clip(torque, lo, hi))
             self.pub.send(Command(seq=self.pub.seq(), stamp_s=st.stamp_s, accel_mps2=float(cmd.accel_mps2),
                                   source=cmd.source, wheel_torque_nm=torque, stop_request=bool(cmd.stop_request)))
+
+    def answered_state(self, echo: int) -> EgoState | None:
+        """The state a command frame answers, by the frame's ``STATE_ECHO`` (the state's seq mod 16).
+
+        The ACC and this node each get the traffic node's state over the middleware, and the
+        ACC's copy may come first: its frame for state k can then arrive while this node's newest
+        state is still k-1, or, before the clock starts (when the first instant is repeated
+        without waiting for answers), after k+1 or k+2. The echo names the state: the kept state
+        with that seq mod 16 when it is at most :data:`ECHO_BEHIND_MAX` behind the newest;
+        otherwise the frame's state is still on its way, and is waited for at most
+        :data:`STATE_WAIT_S` (then the newest state; None: no state yet). Each frame is matched
+        on its own, so that one matched wrongly (a state later than that wait) is not carried
+        into the next. Its instant stamps the actuation the traffic node's lockstep clock waits for."""
+        deadline = time.perf_counter() + STATE_WAIT_S
+        while True:
+            states = self.inbox.recent("state")
+            newest = states[-1] if states else None
+            for m in reversed(states):
+                if newest.seq - m.seq > ECHO_BEHIND_MAX:
+                    break
+                if m.seq % COUNTER_MODULO == echo:
+                    return m
+            left = deadline - time.perf_counter()
+            if left <= 0 or self.inbox.wait_new_state(-1 if newest is None else newest.seq, left) is None:
+                return newest
 
     def run(self) -> None:
         from ecoacc.sil.can import VehicleStatus
