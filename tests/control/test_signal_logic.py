@@ -470,3 +470,29 @@ def test_a_plan_creeping_through_the_end_of_the_green_is_not_stopped_for_its_cle
     assert SignalLogic(scenario).plan(_obs(345.0, 1.1, _msg(G, 2.5))).decision == DECISION_STOP
     assert logic.plan(_obs(345.0, 1.1, _msg(G, 2.5)), creep).decision == DECISION_GO
     assert SignalLogic(scenario).plan(_obs(343.0, 1.1, _msg(G, 2.5)), creep).decision == DECISION_STOP
+
+
+def test_a_stop_for_a_made_up_red_is_decided_afresh_when_spat_comes_back(logic):
+    """A campaign draw's numbers: creeping at 2.17 m/s, 2.9 m before the line, the guard makes up
+    a red (stale SPaT within stopping reach: 2.17^2 = 4.7 <= 2 x 3.5 x 2.9): stop. 0.2 s later
+    the broadcast yellow is back, red in 2.3 s, 2.5 m at 2.07 m/s: 3.5 <= 2.07 x 1.8 = 3.73
+    clears with the margin, so go; a sticky stop would have stayed one (4.28 / (2 x 2.29) =
+    0.93 <= 6.24: the brakes make it) and stood through the red."""
+    made_up = SpatMessage(signal_index=1, position_m=351.0, phase=R, time_to_change_s=1e3, timestamp_s=100.0,
+                          synthetic=True)
+    assert logic.plan(_obs(348.1, 2.17, made_up)).decision == DECISION_STOP
+    back = logic.plan(_obs(348.5, 2.07, _msg(Y, 2.3, timestamp_s=100.2), t_s=100.2))
+    assert back.decision == DECISION_GO
+    # the same stop decided on a broadcast phase stays a stop (the sticky rule)
+    assert logic._decide(DECISION_STOP, Y, 2.5, 2.07, 2.3) == DECISION_STOP
+
+
+def test_a_made_up_red_that_persists_keeps_the_stop(logic):
+    """Two made-up reds in a row: the stop stays (the second is no broadcast phase); the
+    broadcast red that follows keeps it too (decided afresh, red now: stop)."""
+    for k in range(2):
+        made_up = SpatMessage(signal_index=1, position_m=351.0, phase=R, time_to_change_s=1e3,
+                              timestamp_s=100.0 + 0.2 * k, synthetic=True)
+        assert logic.plan(_obs(340.0, 5.0, made_up, t_s=100.0 + 0.2 * k)).decision == DECISION_STOP
+    assert logic.plan(_obs(341.0, 4.0, _msg(R, 10.0, timestamp_s=100.4), t_s=100.4)).decision == DECISION_STOP
+    assert 1 not in logic._made_up

@@ -31,6 +31,12 @@ Decision (sticky per signal; re-checked every step):
   can no longer make it and the ego can clear, or the light is still green and the ego now
   clears with the margin (it sped up towards a crossing its plan had scheduled on the yellow,
   or its reference moves it off a standstill at the line).
+- a ``stop`` for a made-up red (the guard's ``synthetic`` message: stale SPaT within stopping
+  reach) is not sticky: when a broadcast message comes back, its phase is decided afresh. A
+  campaign draw crept through a yellow it had planned to take at 2 m/s, 3 m before the line;
+  half its SPaT was lost, the last message aged past 1 s, and the stop decided on that made-up
+  red outlived the yellow that came back 0.2 s later, which it would have cleared with the
+  margin: it stood through a 40 s red.
 
 Following the reference (``plan(obs, v_ref_mps)``): the reference rolled out with the
 acceleration capped at ``GO_ACCEL_FRACTION`` of the vehicle's limit (and of its power), at most
@@ -103,12 +109,14 @@ class SignalLogic:
         self.brake_mps2 = -VehicleModel(scenario.vehicle).max_decel_mps2 * BRAKE_RESERVE  # flat road
         self.go_margin_s = 0.5 * scenario.eco.yellow_margin_s  # go only when clear this long before red
         self._sticky: dict[int, str] = {}  # signal index -> its sticky decision
+        self._made_up: set[int] = set()  # signals whose sticky stop a synthetic (made-up) red decided
         self._current: tuple[int, str] | None = None  # the binding signal and its decision
         self._rollout: tuple[np.ndarray, np.ndarray] | None = None  # distances covered, k = 0..N
         self._ref_input: tuple[Observation, np.ndarray] | None = None  # what the roll-out is made of
 
     def reset(self) -> None:
         self._sticky = {}
+        self._made_up = set()
         self._current = None
 
     @property
@@ -137,11 +145,12 @@ class SignalLogic:
         self._rollout = None
         msgs = [m for m in obs.spat if m.position_m > obs.s_m - 1e-9] if obs.spat else []
         if not msgs:
-            self._sticky, self._current = {}, None
+            self._sticky, self._current, self._made_up = {}, None, set()
             return StopLinePlan(None, 0.0, DECISION_NONE, np.full(self.N + 1, TL_NONE, dtype=int),
                                 False, math.inf, math.inf)
         ahead = {m.signal_index for m in msgs}
         self._sticky = {i: d for i, d in self._sticky.items() if i in ahead}
+        self._made_up &= ahead
         first = self._plan_for(msgs[0], obs)
         chosen = first
         if first.decision != DECISION_STOP:
@@ -232,6 +241,7 @@ class SignalLogic:
         t_red, t_green = self.red_interval_s(msg, obs.t_s)
         if t_red > N * ts and not force_stop:
             self._sticky.pop(msg.signal_index, None)
+            self._made_up.discard(msg.signal_index)
             return StopLinePlan(msg.signal_index, d, DECISION_NONE, mode, False, t_red, t_green)
         brake = self._brake_mps2(obs.s_m, msg.position_m)
         if force_stop:
@@ -239,9 +249,15 @@ class SignalLogic:
                 return None
             decision = DECISION_STOP
         else:
-            decision = self._decide(self._sticky.get(msg.signal_index, DECISION_NONE), msg.phase, d, v, t_red, brake,
-                                    *self._reference_times_s(d))
+            prev = self._sticky.get(msg.signal_index, DECISION_NONE)
+            if not msg.synthetic and msg.signal_index in self._made_up:
+                prev = DECISION_NONE  # a stop for a made-up red decided nothing about the phase now broadcast
+            decision = self._decide(prev, msg.phase, d, v, t_red, brake, *self._reference_times_s(d))
         self._sticky[msg.signal_index] = decision
+        if msg.synthetic and decision == DECISION_STOP:
+            self._made_up.add(msg.signal_index)
+        else:
+            self._made_up.discard(msg.signal_index)
         k = np.arange(N + 1)
         red = (k * ts >= t_red - 1e-9) & ((k - 1) * ts < t_green)
         if decision == DECISION_STOP:
