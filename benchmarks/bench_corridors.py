@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_corridors.py [--count 50] [--seed 7] [--workers N]
 [--traffic-seeds 1] [--no-bound] [--signal-control fixed|actuated|coordinated]
-[--see-queues shorter|all|off] [--scheduler ADDRESS]``. Each corridor
+[--see-queues shorter|all|off] [--reliability ETA] [--scheduler ADDRESS]``. Each corridor
 (:func:`ecoacc.experiments.corridors.random_fixed_corridor`: 1-4 km, 3-9 signals, limits
 11-20 m/s, random cycles, splits, yellows, offsets and queue-delay PMFs, some grades and lower
 speed zones) is driven by both controllers without traffic and with built-in traffic, and the
@@ -48,12 +48,18 @@ def main() -> None:
                     help="run every signal by its sheet, fully actuated or coordinated-actuated (no bound then)")
     ap.add_argument("--see-queues", default=None, choices=SEE_QUEUES,
                     help="eco.see_queues for every corridor (default: the scenario's)")
+    ap.add_argument("--reliability", type=float, default=None,
+                    help="eco.reliability (eta) for every corridor, in [0, 1] (default: the scenario's)")
     ap.add_argument("--scheduler", default=None, help="a Dask scheduler address")
     ap.add_argument("--out", default=str(RESULTS / "corridors.json"))
     args = ap.parse_args()
     base = load_scenario("arcadia")
     if args.see_queues is not None:
         base = base.replace(eco=dataclasses.replace(base.eco, see_queues=args.see_queues))
+    if args.reliability is not None:
+        if not 0.0 <= args.reliability <= 1.0:
+            ap.error(f"--reliability: {args.reliability!r} is not a number in [0, 1]")
+        base = base.replace(eco=dataclasses.replace(base.eco, reliability=args.reliability))
     jobs = [CorridorJob(i, args.seed, base, tuple(range(args.traffic_seeds)), not args.no_bound,
                         args.signal_control) for i in range(args.count)]
     records: list[dict] = []
@@ -70,7 +76,8 @@ def main() -> None:
     out = {"benchmark": "corridors", "ecoacc_version": __version__,
            "options": {"count": args.count, "seed": args.seed, "traffic_seeds": args.traffic_seeds,
                        "bound": not args.no_bound and args.signal_control == "fixed",
-                       "signal_control": args.signal_control, "scenario_base": "arcadia"},
+                       "signal_control": args.signal_control, "scenario_base": "arcadia",
+                       "see_queues": base.eco.see_queues, "reliability": base.eco.reliability},
            "machine": {"platform": platform.platform(), "python": platform.python_version(),
                        "cpus": os.cpu_count(), "workers": args.workers},
            "wall_s": time.perf_counter() - t0, "summary": summary, "rows": records}
