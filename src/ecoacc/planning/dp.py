@@ -232,6 +232,29 @@ class PlanResult:
     final_speed_mps: float = math.nan  # the plan's speed at the road end [m/s]
     target_final_speed_mps: float = math.nan  # the terminal speed of the grid (v_end) [m/s]
 
+    @property
+    def near_miss(self) -> bool:
+        """Infeasible only by the DP's own time resolution: every violation a crossing window or
+        the deadline missed by at most one time cell of the grid (``grid_info["dt_s"]``).
+
+        The DP keeps time on a grid of ``eco.dt_s``; the exact re-simulation of its plan can land
+        a crossing the grid puts inside a window a few hundredths of a second outside it, and no
+        escalation of the penalty moves a plan the grid already counts as inside. A random
+        corridor's first plan at eta = 0.7 missed two windows 2 km ahead by 0.03 and 0.15 s;
+        taken for infeasible, it sent ECO-ACC onto the cruise reference, into a red and 57 %
+        above the clairvoyant bound. The closed loop follows such a plan
+        (:attr:`followable`): it is re-solved every ``eco.replan_period_s`` as the car nears
+        the lines, and the ACC enforces the light whatever the plan says."""
+        cell = self.grid_info.get("dt_s")
+        return (not self.feasible and bool(self.violations) and cell is not None
+                and all(v.constraint in ("window", "deadline") and 0.0 <= v.amount <= float(cell)
+                        for v in self.violations))
+
+    @property
+    def followable(self) -> bool:
+        """The closed loop follows this plan: feasible, or a :attr:`near_miss`."""
+        return self.feasible or self.near_miss
+
     def raise_for_status(self) -> None:
         """Raise :class:`InfeasibleError` if the plan is infeasible."""
         if not self.feasible:

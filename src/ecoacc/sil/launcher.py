@@ -322,6 +322,7 @@ def _with_node_timings(episode, node_stats: dict):
         changes["planner_solve_ms"] = TimingStats(median=m["median"], p99=m["p99"], max=m["max"])
         changes["planner_solves"] = int(planner.get("planner_solves", 0))
         changes["planner_infeasible_steps"] = int(planner.get("infeasible_steps", 0))
+        changes["planner_near_miss_steps"] = int(planner.get("near_miss_steps", 0))
         changes["planner_relaxed_terminal_plans"] = int(planner.get("relaxed_terminal_plans", 0))
     return dataclasses.replace(episode, summary=dataclasses.replace(s, **changes))
 

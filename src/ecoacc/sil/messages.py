@@ -478,7 +478,9 @@ class Reference(Message):
                                         "v_ref_mps": "the plan's speed at each position [m/s]",
                                         "horizon_dt_s": "time step of horizon_v_mps [s]",
                                         "horizon_v_mps": "reference speed at stamp_s + k * horizon_dt_s [m/s]",
-                                        "feasible": "the plan meets every constraint (false: a cruise reference)"}
+                                        "feasible": "the plan is followed: it meets every constraint, or misses a "
+                                                    "window or the deadline only within the planner's time cell "
+                                                    "(false: a cruise reference)"}
 
     policy_version: str
     s_m: tuple[float, ...] = ()

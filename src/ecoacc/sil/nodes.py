@@ -372,7 +372,7 @@ class PlannerNode(Node):
         eco = getattr(self.controller, "eco", None)
         feasible = True
         if eco is not None and eco.result is not None:
-            feasible = bool(eco.result.feasible)
+            feasible = bool(eco.result.followable)  # a near miss is followed, as `ecoacc run` does
             if version != self._plan_version:  # a new plan: send it once, from here on
                 tr = eco.result.trajectory
                 keep = tr.s_m >= st.s_m - PLAN_POINTS_M
@@ -396,6 +396,7 @@ class PlannerNode(Node):
                 "planner_solves": 0 if ps is None else len(ps.solve_times_s),
                 "planner_solve_ms": timing_ms([1e3 * x for x in ps.solve_times_s]) if ps is not None else None,
                 "infeasible_steps": 0 if ps is None else ps.infeasible_steps,
+                "near_miss_steps": 0 if ps is None else ps.near_miss_steps,
                 "relaxed_terminal_plans": 0 if ps is None else ps.relaxed_terminal_plans,
                 "bus": self.bus_stats(("state", "radar", "spat"))}
 

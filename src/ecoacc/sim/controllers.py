@@ -10,7 +10,9 @@ One object per controller name (:data:`~ecoacc.choices.CONTROLLERS`), chosen onc
   crossing schedule meets every chance constraint and the deadline, as when actuated signals run
   far from the programmed timing) it drives the cruise reference of ``acc-only`` and counts the
   steps (``planner_infeasible_steps``): an infeasible, penalised policy can crawl at the minimum
-  speed for minutes.
+  speed for minutes. A plan that misses only by the DP's time cell
+  (:attr:`~ecoacc.planning.dp.PlanResult.near_miss`) is followed, and its steps counted
+  (``planner_near_miss_steps``).
 - ``acc-only`` (:class:`AccOnlyController`, the paper's baseline): a constant reference equal to
   the speed limit at the ego's position.
 - ``eco-offline`` (:class:`OfflineEcoController`): plan once at the start; the reference is the
@@ -116,6 +118,7 @@ class _EcoController:
         self.eco = EcoTask(scenario, settings)
         self.initial_plan: PlanResult | None = None
         self.cruise_steps = 0
+        self.near_miss_steps = 0  # steps on a plan infeasible only within the DP's time cell (PlanResult.near_miss)
         self.reference_planned = False  # the last reference is the plan's (not the cruise reference)
 
     @property
@@ -133,6 +136,7 @@ class _EcoController:
         eco = self.eco
         return PlannerStats(
             solve_times_s=tuple(eco.solve_times_s), infeasible_steps=self.cruise_steps,
+            near_miss_steps=self.near_miss_steps,
             relaxed_terminal_plans=eco.relaxed_terminal_plans,
             reused_stages=tuple(eco.reused), computed_stages=tuple(eco.computed),
             initial_plan_feasible=self.initial_plan.feasible if self.initial_plan is not None else None,
@@ -149,8 +153,10 @@ class OnlineEcoController(_EcoController):
 
     def reference(self, obs: Observation, dt_s: float, n: int) -> np.ndarray:
         self.eco.on_step(obs)
-        self.reference_planned = bool(self.eco.result.feasible)
+        res = self.eco.result
+        self.reference_planned = bool(res.followable)
         if self.reference_planned:
+            self.near_miss_steps += int(res.near_miss)
             return self.eco.reference(obs, dt_s, n)
         self.cruise_steps += 1  # an infeasible plan is not followed
         return cruise_reference(self.scenario, obs, n)

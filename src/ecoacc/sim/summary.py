@@ -145,6 +145,7 @@ class PlannerStats:
 
     solve_times_s: tuple[float, ...] = ()  # wall clock of every published solve [s]
     infeasible_steps: int = 0  # reference steps on the cruise fallback (the plan was infeasible)
+    near_miss_steps: int = 0  # reference steps on a plan infeasible only within the DP's time cell
     relaxed_terminal_plans: int = 0  # published plans ending below the terminal speed (out of reach)
     reused_stages: tuple[int, ...] = ()  # per solve: value-function stages reused
     computed_stages: tuple[int, ...] = ()  # per solve: stages recomputed
@@ -202,6 +203,7 @@ class EpisodeSummary:
     planner_solve_ms: TimingStats
     planner_solves: int
     planner_infeasible_steps: int
+    planner_near_miss_steps: int  # steps on a plan that missed a window or the deadline by <= one DP time cell
     planner_relaxed_terminal_plans: int  # plans ending below the terminal speed, which was out of reach
     planner_reused_stages_mean: float | None
     planner_recomputed_stages: int
@@ -427,6 +429,7 @@ class EpisodeRecorder:
             planner_solve_ms=TimingStats.of_seconds(planner.solve_times_s),
             planner_solves=len(planner.solve_times_s),
             planner_infeasible_steps=int(planner.infeasible_steps),
+            planner_near_miss_steps=int(planner.near_miss_steps),
             planner_relaxed_terminal_plans=int(planner.relaxed_terminal_plans),
             planner_reused_stages_mean=(float(np.mean(planner.reused_stages)) if planner.reused_stages else None),
             planner_recomputed_stages=int(np.sum(planner.computed_stages[1:])) if planner.computed_stages else 0,
