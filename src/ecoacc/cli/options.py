@@ -12,6 +12,7 @@ the one-line message and exit code 2.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from collections.abc import Sequence
@@ -211,9 +212,9 @@ def load_scenario_arg(args: argparse.Namespace):
     if changes:
         scenario = scenario.with_eco(**changes)
     if getattr(args, "v2i_range", None) is not None:
-        from ecoacc.config.scenario import V2iConfig
-
-        scenario = scenario.replace(v2i=V2iConfig(range_m=args.v2i_range))
+        scenario = scenario.replace(v2i=dataclasses.replace(scenario.v2i, range_m=args.v2i_range))
+    if getattr(args, "v2i_queue_length", False):
+        scenario = scenario.replace(v2i=dataclasses.replace(scenario.v2i, queue_length=True))
     if getattr(args, "signal_control", None) is not None:
         scenario = scenario.with_signal_control(args.signal_control)
     return scenario
@@ -231,6 +232,9 @@ def add_v2i_options(p: argparse.ArgumentParser) -> None:
     add_number_option(p, "--v2i-range", dest="v2i_range", metavar="M", gt=0.0, le=V2I_RANGE_MAX_M,
                       help="SPaT only from signals at most M metres ahead (default: the scenario's "
                       "v2i.range_m; none: every signal ahead)")
+    p.add_argument("--v2i-queue-length", dest="v2i_queue_length", action="store_true",
+                   help="the roadside units also broadcast each approach's standing queue (J2735 queueLength; "
+                   "default: the scenario's v2i.queue_length)")
 
 
 def add_trade_off_options(p: argparse.ArgumentParser) -> None:

@@ -582,6 +582,10 @@ class V2iConfig:
         None, doc="radio range: SPaT only from signals whose stop line is at most this far ahead; beyond it "
         "the planner has the timing sheet and the history (default: every signal ahead) [m]",
         gt=0.0, le=V2I_RANGE_MAX_M)
+    queue_length: bool = field(
+        False, doc="the roadside units also broadcast the queue standing on the ego's approach (J2735 "
+        "ConnectionManeuverAssist.queueLength, from their detection), in every message, spat.jsonl and the SIL "
+        "wire; the planner does not use it yet (benchmarks/bench_queue_broadcast.py)")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -269,7 +269,20 @@ class BuiltinCorridorEnv:
     def _receive_spat(self, clock: _SignalClock, ep: _Episode):
         lo, hi, likely = clock.spat_timing()
         return self._spat.receive(self._stops, clock.phases, lo, ep.s_m, ep.t_s,
-                                  max_time_to_change_s=hi, likely_time_to_change_s=likely)
+                                  max_time_to_change_s=hi, likely_time_to_change_s=likely,
+                                  queue_length_m=self._queue_lengths_m(ep) if self.scenario.v2i.queue_length else None)
+
+    def _queue_lengths_m(self, ep: _Episode) -> np.ndarray:
+        """The queue standing at each stop line, the ego included (``v2i.queue_length``: what a
+        roadside unit's detection broadcasts as J2735 ``queueLength``) [m]."""
+        from ecoacc.models.queue import standing_queue_lengths_m
+
+        ego_len = self.scenario.vehicle.length_m
+        if ep.traffic is None:
+            return standing_queue_lengths_m(self._stops, [ep.s_m], [ego_len], [ep.v_mps])
+        snap = ep.traffic.snapshot()
+        return standing_queue_lengths_m(self._stops, np.append(snap.x_m, ep.s_m),
+                                        np.append(snap.length_m, ego_len), np.append(snap.v_mps, ep.v_mps))
 
     def signal_histories(self) -> tuple | None:
         """The learned history of each actuated signal's controller (``None`` for a fixed or

@@ -58,6 +58,7 @@ class SpatReceiver:
         t_s: float,
         max_time_to_change_s: Sequence[float] | None = None,
         likely_time_to_change_s: Sequence[float] | None = None,
+        queue_length_m: Sequence[float] | None = None,
     ) -> tuple[SpatMessage, ...]:
         """Messages for the stop lines strictly ahead of the front bumper ``s_m`` at time ``t_s``.
 
@@ -66,7 +67,8 @@ class SpatReceiver:
         likely end, confidence 1); with it (an actuated controller) ``time_to_change_s`` is the
         earliest change, ``max_time_to_change_s`` the latest (NaN: unknown, not broadcast) and
         ``likely_time_to_change_s`` the controller's estimate (NaN or absent: not broadcast; no
-        confidence is broadcast with it).
+        confidence is broadcast with it). ``queue_length_m``: each approach's standing queue
+        (J2735 ``queueLength``, whole metres), broadcast when given.
         """
         out = []
         for i, pos in enumerate(positions_m):
@@ -96,6 +98,7 @@ class SpatReceiver:
                     max_time_to_change_s=hi,
                     likely_time_to_change_s=likely,
                     likely_confidence=conf,
+                    queue_length_m=None if queue_length_m is None else float(queue_length_m[i]),
                 )
             )
         return tuple(out)

@@ -33,6 +33,10 @@ class SpatMessage:
     likely_time_to_change_s: float | None = None
     likely_confidence: float | None = None
     phase_elapsed_s: float | None = None  # time since the current phase began [s]
+    # J2735 ConnectionManeuverAssist.queueLength of the ego's approach: the distance from the stop
+    # line to the rear of the last vehicle of the queue standing there [m] (0: no queue; None: not
+    # broadcast, ``v2i.queue_length`` off)
+    queue_length_m: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -381,6 +381,7 @@ class SignalTiming(_Record):
         "max_end_s": "latest end (maxEndTime) [s]",
         "likely_end_s": "most likely end (likelyTime) [s]",
         "confidence_class": "J2735 TimeIntervalConfidence of likely_end_s, 0..15",
+        "queue_length_m": "the queue standing on the ego's approach, stop line to its last rear (queueLength) [m]",
     }
 
     signal_index: int
@@ -392,6 +393,7 @@ class SignalTiming(_Record):
     max_end_s: float | None = None
     likely_end_s: float | None = None
     confidence_class: int | None = None
+    queue_length_m: float | None = None
 
     def _validate(self) -> None:
         if self.confidence_class is not None and self.confidence_class >= CONFIDENCE_CLASSES:
@@ -402,6 +404,8 @@ class SignalTiming(_Record):
         lo, hi = self.min_end_s, self.max_end_s
         if lo is not None and hi is not None and hi < lo:
             raise ConfigError("SignalTiming.max_end_s", hi, f"an instant >= min_end_s = {lo!r}")
+        if self.queue_length_m is not None and not self.queue_length_m >= 0.0:
+            raise ConfigError("SignalTiming.queue_length_m", self.queue_length_m, "a length >= 0 [m] or null")
 
     @classmethod
     def from_observation(cls, m: SpatMessage) -> SignalTiming:
@@ -417,7 +421,8 @@ class SignalTiming(_Record):
                    timestamp_s=m.timestamp_s,
                    start_s=None if m.phase_elapsed_s is None else m.timestamp_s - m.phase_elapsed_s,
                    min_end_s=at(min_dt), max_end_s=at(m.max_time_to_change_s),
-                   likely_end_s=at(m.likely_time_to_change_s), confidence_class=conf)
+                   likely_end_s=at(m.likely_time_to_change_s), confidence_class=conf,
+                   queue_length_m=m.queue_length_m)
 
     def to_observation(self) -> SpatMessage:
         """The SPaT message the loop reads (times to change from ``timestamp_s``; unknown end: inf)."""
@@ -433,7 +438,8 @@ class SignalTiming(_Record):
             likely_time_to_change_s=until(self.likely_end_s),
             likely_confidence=None if self.confidence_class is None else j2735.CONFIDENCE_PROBABILITY[
                 self.confidence_class],
-            phase_elapsed_s=None if self.start_s is None else max(self.timestamp_s - self.start_s, 0.0))
+            phase_elapsed_s=None if self.start_s is None else max(self.timestamp_s - self.start_s, 0.0),
+            queue_length_m=self.queue_length_m)
 
 
 @dataclass(frozen=True, kw_only=True)

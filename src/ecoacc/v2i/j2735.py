@@ -27,6 +27,12 @@ DE_MovementPhaseState, DE_TimeIntervalConfidence, DE_MinuteOfTheYear, DE_DSecond
     yellow as ``protected-clearance`` and red as ``stop-And-Remain``; it reads 5/6 as green, 7/8
     as yellow and 2/3/4 as red (stop-then-proceed is a flashing red; pre-movement is the
     European red-amber: both forbid entering), and treats 0, 1 and 9 as no usable message.
+``MovementState.maneuverAssistList`` / ``ConnectionManeuverAssist.queueLength``
+    ``ZoneLength ::= INTEGER (0..10000)``, metres: the distance from the stop line to the rear
+    of the last vehicle of the queue standing on the connection's lanes (0: no queue). ecoacc has
+    no MAP, so its one connection is ``connectionID`` ``EGO_CONNECTION_ID``: the ego's lane
+    through the intersection. It is written rounded up to the metre (a queue never reads
+    shorter than it is) and only when the environment broadcasts it (``v2i.queue_length``).
 ``IntersectionState.moy`` / ``timeStamp``
     The minute of the UTC year and the milliseconds within that minute the message describes.
 
@@ -75,6 +81,8 @@ CONFIDENCE_PROBABILITY = (0.21, 0.36, 0.47, 0.56, 0.62, 0.68, 0.73, 0.77,
 # the movement ecoacc's corridors describe: the ego's through movement, signal group 2 (the NEMA
 # number of the major street's through phase); one intersection per signal, id = index + 1
 THROUGH_SIGNAL_GROUP = 2
+EGO_CONNECTION_ID = 1  # LaneConnectionID of the ego's through connection in maneuverAssistList
+ZONE_LENGTH_MAX_M = 10000  # ZoneLength's upper bound [m]
 
 
 def encode_time_mark(t_utc_s: float | None, now_utc_s: float) -> int:
@@ -193,6 +201,33 @@ def _timing_marks(m: SpatMessage, clock: UtcClock) -> dict:
 _TIMING_ORDER = ("startTime", "minEndTime", "maxEndTime", "likelyTime", "confidence", "nextTime")
 
 
+def _movement_state(m: SpatMessage, clock: UtcClock) -> dict:
+    state = {"signalGroup": THROUGH_SIGNAL_GROUP, "state-time-speed": [
+        {"eventState": event_state(m.phase), "timing": _timing_marks(m, clock)}]}
+    if m.queue_length_m is not None:
+        q = min(ZONE_LENGTH_MAX_M, max(0, math.ceil(m.queue_length_m - 1e-9)))
+        state["maneuverAssistList"] = [{"connectionID": EGO_CONNECTION_ID, "queueLength": int(q)}]
+    return state
+
+
+def _queue_length(ms_: dict, where: str) -> float | None:
+    """The ego connection's ``queueLength`` of a MovementState [m] (None: not broadcast)."""
+    assists = ms_.get("maneuverAssistList")
+    if assists is None:
+        return None
+    if not isinstance(assists, list):
+        raise ConfigError(f"{where}.maneuverAssistList", assists, "a list of ConnectionManeuverAssist objects")
+    for k, a in enumerate(assists):
+        aw = f"{where}.maneuverAssistList[{k}]"
+        if not isinstance(a, dict):
+            raise ConfigError(aw, a, "a ConnectionManeuverAssist object")
+        if _int_field(a, "connectionID", aw, 0, 255) != EGO_CONNECTION_ID:
+            continue
+        q = _int_field(a, "queueLength", aw, 0, ZONE_LENGTH_MAX_M, required=False)
+        return None if q is None else float(q)
+    return None
+
+
 def spat_to_j2735(messages: tuple[SpatMessage, ...], t_s: float, clock: UtcClock) -> dict:
     """The J2735 ``SPAT`` (JSON form) of the messages received at scenario time ``t_s``.
 
@@ -209,8 +244,7 @@ def spat_to_j2735(messages: tuple[SpatMessage, ...], t_s: float, clock: UtcClock
         intersections.append({
             "id": {"id": m.signal_index + 1}, "revision": 0, "status": [],
             "moy": m_moy, "timeStamp": m_ms,
-            "states": [{"signalGroup": THROUGH_SIGNAL_GROUP, "state-time-speed": [
-                {"eventState": event_state(m.phase), "timing": _timing_marks(m, clock)}]}],
+            "states": [_movement_state(m, clock)],
         })
     return {"timeStamp": moy, "intersections": intersections}
 
@@ -297,5 +331,6 @@ def spat_from_j2735(doc: dict, t_s: float, clock: UtcClock, positions_m: tuple[f
                 likely_time_to_change_s=_until(marks["likelyTime"], now),
                 likely_confidence=None if conf is None else CONFIDENCE_PROBABILITY[conf],
                 phase_elapsed_s=None if start is None or not math.isfinite(start) else max(now - start, 0.0),
+                queue_length_m=_queue_length(ms_, sw),
             ))
     return tuple(sorted(out, key=lambda m: m.position_m))

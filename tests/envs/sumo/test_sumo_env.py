@@ -308,3 +308,50 @@ def test_the_sumo_discharge_table_holds_on_queues_of_another_seed():
         d = s.delay_s[s.position == k]
         if d.size >= 10:
             assert table.clear_s[k - 1] - 1.0 <= np.median(d) <= table.clear_s[k - 1] + 1e-6, (k, np.median(d))
+
+
+def test_sumo_broadcasts_the_queue_the_ego_stands_in():
+    """``v2i.queue_length`` on, ACC-only through SUMO traffic: whenever the ego stands at a red
+    in the queue of its next stop line (first at the line, or its radar's lead standing within
+    the queue's 6 m spacing), the broadcast queue reaches at least to the ego's rear (a roadside
+    unit sees the ego too), and first at the line exactly to it; a vehicle past the line or a
+    moving one ends no queue. Off, nothing is broadcast."""
+    import dataclasses
+
+    from ecoacc.models.queue import QUEUE_GAP_MAX_M
+
+    base = _arcadia()
+    sc = base.replace(v2i=dataclasses.replace(base.v2i, queue_length=True))
+    env = SumoCorridorEnv(sc)
+    try:
+        res = run_episode(sc, env, seed=3, traffic="sumo",
+                          options=LoopOptions(controller="acc-only", max_time_s=150.0, surrounding_period_s=None))
+    finally:
+        env.close()
+    tr = res.trace
+    t, s, v, gap, lead_v = (tr.array(k) for k in ("t_s", "s_m", "v_mps", "gap_m", "lead_v_mps"))
+    row = {round(x, 6): k for k, x in enumerate(t)}
+    first = queued = 0
+    for ts, msgs in res.spat:
+        k = row.get(round(ts, 6))
+        if k is None or not msgs or v[k] > 0.05 or msgs[0].phase != Phase.RED:
+            continue
+        d = msgs[0].position_m - s[k]
+        q = msgs[0].queue_length_m
+        assert q is not None
+        alone = not np.isfinite(gap[k]) or gap[k] > d
+        if alone and d <= QUEUE_GAP_MAX_M:
+            assert q == pytest.approx(d + sc.vehicle.length_m, abs=1e-6)
+            first += 1
+        elif not alone and lead_v[k] < 0.1 and gap[k] <= QUEUE_GAP_MAX_M and d <= 60.0:
+            assert q >= d + sc.vehicle.length_m - 1e-6
+            queued += 1
+    # in this trip the ego never stands first at a line (the built-in test has that case)
+    assert queued > 20, (first, queued)
+    env = SumoCorridorEnv(base)
+    try:
+        off = run_episode(base, env, seed=3, traffic="sumo",
+                          options=LoopOptions(controller="acc-only", max_time_s=20.0, surrounding_period_s=None))
+    finally:
+        env.close()
+    assert all(m.queue_length_m is None for _, msgs in off.spat for m in msgs)

@@ -291,6 +291,21 @@ class SumoCorridor:
                 v.append(float(sim.call(api.vehicle.getSpeed, vid)))
         return SurroundingVehicles(tuple(ids), np.asarray(s), np.asarray(v))
 
+    def _queue_lengths_m(self, ep: SumoEpisode) -> np.ndarray:
+        """The queue standing at each stop line on the ego's lane sequence, the ego included
+        (``v2i.queue_length``: what a roadside unit's detection broadcasts as J2735
+        ``queueLength``) [m]."""
+        from ecoacc.models.queue import standing_queue_lengths_m
+
+        api, sim = ep.sim.api, ep.sim
+        front, length, speed = [], [], []
+        for lane in self.net.route_lanes:
+            for vid in sim.call(api.lane.getLastStepVehicleIDs, lane.lane_id):
+                front.append(lane.s_start_m + float(sim.call(api.vehicle.getLanePosition, vid)))
+                length.append(float(sim.call(api.vehicle.getLength, vid)))
+                speed.append(float(sim.call(api.vehicle.getSpeed, vid)))
+        return standing_queue_lengths_m(self._stops, front, length, speed)
+
     def collision_reports(self) -> list[dict]:
         """SUMO's collision reports involving the ego in this episode (see ``_log_hit``)."""
         return list(self.ego_collisions)
@@ -557,7 +572,9 @@ class SumoCorridor:
         obs = Observation(
             t_s=t, s_m=ep.s_m, v_mps=ep.v_mps, a_mps2=ep.a_mps2, radar=radar,
             spat=self._spat.receive(self._stops, ep.phases, ep.ttc_s, ep.s_m, t,
-                                    ep.ttc_max_s if self.options.signals == "actuated" else None),
+                                    ep.ttc_max_s if self.options.signals == "actuated" else None,
+                                    queue_length_m=self._queue_lengths_m(ep) if self.scenario.v2i.queue_length
+                                    else None),
             done=ep.done,
         )
         info = StepInfo(t_s=t, s_m=ep.s_m, v_mps=ep.v_mps, applied_torque_nm=ep.torque_nm,

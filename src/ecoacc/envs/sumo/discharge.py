@@ -22,10 +22,9 @@ import numpy as np
 
 from ecoacc.envs.sumo.backend import SumoProcess
 from ecoacc.envs.sumo.corridor import link_phase
-from ecoacc.models.queue import QUEUED_SPEED_MPS, QueueDischarge
+from ecoacc.models.queue import QUEUE_GAP_MAX_M, QUEUED_SPEED_MPS, QueueDischarge
 from ecoacc.models.signals import Phase
 
-QUEUE_GAP_MAX_M = 6.0  # [m] a standing vehicle further than this behind the one ahead ends the queue
 DISCHARGE_WAIT_MAX_S = 120.0  # [s] a queued vehicle still on its lane this long after onset is dropped
 TABLE_POSITIONS = 16  # [-] most queue positions tabulated (beyond: the mean headway of the table's second half)
 MIN_POSITION_SAMPLES = 20  # [-] a position with fewer discharges ends the table
