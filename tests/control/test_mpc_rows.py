@@ -309,3 +309,25 @@ def test_an_unknown_solver_status_is_a_solver_failure(monkeypatch):
     monkeypatch.setattr(mpc._solver, "solve", lambda **kw: SimpleNamespace(info=info, x=None))
     res = mpc.solve(_plain_inputs())
     assert (res.success, res.status, res.message, res.iterations) == (False, "solver_failed", "OSQP: unheard of", 7)
+
+
+def test_a_faster_lead_inside_d_min_is_given_the_gap_back_at_its_own_pace():
+    """A vehicle changes in 1.4 m ahead (``d_min`` 3 m) at 13 m/s, the ego at 5.34 m/s: holding
+    its speed the ego has the gap back at 1.4 + 0.2 * 7.66 = 2.93 m after one step and above
+    ``d_min`` after two. The gap's bound follows that (``front_gap_floor_m``), so the MPC does not
+    brake to be at ``d_min`` a step sooner: the first torque is the speed-holding one (under
+    100 N*m of braking, against 2.2 kN*m with ``d_min`` from step 1), and every ``d_f,k`` keeps
+    the bound. A lead inside ``d_min`` that does not pull away keeps ``d_min`` from step 1."""
+    mpc, inp, res = _solve([500.0, 1.4, 5.34], v_ref=5.32, lead=13.0)
+    _check_dynamics(mpc, inp, res)
+    held = 1.4 + TS * (13.0 - 5.34) * np.arange(1, N + 1)
+    floor = np.minimum(ACC.d_min_m, held)
+    assert mpc.front_gap_floor_m(np.array([500.0, 1.4, 5.34]), np.full(N + 1, 13.0)) == pytest.approx(floor)
+    assert res.torque_nm[0] > -100.0
+    assert res.d_f_m[1] == pytest.approx(2.93, abs=0.02) and res.d_f_m[1] < ACC.d_min_m
+    assert np.all(res.d_f_m[1:] >= floor - ROW_TOL)
+    # at the ego's speed or closing, 2.95 m ahead: d_min from step 1 (that it binds behind a slow
+    # lead: test_the_d_min_row_binds_behind_a_slow_lead)
+    for vl in (5.34, 5.2):
+        assert mpc.front_gap_floor_m(np.array([500.0, 2.95, 5.34]), np.full(N + 1, vl)) == pytest.approx(
+            np.full(N, ACC.d_min_m))

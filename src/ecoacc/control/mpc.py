@@ -25,7 +25,9 @@ the SPaT logic in :mod:`ecoacc.control.signal_logic`):
 
 - ``v_min <= v_k <= v_max``; ``T_min <= T_k <= min(T_max(vbar_k), T(a_max, vbar_k))`` for
   ``k = 0..N-1`` (the power limit at the linearisation speed and the comfort acceleration);
-- with a lead: ``d_f,k >= d_min`` (eq. 18) and the soft time gap
+- with a lead: ``d_f,k >= d_min`` (eq. 18; behind a lead that cut in closer and pulls away, the
+  gap the ego would have holding its speed, up to ``d_min``: :meth:`AccMpc.front_gap_floor_m`)
+  and the soft time gap
   ``d_f,k + psi_k >= d_min + stop_margin + t_gap v_k``;
 - stop-line mode HARD (predicted red): ``d_TL,k >= 0``; SOFT (yellow, eq. 19):
   ``d_TL,k + phi_k >= 0``, ``phi_k >= 0``; GO: ``d_TL,k + phi_k <= -clear_margin``, ``phi_k <= 0``
@@ -94,6 +96,7 @@ from ecoacc.models.vehicle import VehicleModel
 from ecoacc.units import GRAVITY_MPS2, NM_PER_KNM
 
 TL_NONE, TL_SOFT, TL_HARD, TL_GO = 0, 1, 2, 3  # stop-line mode per prediction step
+OPENING_TOL_M = 1e-6  # [m] a gap that grows less than this over the first step does not pull away
 COMFORT_QUAD_WEIGHT = 1.0  # [1/(m/s^2)^2] quadratic part of the comfort slack penalty
 COMFORT_MIN_SPEED_MPS = 1.0  # [m/s] below this (creeping to a stop) the comfort rows are off: the
 # braking needed is far below the limits, and with them OSQP took > 1,000 iterations there
@@ -449,18 +452,38 @@ class AccMpc:
         if self._daqp is not None:
             self._daqp.forget()
 
+    def front_gap_floor_m(self, x0: np.ndarray, lead_mps: np.ndarray) -> np.ndarray:
+        """The lower bound of ``d_f,k``, ``k = 1..N`` (eq. 18) [m]: ``d_min``; but behind a lead
+        inside ``d_min`` that pulls away (a cut-in faster than the ego: the gap at the ego's
+        current speed grows over the first step), the gap the ego would have holding its
+        speed, up to ``d_min``. The lead gives the gap back at its own pace, and the MPC is not
+        made to brake hard to be at ``d_min`` a step sooner (a vehicle changing in 1.3 m ahead at
+        13 m/s of an ego at 5.3 m/s drew 5.3 m/s^2 of braking); the robust set ``C_f`` at step 1
+        and the terminal set keep the safety. A lead inside ``d_min`` that does not pull away
+        keeps ``d_min``: braking regains it as fast as it can, or the step is infeasible."""
+        d_min, ts, N = self.acc.d_min_m, self.ts, self.N
+        d0, v0 = float(x0[1]), float(x0[2])
+        floor = np.full(N, d_min)
+        if d0 >= d_min:
+            return floor
+        held = d0 + np.cumsum(0.5 * ts * (lead_mps[:-1] + lead_mps[1:])) - ts * v0 * np.arange(1, N + 1)
+        if not held[0] > d0 + OPENING_TOL_M:
+            return floor
+        return np.minimum(floor, np.maximum.accumulate(held))
+
     def gap_short_of_d_min_m(self) -> float:
         """How far the largest gap to the lead the QP allows at step 1 (its dynamics row with
-        the strongest braking torque) falls short of ``d_min`` [m]; > 0: the QP as filled has
-        no feasible point (eq. 18 at k = 1), a lead cut in closer than braking can keep. Within
-        OSQP's absolute tolerance it counts as met."""
+        the strongest braking torque) falls short of the gap's lower bound there (``d_min``, or
+        :meth:`front_gap_floor_m`) [m]; > 0: the QP as filled has no feasible point (eq. 18 at
+        k = 1), a lead cut in closer than braking can keep. Within OSQP's absolute tolerance it
+        counts as met."""
         L = self.layout
         r = L.r("dynamics", 1)  # d_f,1 - d_f,0 + c_0 v_0 + (ts^2/2) beta T_0 = rhs
         c0 = self._Ax[self._pos_travel[0, 1]]
         half_b = 0.5 * self.ts * self.ts * self.beta
         x0 = self._l[L.rows("initial")]
         best = self._l[r] + x0[1] - c0 * x0[2] - half_b * self._l[L.r("torque", 0)]
-        return float(self.acc.d_min_m - best - self._settings["eps_abs"])
+        return float(self._l[L.r("front_gap", 0)] - best - self._settings["eps_abs"])
 
     def linearisation_speeds(self, v0_mps: float) -> np.ndarray:
         """``vbar``: the previous solution shifted by one step, starting at ``v0`` (or constant ``v0``)."""
@@ -545,7 +568,7 @@ class AccMpc:
         lo[rows("torque")] = self._tmin_knm
         up[rows("torque")] = np.maximum(self.torque_upper_nm(vb, path.grade_rad), 0.0) / NM_PER_KNM
         if lead is not None:
-            lo[rows("front_gap")] = acc.d_min_m
+            lo[rows("front_gap")] = self.front_gap_floor_m(x0, lead)
             lo[rows("time_gap")] = acc.d_min_m + acc.stop_margin_m
             travel0 = 0.5 * ts * (lead[0] + lead[1])
             lo[rows("robust_front")] = self._beta_set + self.front_set.offset_m(lead[0]) + travel0
