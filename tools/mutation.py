@@ -107,8 +107,12 @@ NAMED: tuple[Named, ...] = (
           "        if need > limit:\n", "        if False:\n",
           ("tests/control/test_controller_rules.py", "tests/control/test_comfort.py")),
     Named("the MPC's d_min row dropped", "src/ecoacc/control/mpc.py",
-          '            lo[rows("front_gap")] = acc.d_min_m\n', '            lo[rows("front_gap")] = -INF\n',
+          '            lo[rows("front_gap")] = self.front_gap_floor_m(x0, lead)\n',
+          '            lo[rows("front_gap")] = -INF\n',
           ("tests/control/test_mpc_rows.py",)),
+    Named("d_min from step 1 behind a faster cut-in", "src/ecoacc/control/mpc.py",
+          "        return np.minimum(floor, np.maximum.accumulate(held))\n", "        return floor\n",
+          ("tests/control/test_mpc_rows.py::test_a_faster_lead_inside_d_min_is_given_the_gap_back_at_its_own_pace",)),
     Named("a drag-slope refresh lost when its solve ends before the solver", "src/ecoacc/control/mpc.py",
           "        self._refresh_A = self._refresh_A or refresh\n", "        self._refresh_A = refresh\n",
           ("tests/control/test_mpc_warm_start.py::"
