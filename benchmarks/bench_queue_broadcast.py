@@ -27,7 +27,7 @@ import numpy as np
 from ecoacc.config.scenario import load_scenario
 from ecoacc.envs.factory import make_env
 from ecoacc.models.observation import Observation, RadarTrack
-from ecoacc.models.queue import approach_density_veh_per_m, broadcast_vehicles_ahead, seen_queue_delay_s
+from ecoacc.models.queue import approach_density_veh_per_m, broadcast_known_ahead, poisson_quantile, seen_queue_delay_s
 from ecoacc.models.signals import Phase
 from ecoacc.sim.loop import LoopOptions, run_episode
 
@@ -65,14 +65,14 @@ def _samples(sc, traffic: str, seed: int, controller: str,
         if seen_queue_delay_s(obs, view) is not None:
             continue  # the radar's own case
         nxt = msgs[0]
-        n = broadcast_vehicles_ahead(obs, view, density[nxt.signal_index], eta)
-        if n is None:
+        parts = broadcast_known_ahead(obs, view)
+        if parts is None:
             continue
+        known, hidden_m = parts  # the estimate is broadcast_vehicles_ahead's, with the stretch kept
+        n = known + poisson_quantile(density[nxt.signal_index] * hidden_m, eta)
         at = ss[st == round(ts, 6)]
         true = int(np.count_nonzero((at > s[k]) & (at <= nxt.position_m)))
-        tail = nxt.position_m - s[k] - min(nxt.queue_length_m, nxt.position_m - s[k])
-        seen = view.range_m if radar is None else radar.gap_m + view.table().jam_spacing_m
-        out.append((n, true, max(0.0, tail - seen)))
+        out.append((n, true, hidden_m))
     return out
 
 

@@ -26,8 +26,8 @@ and those it cannot see between the end of its view and the tail.
 :func:`broadcast_vehicles_ahead` counts the last as a Poisson number over that hidden stretch at
 an approach density, at its ``eta`` quantile. The planner does not use it: with the density the
 signal's history implies (:func:`approach_density_veh_per_m`) the true count is within the
-estimate in 20 % of the steps on arcadia's built-in traffic and 62 % in SUMO, far from ``eta``;
-with the traffic's true density it is 96 % and 92 % (``benchmarks/bench_queue_broadcast.py``),
+estimate in 30.5 % of the steps on arcadia's built-in traffic and 63.6 % in SUMO, far from
+``eta``; with the traffic's density it is 90.9 % and 94.4 % (``benchmarks/bench_queue_broadcast.py``),
 so an online estimate of the approach density is what the planner's use waits for.
 
 The conditioned delay replaces the queue part of alpha at the next onset of that signal only:
@@ -200,6 +200,18 @@ def broadcast_vehicles_ahead(obs: Observation, view: QueueView, density_veh_per_
     """The vehicles that will cross the next stop line before the ego, from its broadcast queue
     length and the radar, at the ``eta`` quantile of the hidden part (module docstring): None
     when the next signal is green or broadcasts no queue, or the radar's track is invalid."""
+    parts = broadcast_known_ahead(obs, view)
+    if parts is None:
+        return None
+    known, hidden_m = parts
+    return known + poisson_quantile(density_veh_per_m * hidden_m, eta)
+
+
+def broadcast_known_ahead(obs: Observation, view: QueueView) -> tuple[int, float] | None:
+    """What the broadcast queue and the radar show of the vehicles ahead of the ego at the next
+    stop line: ``(known, hidden_m)``, the standing ones and the radar's moving lead, and the
+    length of road between the end of the radar's view and the queue's tail [m] (None as in
+    :func:`broadcast_vehicles_ahead`)."""
     nxt = obs.next_signal()
     if nxt is None or nxt.synthetic or nxt.queue_length_m is None or nxt.phase == Phase.GREEN:
         return None
@@ -218,5 +230,4 @@ def broadcast_vehicles_ahead(obs: Observation, view: QueueView, density_veh_per_
     else:  # a moving lead (a standing one, or none up to the line, is the radar's own case)
         n_ahead += 1  # not in the standing queue yet: it joins it, or crosses, first
         seen_to = r.gap_m + table.jam_spacing_m
-    hidden_m = max(0.0, tail - seen_to)
-    return n_ahead + poisson_quantile(density_veh_per_m * hidden_m, eta)
+    return n_ahead, max(0.0, tail - seen_to)

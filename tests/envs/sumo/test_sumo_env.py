@@ -320,14 +320,17 @@ def test_sumo_broadcasts_the_queue_the_ego_stands_in():
 
     from ecoacc.models.queue import QUEUE_GAP_MAX_M
 
+    def acc_only(sc, max_time_s):
+        env = SumoCorridorEnv(sc)
+        try:
+            return run_episode(sc, env, seed=3, traffic="sumo", options=LoopOptions(
+                controller="acc-only", max_time_s=max_time_s, surrounding_period_s=None))
+        finally:
+            env.close()
+
     base = _arcadia()
     sc = base.replace(v2i=dataclasses.replace(base.v2i, queue_length=True))
-    env = SumoCorridorEnv(sc)
-    try:
-        res = run_episode(sc, env, seed=3, traffic="sumo",
-                          options=LoopOptions(controller="acc-only", max_time_s=150.0, surrounding_period_s=None))
-    finally:
-        env.close()
+    res = acc_only(sc, 150.0)
     tr = res.trace
     t, s, v, gap, lead_v = (tr.array(k) for k in ("t_s", "s_m", "v_mps", "gap_m", "lead_v_mps"))
     row = {round(x, 6): k for k, x in enumerate(t)}
@@ -348,10 +351,4 @@ def test_sumo_broadcasts_the_queue_the_ego_stands_in():
             queued += 1
     # in this trip the ego never stands first at a line (the built-in test has that case)
     assert queued > 20, (first, queued)
-    env = SumoCorridorEnv(base)
-    try:
-        off = run_episode(base, env, seed=3, traffic="sumo",
-                          options=LoopOptions(controller="acc-only", max_time_s=20.0, surrounding_period_s=None))
-    finally:
-        env.close()
-    assert all(m.queue_length_m is None for _, msgs in off.spat for m in msgs)
+    assert all(m.queue_length_m is None for _, msgs in acc_only(base, 20.0).spat for m in msgs)

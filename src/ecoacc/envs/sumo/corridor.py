@@ -280,30 +280,28 @@ class SumoCorridor:
         ep = self._ep
         if ep is None or self._closed:
             return None
+        others = [(vid, front) for vid, front in self._route_vehicles(ep) if vid != EGO_ID]
+        v = [float(ep.sim.call(ep.sim.api.vehicle.getSpeed, vid)) for vid, _ in others]
+        return SurroundingVehicles(tuple(vid for vid, _ in others), np.asarray([f for _, f in others]), np.asarray(v))
+
+    def _route_vehicles(self, ep: SumoEpisode):
+        """``(SUMO id, front bumper on the route)`` of every vehicle on ``net.route_lanes``, the ego too."""
         api, sim = ep.sim.api, ep.sim
-        ids, s, v = [], [], []
         for lane in self.net.route_lanes:
             for vid in sim.call(api.lane.getLastStepVehicleIDs, lane.lane_id):
-                if vid == EGO_ID:
-                    continue
-                ids.append(vid)
-                s.append(lane.s_start_m + float(sim.call(api.vehicle.getLanePosition, vid)))
-                v.append(float(sim.call(api.vehicle.getSpeed, vid)))
-        return SurroundingVehicles(tuple(ids), np.asarray(s), np.asarray(v))
+                yield vid, lane.s_start_m + float(sim.call(api.vehicle.getLanePosition, vid))
 
     def _queue_lengths_m(self, ep: SumoEpisode) -> np.ndarray:
         """The queue standing at each stop line on the ego's lane sequence, the ego included
-        (``v2i.queue_length``: what a roadside unit's detection broadcasts as J2735
-        ``queueLength``) [m]."""
+        (``v2i.queue_length``: J2735 ``queueLength``, what a roadside unit detects) [m]."""
         from ecoacc.models.queue import standing_queue_lengths_m
 
         api, sim = ep.sim.api, ep.sim
         front, length, speed = [], [], []
-        for lane in self.net.route_lanes:
-            for vid in sim.call(api.lane.getLastStepVehicleIDs, lane.lane_id):
-                front.append(lane.s_start_m + float(sim.call(api.vehicle.getLanePosition, vid)))
-                length.append(float(sim.call(api.vehicle.getLength, vid)))
-                speed.append(float(sim.call(api.vehicle.getSpeed, vid)))
+        for vid, s in self._route_vehicles(ep):
+            front.append(s)
+            length.append(float(sim.call(api.vehicle.getLength, vid)))
+            speed.append(float(sim.call(api.vehicle.getSpeed, vid)))
         return standing_queue_lengths_m(self._stops, front, length, speed)
 
     def collision_reports(self) -> list[dict]:
