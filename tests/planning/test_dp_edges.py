@@ -259,6 +259,26 @@ def test_the_range_pruning_is_exact_for_the_fastest_pass(arcadia, corridor, coar
     assert np.sum(hi - lo) < 0.6 * np.sum(hi_all - lo_all)
 
 
+def test_a_coarse_pre_solve_that_misses_a_window_escalates_its_slope_for_the_bound(arcadia):
+    """Corridor 2 of the benchmark at lambda = 1000: the coarse pre-solve (1 s time cells) misses
+    a window by 1.4 s with the slope it starts with. The bound escalates the coarse slope as a
+    solve escalates the fine one, and still only prunes: the plan is the unpruned planner's and
+    within the bound."""
+    from ecoacc.experiments.corridors import corridor_set
+
+    sc = corridor_set(arcadia, 3, 2019)[2].with_eco(trade_off="lambda", reliability=0.8)
+    pruned = EcoPlanner(sc, lam=1000.0)
+    coarse = pruned._coarse_planner()
+    slope = coarse.penalty
+    first = coarse._solve_once(None, None, None)
+    assert not first.feasible and {v.constraint for v in first.violations} == {"window"}
+    bound = pruned._cost_bound(None, None)
+    assert bound is not None and coarse.penalty > slope
+    plan = pruned.solve()
+    assert plan.feasible and pruned._realised(plan) <= bound
+    _same_plan(plan, EcoPlanner(sc, lam=1000.0, prune=False).solve())
+
+
 def test_the_value_function_is_the_float32_array_the_memory_budget_counts(tiny):
     """(n_stages + 1) x n_speeds x width float32 cells (``planning.budget``: 4 bytes a cell),
     as grid_info reports it."""

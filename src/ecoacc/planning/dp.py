@@ -580,6 +580,12 @@ class EcoPlanner:
         (speed step x the first of COARSE_DV_FACTORS that keeps the terminal speed on its grid,
         time step x COARSE_DT_FACTOR, same stages), times BOUND_SLACK so that states somewhat off the optimum
         (delays in traffic) stay inside the computed ranges.
+
+        A coarse plan that still violates a window or the deadline has its slope escalated as
+        :meth:`solve` escalates the fine one (kept for the coarse planner's later solves): on a
+        1 s time grid a window can need a steeper slope than the fine grid does, and without a
+        bound the fine solve computes every cell in range (3-5x the time on such corridors).
+        The bound only prunes: a plan above it is solved again in full, so plans do not change.
         """
         if not self._use_bound or self.lam <= 0.0:
             return None
@@ -587,6 +593,12 @@ class EcoPlanner:
         if coarse is None:
             return None
         res = coarse._solve_once(state, forecasts, None)
+        while not res.feasible and coarse.penalty < coarse._penalty_cap * (1.0 - 1e-12) and any(
+            v.constraint in ("window", "deadline") for v in res.violations
+        ):
+            coarse.penalty = min(coarse.penalty * PENALTY_ESCALATION, coarse._penalty_cap)
+            coarse._valid_from = coarse.grid.n_stages + 2  # every stored value used the old slope
+            res = coarse._solve_once(state, forecasts, None)
         if not res.feasible:
             return None
         return BOUND_SLACK * coarse._realised(res)
