@@ -83,7 +83,7 @@ def test_plan_json_records_a_feasible_arcadia_plan(arcadia_out) -> None:
     for c in doc["crossings"]:
         start, end = c["window"]
         assert start - WINDOW_TOL_S <= c["time_s"] <= end + WINDOW_TOL_S, c
-    assert doc["lambda"] == 5.0 and doc["reliability"] == 0.9
+    assert doc["lambda"] == 5.0 and doc["reliability"] == 0.8
     assert {"ds_m", "dv_mps", "dt_s", "value_function_mb"} <= set(doc["grid"])
     assert doc["travel_time_s"] > 2600.0 / 15.0
     assert doc["wheel_energy_kwh"] > 0.0 and doc["solve_time_ms"] > 0.0

@@ -156,15 +156,15 @@ def test_the_options_in_effect_reach_the_planner_and_the_summary():
         road=RoadConfig(length_m=300.0, speed_limit_mps=15.0),
         signals=(SignalConfig(position_m=200.0, cycle_s=60.0, red_s=30.0, yellow_s=3.0),))
     res = run_episode(sc, _env(sc), seed=4, traffic="mine",
-                      options=LoopOptions(controller="eco-acc", lam=7.0, reliability=0.8))
+                      options=LoopOptions(controller="eco-acc", lam=7.0, reliability=0.7))
     s = res.summary
-    assert (s.controller, s.traffic, s.seed, s.lam, s.reliability) == ("eco-acc", "mine", 4, 7.0, 0.8)
-    assert (res.initial_plan.lam, res.initial_plan.reliability) == (7.0, 0.8)
+    assert (s.controller, s.traffic, s.seed, s.lam, s.reliability) == ("eco-acc", "mine", 4, 7.0, 0.7)
+    assert (res.initial_plan.lam, res.initial_plan.reliability) == (7.0, 0.7)
     assert s.deadline_misses is None  # not paced by the wall clock: no deadline to miss
     d = run_episode(sc, _env(sc), seed=4, options=LoopOptions(controller="eco-acc"))
     assert (d.summary.traffic, d.summary.lam, d.summary.reliability) == ("unknown", sc.eco.lam, sc.eco.reliability)
     assert (d.initial_plan.lam, d.initial_plan.reliability) == (sc.eco.lam, sc.eco.reliability)
-    assert sc.eco.lam != 7.0 and sc.eco.reliability != 0.8
+    assert sc.eco.lam != 7.0 and sc.eco.reliability != 0.7
 
 
 def test_progress_reaches_the_caller_with_the_road_length(road):

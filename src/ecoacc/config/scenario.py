@@ -362,7 +362,11 @@ class EcoConfig:
         doc="a plan may cross a stop line on yellow up to this long before red; the ACC goes on "
             "yellow when it clears the line half this margin before red [s]",
         ge=0.0, le=10.0)
-    reliability: float = field(0.9, doc="chance-constraint reliability eta: P(can cross) >= eta", ge=0.0, le=1.0)
+    reliability: float = field(
+        0.8,
+        doc="chance-constraint reliability eta: P(can cross) >= eta (docs/results.md, safety "
+            "campaigns, compares 0.7, 0.8 and 0.9)",
+        ge=0.0, le=1.0)
     crossing_hold_s: float | None = field(
         None,
         doc="no crossing window opens earlier than this after its green onset (default: "

@@ -31,8 +31,8 @@ complete cycles, so each has the same sample count ``n_cycles``:
 
 Sample size: fewer than :data:`MIN_CYCLES_WARN` cycles gives a warning (logged, and kept in
 :attr:`LearnedSignal.warnings` and the written JSON): the planner's chance constraint reads the
-PMFs' upper tail (its reliability is 0.9 by default), and with ``n`` cycles the top 10 % rest on
-``n / 10`` cycles, fewer than 3 below 30 cycles. Fewer than :data:`MIN_CYCLES` is an error.
+PMFs' upper tail (its reliability is 0.8 by default; 0.9 reads the top 10 %), and with ``n``
+cycles the top 10 % rest on ``n / 10`` cycles, fewer than 3 below 30 cycles. Fewer than :data:`MIN_CYCLES` is an error.
 """
 
 from __future__ import annotations

@@ -26,8 +26,9 @@ and those it cannot see between the end of its view and the tail.
 :func:`broadcast_vehicles_ahead` counts the last as a Poisson number over that hidden stretch at
 an approach density, at its ``eta`` quantile. The planner does not use it: with the density the
 signal's history implies (:func:`approach_density_veh_per_m`) the true count is within the
-estimate in 30.5 % of the steps on arcadia's built-in traffic and 63.6 % in SUMO, far from
-``eta``; with the traffic's density it is 90.9 % and 94.4 % (``benchmarks/bench_queue_broadcast.py``),
+estimate in 30.5 % of the steps on arcadia's built-in traffic and 51.0 % in SUMO at eta = 0.8,
+far from ``eta``; with the traffic's density it is 83.8 % and 87.8 %, a few points short of eta on
+some stretches (``benchmarks/bench_queue_broadcast.py``),
 so an online estimate of the approach density is what the planner's use waits for.
 
 The conditioned delay replaces the queue part of alpha at the next onset of that signal only:
