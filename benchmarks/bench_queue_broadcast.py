@@ -17,12 +17,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import platform
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from calibration import machine
 
 from ecoacc.config.scenario import load_scenario
 from ecoacc.envs.factory import make_env
@@ -118,7 +118,7 @@ def main() -> None:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps({
             "benchmark": "queue_broadcast", "options": vars(args), "eta": eta, "coverage": cov_all, "bins": table,
-            "machine": {"platform": platform.platform(), "python": platform.python_version()},
+            "machine": machine(),
             "samples": {"columns": ["seed", "estimate", "true", "hidden_m"], "rows": a.tolist()}}, indent=1))
 
 

@@ -453,11 +453,8 @@ class EcoPlanner:
             self._valid_from = self.grid.n_stages + 2
             result = self._solve_once(state, forecasts, None)
         escalations = 0
-        while not result.feasible and self._escalate and self.penalty < self._penalty_cap * (1.0 - 1e-12) and any(
-            v.constraint in ("window", "deadline") for v in result.violations
-        ):
-            self.penalty = min(self.penalty * PENALTY_ESCALATION, self._penalty_cap)
-            self._valid_from = self.grid.n_stages + 2  # every stored value used the old slope
+        while self._escalate and self._can_escalate(result):
+            self._raise_penalty()
             escalations += 1
             result = self._solve_once(state, forecasts, None)
         info = {**result.grid_info, "penalty_escalations": escalations}
@@ -474,6 +471,18 @@ class EcoPlanner:
         if diagnose and not result.feasible and any(v.constraint == "window" for v in result.violations):
             result = self._diagnose_deadline(result, state or PlannerState())
         return dataclasses.replace(result, solve_time_s=time.perf_counter() - t_start)
+
+    def _can_escalate(self, result: PlanResult) -> bool:
+        """Whether a steeper penalty slope can still move ``result``: it violates a window or the
+        deadline and the slope is below its cap."""
+        return not result.feasible and self.penalty < self._penalty_cap * (1.0 - 1e-12) and any(
+            v.constraint in ("window", "deadline") for v in result.violations)
+
+    def _raise_penalty(self) -> None:
+        """Escalate the slope by ``PENALTY_ESCALATION`` (up to its cap); every stored value used
+        the old slope."""
+        self.penalty = min(self.penalty * PENALTY_ESCALATION, self._penalty_cap)
+        self._valid_from = self.grid.n_stages + 2
 
     def _relaxed_planner(self) -> EcoPlanner | None:
         """The planner with the relaxed terminal that takes over a solve the exact one finds
@@ -593,11 +602,8 @@ class EcoPlanner:
         if coarse is None:
             return None
         res = coarse._solve_once(state, forecasts, None)
-        while not res.feasible and coarse.penalty < coarse._penalty_cap * (1.0 - 1e-12) and any(
-            v.constraint in ("window", "deadline") for v in res.violations
-        ):
-            coarse.penalty = min(coarse.penalty * PENALTY_ESCALATION, coarse._penalty_cap)
-            coarse._valid_from = coarse.grid.n_stages + 2  # every stored value used the old slope
+        while coarse._can_escalate(res):
+            coarse._raise_penalty()
             res = coarse._solve_once(state, forecasts, None)
         if not res.feasible:
             return None

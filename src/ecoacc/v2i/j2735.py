@@ -210,17 +210,22 @@ def _movement_state(m: SpatMessage, clock: UtcClock) -> dict:
     return state
 
 
+def _objects(items, where: str, kind: str):
+    """``(where[k], item)`` of a JSON list of ``kind`` objects, each checked to be an object."""
+    if not isinstance(items, list):
+        raise ConfigError(where, items, f"a list of {kind} objects")
+    for k, item in enumerate(items):
+        if not isinstance(item, dict):
+            raise ConfigError(f"{where}[{k}]", item, f"a {kind} object")
+        yield f"{where}[{k}]", item
+
+
 def _queue_length(ms_: dict, where: str) -> float | None:
     """The ego connection's ``queueLength`` of a MovementState [m] (None: not broadcast)."""
     assists = ms_.get("maneuverAssistList")
     if assists is None:
         return None
-    if not isinstance(assists, list):
-        raise ConfigError(f"{where}.maneuverAssistList", assists, "a list of ConnectionManeuverAssist objects")
-    for k, a in enumerate(assists):
-        aw = f"{where}.maneuverAssistList[{k}]"
-        if not isinstance(a, dict):
-            raise ConfigError(aw, a, "a ConnectionManeuverAssist object")
+    for aw, a in _objects(assists, f"{where}.maneuverAssistList", "ConnectionManeuverAssist"):
         if _int_field(a, "connectionID", aw, 0, 255) != EGO_CONNECTION_ID:
             continue
         q = _int_field(a, "queueLength", aw, 0, ZONE_LENGTH_MAX_M, required=False)
@@ -292,13 +297,7 @@ def spat_from_j2735(doc: dict, t_s: float, clock: UtcClock, positions_m: tuple[f
         ms = _int_field(ist, "timeStamp", where, 0, DSECOND_UNAVAILABLE, required=False)
         rx = clock.utc_s(t_s)
         now = utc_of_moy(moy, ms, rx) if moy is not None and ms is not None and ms < 60000 else rx
-        states = ist.get("states")
-        if not isinstance(states, list):
-            raise ConfigError(f"{where}.states", states, "a list of MovementState objects")
-        for j, ms_ in enumerate(states):
-            sw = f"{where}.states[{j}]"
-            if not isinstance(ms_, dict):
-                raise ConfigError(sw, ms_, "a MovementState object")
+        for sw, ms_ in _objects(ist.get("states"), f"{where}.states", "MovementState"):
             if _int_field(ms_, "signalGroup", sw, 0, 255) != THROUGH_SIGNAL_GROUP:
                 continue
             events = ms_.get("state-time-speed")
