@@ -169,3 +169,34 @@ def test_sumo_campaign_writes_counts_and_a_replay_reruns_a_run_exactly(base, tmp
     again = replay_episode(path)  # and a second time, in this process
     assert {k: again.result.summary.to_dict()[k] for k in SUMMARY_KEYS} == recs["run000001"]["summary"]
     assert json.loads(to_json(again.evaluation)) == recs["run000001"]["evaluation"]
+
+
+@needs_sumo[0]
+@needs_sumo[1]
+def test_a_planning_controller_learns_the_drawn_corridors_own_queue_delays(base, tmp_path, monkeypatch):
+    """SUMO specs ask for the draw's learned queue delays (built-in ones keep the scenario's);
+    eco-acc's scenario gets the PMFs of the draw's own SUMO history (its programs and demand),
+    acc-only's is the spec's as drawn (it plans nothing); a bad value names the field."""
+    from ecoacc.envs.sumo import queue_history as qh
+    from ecoacc.reliability.replay import planner_scenario
+
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(qh, "_memory", {})
+    spec = campaign_specs(base, runs=1, seed=SEED, traffic="sumo", paired=True)
+    assert {sp["queue_delays"] for sp in spec} == {"learned"}
+    assert campaign_specs(load_scenario("arcadia"), runs=1, seed=0)[0]["queue_delays"] == "scenario"
+    eco, acc = (next(sp for sp in spec if sp["controller"] == c) for c in ("eco-acc", "acc-only"))
+    drawn, parts = spec_parts(eco)
+    eo = parts["env_options"]
+    learned = qh.learned_queue_delays(drawn, signals=eo.signals, demand_scale=eo.demand_scale, warmup_s=eo.warmup_s)
+    got = planner_scenario(eco, drawn, parts)
+    assert [s.queue_delay_s for s in got.signals] == [x.pmf for x in learned]
+    assert [s.queue_delay_s for s in got.signals] != [s.queue_delay_s for s in drawn.signals]
+    assert planner_scenario(acc, *spec_parts(acc)) == _scenario(acc)
+    assert planner_scenario(dict(eco, queue_delays="scenario"), drawn, parts) == drawn
+    with pytest.raises(ConfigError, match=r"replay\.queue_delays") as exc:
+        spec_parts(dict(eco, queue_delays="measured"))
+    assert "'learned'" in str(exc.value)
+    builtin = campaign_specs(load_scenario("arcadia"), runs=1, seed=0)[0]
+    with pytest.raises(ConfigError, match=r"replay\.queue_delays"):
+        spec_parts(dict(builtin, queue_delays="learned"))

@@ -18,12 +18,17 @@
     built-in environment (1-4 stop lines with close pairs, limits 8-30 m/s, speed zones,
     grades), on a network built for it (netconvert, cached; built once however many workers
     ask). Every run draws each signal's cycle, red, yellow and offset (SUMO's programs are
-    written from them at reset; the queue-delay PMFs are the base's, cycles are lengthened
-    where needed to keep the green longer than the worst queue delay), fixed-time or actuated
+    written from them at reset; cycles are lengthened where needed to keep the green longer
+    than the base's worst queue delay), fixed-time or actuated
     programs (``SUMO_ACTUATED_PROB``; actuated signals are marked adaptive with
     ``SUMO_RED_EXTENSION_S``, SUMO's red runs ``red_s`` to ``red_s +``
     ``ACTUATED_MAX_EXTENSION_S``), the demand (``--scale``, ``SUMO_DEMAND_SCALE``), the seed
-    (SUMO's random arrivals, turns and lane changes), the controller and the same faults. The
+    (SUMO's random arrivals, turns and lane changes), the controller and the same faults. A
+    planning controller's queue-delay PMFs are learned from the draw's own SUMO history (its
+    network, programs and demand, without the ego, on a seed of its own; spec field
+    ``queue_delays = "learned"``, :mod:`ecoacc.envs.sumo.queue_history`, cached), as a user
+    learns them for a corridor with ``ecoacc history simulate``: the base's PMFs belong to the
+    base timing at full demand. The
     ego always starts standing (SUMO inserts it at rest). A run on the Live Oak network is one full 2.6 km trip: about
     5-10 s of wall time (SUMO's 240 s warm-up included). ``env_options`` holds
     :class:`~ecoacc.envs.sumo.SumoOptions` fields there (``signals``, ``demand_scale``).
@@ -153,6 +158,7 @@ def _draw_specs(scenario: Scenario, draws, runs: int, seed: int, traffic: str) -
                 "fault_families": families,
                 "faults": faults.to_dict(),
                 "guard": True,
+                "queue_delays": draws.queue_delays,
                 "scenario_toml": scenario_to_toml(sc),
             }
         )
@@ -213,6 +219,7 @@ def campaign_run(spec: dict) -> dict:
     """Run one campaign spec and return its record; never raises (worker entry point)."""
     t0 = time.perf_counter()
     rec = {k: spec.get(k) for k in ("key", "index", "seed", "controller", "fault_families", "faults", "traffic")}
+    rec["queue_delays"] = spec.get("queue_delays", "scenario")
     if spec.get("paired"):
         rec["paired"] = True
         rec["signal_control"] = (spec.get("env_options") or {}).get("signals")

@@ -60,6 +60,10 @@ SUMO_RED_EXTENSION_S = Pmf(values=(0.0, 5.0, 10.0, 15.0), probs=(0.4, 0.3, 0.2, 
 # ACTUATED_MAX_EXTENSION_S; the actual extension depends on the side-street arrivals)
 GREEN_SLACK_S = 1.0  # [s] campaign signals: green >= worst queue delay (+ red extension) + this
 SUMO_FIXED_OPTIONS = ("net_file", "route_file")  # SumoOptions a spec cannot set
+# where a run's planner takes its queue-delay PMFs from: "scenario" (the spec's scenario as
+# drawn) or "learned" (SUMO only: from the drawn corridor's own history, its programs and demand,
+# :mod:`ecoacc.envs.sumo.queue_history`)
+QUEUE_DELAY_SOURCES = ("scenario", "learned")
 FAULT_MENU = {
     "spat_latency": {"spat_latency_s": (0.0015, 0.07, 0.15)},
     "spat_loss": {"spat_loss_prob": (0.1, 0.3, 0.5)},
@@ -186,7 +190,10 @@ def random_sumo_corridor(base: Scenario, rng: np.random.Generator) -> tuple[Scen
     environment (1-4 stop lines, close pairs among them, limits 8-30 m/s, speed zones, grades:
     SUMO's traffic drives the zones' limits on a flat network, the ego its grade), and SUMO
     runs on a network built for it (cached); otherwise the road and the stop lines are the base
-    scenario's. The signals' queue-delay PMFs are the base's (cycled over the new stop lines).
+    scenario's. The drawn signals carry the base's queue-delay PMFs (cycled over the new stop
+    lines), which size their greens; the spec asks for the draw's own learned PMFs
+    (``queue_delays = "learned"``, :data:`QUEUE_DELAY_SOURCES`), which replace them in the
+    planner's scenario when the run is played (:func:`~ecoacc.reliability.replay.run_spec`).
     """
     if rng.random() < SUMO_RANDOM_ROAD_PROB and base.signals:
         positions, length = _positions_m(rng)
@@ -292,17 +299,19 @@ def sumo_check(base: Scenario) -> None:
 @dataclass(frozen=True)
 class _Draws:
     """How a traffic mode's runs are drawn: the base check, the corridor (with the environment
-    options when they depend on it only), the environment options after the controller, and the
-    options a spec may not set."""
+    options when they depend on it only), the environment options after the controller, the
+    options a spec may not set, and where the planner's queue delays come from
+    (:data:`QUEUE_DELAY_SOURCES`)."""
 
     check: Callable[[Scenario], None]
     corridor: Callable[[Scenario, np.random.Generator], tuple[Scenario, float, dict | None]]
     env_options: Callable[[Scenario, np.random.Generator], dict] | None
     fixed_options: tuple[str, ...]
+    queue_delays: str = "scenario"
 
 
 DRAWS = {
     "builtin": _Draws(lambda base: None, _builtin_corridor, _builtin_env_options, ("events",)),
     "none": _Draws(lambda base: None, _builtin_corridor, _builtin_env_options, ("events",)),
-    "sumo": _Draws(sumo_check, random_sumo_corridor, None, SUMO_FIXED_OPTIONS),
+    "sumo": _Draws(sumo_check, random_sumo_corridor, None, SUMO_FIXED_OPTIONS, queue_delays="learned"),
 }

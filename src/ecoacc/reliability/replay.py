@@ -3,7 +3,10 @@
 A spec (:func:`~ecoacc.reliability.campaign.campaign_specs`) is a plain JSON object of format
 :data:`REPLAY_FORMAT`; :func:`spec_parts` checks every field (type and bounds, naming the field)
 and turns it into the scenario and the arguments of
-:func:`~ecoacc.reliability.episode.run_faulty_episode`.
+:func:`~ecoacc.reliability.episode.run_faulty_episode`. With ``queue_delays = "learned"``
+(SUMO) a planning controller's scenario gets the queue delays of the corridor's own history
+(:func:`~ecoacc.envs.sumo.queue_history.with_learned_queue_delays`: learned once, cached, the
+same for every replay).
 """
 
 from __future__ import annotations
@@ -18,12 +21,13 @@ from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES
 from ecoacc.config.scenario import Scenario, scenario_from_mapping
 from ecoacc.envs.factory import env_options_type
 from ecoacc.errors import ConfigError
-from ecoacc.reliability.draws import DRAWS, traffic_error
+from ecoacc.reliability.draws import DRAWS, QUEUE_DELAY_SOURCES, traffic_error
 from ecoacc.reliability.episode import FaultyEpisode, run_faulty_episode
 from ecoacc.reliability.faults import FaultSpec
 from ecoacc.sim.loop import EpisodeResult, LoopOptions
 
 REPLAY_FORMAT = "ecoacc-replay/1"
+PLANNING_CONTROLLERS = ("eco-acc", "eco-offline")  # the controllers that read the queue delays (acc-only does not)
 
 
 def env_options_from_spec(traffic: str, eo: dict):
@@ -69,6 +73,14 @@ def spec_parts(spec: dict) -> tuple[Scenario, dict]:
     guard = spec.get("guard", True)
     if not isinstance(guard, bool):
         raise ConfigError("replay.guard", guard, "true or false")
+    queue_delays = spec.get("queue_delays", "scenario")
+    if not isinstance(queue_delays, str) or queue_delays not in QUEUE_DELAY_SOURCES:
+        raise ConfigError("replay.queue_delays", queue_delays,
+                          "one of " + ", ".join(map(repr, QUEUE_DELAY_SOURCES))
+                          + " (the scenario's PMFs, or learned from the corridor's own SUMO history)")
+    if queue_delays == "learned" and traffic != "sumo":
+        raise ConfigError("replay.queue_delays", queue_delays,
+                          "'scenario' with traffic " + repr(traffic) + " ('learned' needs traffic 'sumo')")
     if not isinstance(spec["faults"], dict):
         raise ConfigError("replay.faults", spec["faults"], "a table of FaultSpec fields")
     parts = {
@@ -85,7 +97,19 @@ def spec_parts(spec: dict) -> tuple[Scenario, dict]:
 def run_spec(spec: dict) -> FaultyEpisode:
     """Run a spec / replay document (raises :class:`ConfigError` for a malformed one)."""
     sc, parts = spec_parts(spec)
-    return run_faulty_episode(sc, **parts)
+    return run_faulty_episode(planner_scenario(spec, sc, parts), **parts)
+
+
+def planner_scenario(spec: dict, scenario: Scenario, parts: dict) -> Scenario:
+    """The scenario the run's controller gets: ``scenario``, or with ``queue_delays = "learned"``
+    and a planning controller, its queue delays learned from the corridor's own SUMO history."""
+    planning = parts["loop_options"].controller in PLANNING_CONTROLLERS
+    if spec.get("queue_delays", "scenario") != "learned" or not planning:
+        return scenario
+    from ecoacc.envs.sumo.queue_history import with_learned_queue_delays  # SUMO: imported on use
+
+    eo = parts["env_options"]
+    return with_learned_queue_delays(scenario, signals=eo.signals, demand_scale=eo.demand_scale, warmup_s=eo.warmup_s)
 
 
 def replay(path: str | Path) -> EpisodeResult:

@@ -1,0 +1,101 @@
+"""The queue delays a drawn SUMO corridor learns from its own history (ecoacc.envs.sumo.queue_history)."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import numpy as np
+import pytest
+
+from ecoacc.config.scenario import Pmf, load_scenario
+from ecoacc.models.signals import pmf_quantile
+
+pytest.importorskip("libsumo")
+pytestmark = pytest.mark.sumo
+
+from ecoacc.envs.sumo import queue_history as qh  # noqa: E402
+
+SHORT_S = 1200.0  # [s] history length of these tests (20 min: about 10 cycles a signal)
+
+
+@functools.cache
+def _arcadia():
+    return load_scenario("arcadia_sumo")
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(qh, "_memory", {})
+    return tmp_path
+
+
+def test_without_traffic_no_cycle_has_a_queue(cache):
+    """Demand x0: SUMO inserts no vehicle, so every green starts on an empty stop bar: every
+    learned delay is exactly 0 s, over as many complete cycles as the sheet's cycle fits in the
+    recorded hour's part after the warm-up (one less or more at either end)."""
+    sc = _arcadia()
+    learned = qh.learned_queue_delays(sc, demand_scale=0.0, duration_s=SHORT_S)
+    assert len(learned) == len(sc.signals)
+    for x, sig in zip(learned, sc.signals, strict=True):
+        assert x.pmf == Pmf(values=(0.0,), probs=(1.0,)) and x.clipped == 0
+        assert abs(x.n_cycles - SHORT_S / sig.cycle_s) <= 1.5, (sig.name, x.n_cycles)
+
+
+def test_the_queue_delay_grows_with_the_demand(cache):
+    """The standing queue a green discharges grows with the arrival rate: at demand x1.2 every
+    signal's mean learned delay is at least 3 s above its mean at x0.4 (about 6 s against 14-17 s
+    on Live Oak), and so is the quantile the chance constraint reads (eta 0.8)."""
+    sc = _arcadia()
+    low = qh.learned_queue_delays(sc, demand_scale=0.4, duration_s=SHORT_S)
+    high = qh.learned_queue_delays(sc, demand_scale=1.2, duration_s=SHORT_S)
+    for lo, hi, sig in zip(low, high, sc.signals, strict=True):
+        assert hi.pmf.mean >= lo.pmf.mean + 3.0, (sig.name, lo.pmf.mean, hi.pmf.mean)
+        assert pmf_quantile(hi.pmf, 0.8) > pmf_quantile(lo.pmf, 0.8), sig.name
+        assert min(lo.n_cycles, hi.n_cycles) >= int(SHORT_S / sig.cycle_s) - 1
+
+
+def test_the_learned_delays_are_cached_by_what_they_depend_on(cache, monkeypatch):
+    """A second learn of the same corridor is read back from the disk cache, equal; another
+    demand, timing or seed learns again."""
+    sc = _arcadia()
+    first = qh.learned_queue_delays(sc, demand_scale=0.5, duration_s=600.0)
+    assert list((cache / "sumo" / "histories").glob("queue-*.json"))
+    monkeypatch.setattr(qh, "_memory", {})
+    calls = []
+    real = qh._learn
+
+    def counting(*a, **k):
+        calls.append(a)
+        return real(*a, **k)
+
+    monkeypatch.setattr(qh, "_learn", counting)
+    assert qh.learned_queue_delays(sc, demand_scale=0.5, duration_s=600.0) == first and not calls
+    retimed = sc.replace(signals=(dataclasses.replace(sc.signals[0], red_s=sc.signals[0].red_s + 2.0),
+                                  *sc.signals[1:]))
+    qh.learned_queue_delays(sc, demand_scale=0.6, duration_s=600.0)
+    qh.learned_queue_delays(retimed, demand_scale=0.5, duration_s=600.0)
+    qh.learned_queue_delays(sc, demand_scale=0.5, duration_s=600.0, seed=3)
+    assert len(calls) == 3
+
+
+def test_delays_the_planner_cannot_use_go_to_the_last_usable_bin():
+    """A delay whose 1 s bin lies above the usable top (green - 1 s - largest extension) is set to
+    the top and counted; the others are kept as measured."""
+    x, n = qh.clip_to_usable([0.0, 3.2, 10.4, 10.6, 25.0], 10.0)
+    assert n == 2 and np.array_equal(x, [0.0, 3.2, 10.4, 10.0, 10.0])
+    sig = _arcadia().signals[0]
+    assert qh._usable_top_s(sig) == pytest.approx(sig.green_s - 1.0)
+    adaptive = dataclasses.replace(sig, adaptive=True, red_extension_s=Pmf(values=(0.0, 5.0), probs=(0.5, 0.5)))
+    assert qh._usable_top_s(adaptive) == pytest.approx(sig.green_s - 6.0)
+
+
+def test_the_scenario_gets_the_learned_delays_and_says_where_they_come_from(cache):
+    sc = _arcadia()
+    out = qh.with_learned_queue_delays(sc, demand_scale=0.4, duration_s=SHORT_S)
+    learned = qh.learned_queue_delays(sc, demand_scale=0.4, duration_s=SHORT_S)
+    for sig, x, old in zip(out.signals, learned, sc.signals, strict=True):
+        assert sig.queue_delay_s == x.pmf != old.queue_delay_s
+        assert "this corridor's SUMO history" in sig.source and "demand x0.4" in sig.source
+        assert dataclasses.replace(sig, queue_delay_s=old.queue_delay_s, source=old.source) == old
