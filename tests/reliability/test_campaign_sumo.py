@@ -194,6 +194,13 @@ def test_a_planning_controller_learns_the_drawn_corridors_own_queue_delays(base,
     assert [s.queue_delay_s for s in got.signals] != [s.queue_delay_s for s in drawn.signals]
     assert planner_scenario(acc, *spec_parts(acc)) == _scenario(acc)
     assert planner_scenario(dict(eco, queue_delays="scenario"), drawn, parts) == drawn
+    import ecoacc.reliability.replay as rp
+
+    ran = []
+    monkeypatch.setattr(rp, "run_faulty_episode", lambda sc, **kw: ran.append(sc))
+    run_spec(eco)  # the episode runs on the learned scenario (a replay writes it: FaultyEpisode.scenario)
+    run_spec(acc)
+    assert ran == [got, _scenario(acc)]
     with pytest.raises(ConfigError, match=r"replay\.queue_delays") as exc:
         spec_parts(dict(eco, queue_delays="measured"))
     assert "'learned'" in str(exc.value)

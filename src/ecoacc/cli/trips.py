@@ -97,7 +97,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _run_replay(args: argparse.Namespace, out: Path | None) -> int:
-    from ecoacc.config.scenario import scenario_from_mapping
     from ecoacc.experiments.runs import format_summary, write_run
     from ecoacc.reliability.campaign import replay_episode
 
@@ -107,13 +106,8 @@ def _run_replay(args: argparse.Namespace, out: Path | None) -> int:
     coll = ev.get("collisions")
     print(f"  replay verdict   collisions {len(coll) if isinstance(coll, list) else coll}, "
           f"red {ev.get('red_light_violations')}, stranded {ev.get('stranded')}")
-    if out is not None:
-        import json
-        import tomllib
-
-        doc = json.loads(Path(args.replay).read_text("utf-8"))
-        scenario = scenario_from_mapping(tomllib.loads(doc["scenario_toml"]))
-        for path in write_run(ep.result, scenario, out, figures=args.figures):
+    if out is not None:  # the scenario the controllers ran on (learned queue delays included)
+        for path in write_run(ep.result, ep.scenario, out, figures=args.figures):
             print(f"wrote {path}")
     return EXIT_OK
 

@@ -36,6 +36,7 @@ class FaultyEpisode:
     result: EpisodeResult
     truth: list  # FaultyEnv.truth rows
     evaluation: dict  # safety / comfort metrics, collisions classified
+    scenario: Scenario | None = None  # the scenario the controllers ran on (a replay's learned queue delays included)
 
 
 def run_faulty_episode(
@@ -76,7 +77,7 @@ def run_faulty_episode(
     evaluation["guard"] = "control stack" if guard else "none"
     if diagnostics:  # the simulator's own counts (SUMO's collision reports, insertion retries)
         evaluation["simulator"] = diagnostics
-    return FaultyEpisode(result=result, truth=fenv.truth, evaluation=evaluation)
+    return FaultyEpisode(result=result, truth=fenv.truth, evaluation=evaluation, scenario=scenario)
 
 
 def evaluate(result: EpisodeResult) -> dict:
