@@ -177,7 +177,7 @@ def test_a_planning_controller_learns_the_drawn_corridors_own_queue_delays(base,
     """SUMO specs ask for the draw's learned queue delays (built-in ones keep the scenario's);
     eco-acc's scenario gets the PMFs of the draw's own SUMO history (its programs and demand),
     acc-only's is the spec's as drawn (it plans nothing); a bad value names the field."""
-    from ecoacc.envs.sumo import queue_history as qh
+    from ecoacc.history import queue_history as qh
     from ecoacc.reliability.replay import planner_scenario
 
     monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path))

@@ -26,7 +26,7 @@
     (SUMO's random arrivals, turns and lane changes), the controller and the same faults. A
     planning controller's queue-delay PMFs are learned from the draw's own SUMO history (its
     network, programs and demand, without the ego, on a seed of its own; spec field
-    ``queue_delays = "learned"``, :mod:`ecoacc.envs.sumo.queue_history`, cached), as a user
+    ``queue_delays = "learned"``, :mod:`ecoacc.history.queue_history`, cached), as a user
     learns them for a corridor with ``ecoacc history simulate``: the base's PMFs belong to the
     base timing at full demand. The
     ego always starts standing (SUMO inserts it at rest). A run on the Live Oak network is one full 2.6 km trip: about

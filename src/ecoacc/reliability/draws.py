@@ -62,7 +62,7 @@ GREEN_SLACK_S = 1.0  # [s] campaign signals: green >= worst queue delay (+ red e
 SUMO_FIXED_OPTIONS = ("net_file", "route_file")  # SumoOptions a spec cannot set
 # where a run's planner takes its queue-delay PMFs from: "scenario" (the spec's scenario as
 # drawn) or "learned" (SUMO only: from the drawn corridor's own history, its programs and demand,
-# :mod:`ecoacc.envs.sumo.queue_history`)
+# :mod:`ecoacc.history.queue_history`)
 QUEUE_DELAY_SOURCES = ("scenario", "learned")
 FAULT_MENU = {
     "spat_latency": {"spat_latency_s": (0.0015, 0.07, 0.15)},

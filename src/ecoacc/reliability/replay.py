@@ -5,7 +5,7 @@ A spec (:func:`~ecoacc.reliability.campaign.campaign_specs`) is a plain JSON obj
 and turns it into the scenario and the arguments of
 :func:`~ecoacc.reliability.episode.run_faulty_episode`. With ``queue_delays = "learned"``
 (SUMO) a planning controller's scenario gets the queue delays of the corridor's own history
-(:func:`~ecoacc.envs.sumo.queue_history.with_learned_queue_delays`: learned once, cached, the
+(:func:`~ecoacc.history.queue_history.with_learned_queue_delays`: learned once, cached, the
 same for every replay).
 """
 
@@ -106,7 +106,7 @@ def planner_scenario(spec: dict, scenario: Scenario, parts: dict) -> Scenario:
     planning = parts["loop_options"].controller in PLANNING_CONTROLLERS
     if spec.get("queue_delays", "scenario") != "learned" or not planning:
         return scenario
-    from ecoacc.envs.sumo.queue_history import with_learned_queue_delays  # SUMO: imported on use
+    from ecoacc.history.queue_history import with_learned_queue_delays  # SUMO: imported on use
 
     eo = parts["env_options"]
     return with_learned_queue_delays(scenario, signals=eo.signals, demand_scale=eo.demand_scale, warmup_s=eo.warmup_s)

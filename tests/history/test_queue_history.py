@@ -1,4 +1,4 @@
-"""The queue delays a drawn SUMO corridor learns from its own history (ecoacc.envs.sumo.queue_history)."""
+"""The queue delays a drawn SUMO corridor learns from its own history (ecoacc.history.queue_history)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from ecoacc.models.signals import pmf_quantile
 pytest.importorskip("libsumo")
 pytestmark = pytest.mark.sumo
 
-from ecoacc.envs.sumo import queue_history as qh  # noqa: E402
+from ecoacc.history import queue_history as qh  # noqa: E402
 
 SHORT_S = 1200.0  # [s] history length of these tests (20 min: about 10 cycles a signal)
 
