@@ -124,6 +124,10 @@ NAMED: tuple[Named, ...] = (
     Named("a freed bound kept in DAQP's working set", "src/ecoacc/control/qp_daqp.py",
           "            reseeded = stale or not self._trust_set\n", "            reseeded = not self._trust_set\n",
           ("tests/control/test_qp_daqp.py",)),
+    Named("a drawn SUMO corridor's queue history at the base demand", "src/ecoacc/history/queue_history.py",
+          "seed, signals=signals, demand_scale=demand_scale)",
+          "seed, signals=signals, demand_scale=1.0)",
+          ("tests/history/test_queue_history.py",)),
 )
 
 
