@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from ecoacc.config.scenario import Pmf, load_scenario
+from ecoacc.errors import ConfigError
+from ecoacc.history.estimate import pmf_from_samples
 from ecoacc.models.signals import pmf_quantile
 
 pytest.importorskip("libsumo")
@@ -80,15 +82,22 @@ def test_the_learned_delays_are_cached_by_what_they_depend_on(cache, monkeypatch
     assert len(calls) == 3
 
 
-def test_delays_the_planner_cannot_use_go_to_the_last_usable_bin():
-    """A delay whose 1 s bin lies above the usable top (green - 1 s - largest extension) is set to
-    the top and counted; the others are kept as measured."""
+def test_delays_the_scenario_cannot_hold_go_to_the_last_bin_it_allows():
+    """The last 1 s bin the scenario allows is the largest one below the green less the largest
+    red extension (delay + extension < green); a delay whose bin lies above it is set to it and
+    counted, the others (the top bin's own included) are kept as measured; the scenario accepts
+    the clipped PMF."""
     x, n = qh.clip_to_usable([0.0, 3.2, 10.4, 10.6, 25.0], 10.0)
     assert n == 2 and np.array_equal(x, [0.0, 3.2, 10.4, 10.0, 10.0])
     sig = _arcadia().signals[0]
-    assert qh._usable_top_s(sig) == pytest.approx(sig.green_s - 1.0)
-    adaptive = dataclasses.replace(sig, adaptive=True, red_extension_s=Pmf(values=(0.0, 5.0), probs=(0.5, 0.5)))
-    assert qh._usable_top_s(adaptive) == pytest.approx(sig.green_s - 6.0)
+    for green, ext, top in ((6.4, 0.0, 6.0), (6.0, 0.0, 5.0), (12.5, 5.0, 7.0), (12.0, 5.0, 6.0)):
+        s = dataclasses.replace(sig, cycle_s=green + sig.red_s + sig.yellow_s, adaptive=ext > 0.0, queue_delay_s=Pmf(),
+                                red_extension_s=Pmf(values=(0.0, ext), probs=(0.5, 0.5)) if ext else Pmf())
+        assert s.green_s == pytest.approx(green) and qh._usable_top_s(s) == pytest.approx(top), (green, ext)
+        clipped, _ = qh.clip_to_usable([0.0, top + 0.4, top + 0.6, 30.0], top)
+        dataclasses.replace(s, queue_delay_s=pmf_from_samples(clipped))  # no ConfigError: it fits the green
+        with pytest.raises(ConfigError):  # one bin more does not
+            dataclasses.replace(s, queue_delay_s=pmf_from_samples([top + 1.0]))
 
 
 def test_the_scenario_gets_the_learned_delays_and_says_where_they_come_from(cache):

@@ -182,16 +182,23 @@ def test_a_planning_controller_learns_the_drawn_corridors_own_queue_delays(base,
 
     monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(qh, "_memory", {})
-    spec = campaign_specs(base, runs=1, seed=SEED, traffic="sumo", paired=True)
+    spec = campaign_specs(base, runs=10, seed=SEED, traffic="sumo", paired=True)
     assert {sp["queue_delays"] for sp in spec} == {"learned"}
     assert campaign_specs(load_scenario("arcadia"), runs=1, seed=0)[0]["queue_delays"] == "scenario"
-    eco, acc = (next(sp for sp in spec if sp["controller"] == c) for c in ("eco-acc", "acc-only"))
+    # draw 9: actuated programs at demand x1.1 on a drawn road of 551 m, 2 signals; a warm-up of
+    # its own, so that the run's signal mode, demand and warm-up all reach the history
+    eco, acc = ({**sp, "env_options": {**sp["env_options"], "warmup_s": 150.0}} for c in ("eco-acc", "acc-only")
+                for sp in spec if sp["index"] == 9 and sp["controller"] == c)
     drawn, parts = spec_parts(eco)
     eo = parts["env_options"]
-    learned = qh.learned_queue_delays(drawn, signals=eo.signals, demand_scale=eo.demand_scale, warmup_s=eo.warmup_s)
+    assert (eo.signals, eo.demand_scale, eo.warmup_s) == ("actuated", 1.1, 150.0)
+    learned = qh.learned_queue_delays(drawn, signals="actuated", demand_scale=1.1, warmup_s=150.0)
     got = planner_scenario(eco, drawn, parts)
     assert [s.queue_delay_s for s in got.signals] == [x.pmf for x in learned]
     assert [s.queue_delay_s for s in got.signals] != [s.queue_delay_s for s in drawn.signals]
+    for other in ({"signals": "fixed"}, {"warmup_s": 240.0}):  # (the demand: tests/history/test_queue_history.py)
+        kw = {"signals": "actuated", "demand_scale": 1.1, "warmup_s": 150.0, **other}
+        assert [x.pmf for x in qh.learned_queue_delays(drawn, **kw)] != [x.pmf for x in learned], other
     assert planner_scenario(acc, *spec_parts(acc)) == _scenario(acc)
     assert planner_scenario(dict(eco, queue_delays="scenario"), drawn, parts) == drawn
     import ecoacc.reliability.replay as rp

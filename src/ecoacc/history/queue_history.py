@@ -9,13 +9,16 @@ its scenario's PMFs were learned on (a reliability campaign's drawn SUMO corrido
 
 :func:`learned_queue_delays` runs the corridor in SUMO without the ego
 (:func:`ecoacc.history.sumo_recorder.record_signal_events`: the same network, demand, demand
-scale and programs as the episodes, on a SUMO seed of its own, ``HISTORY_SEED``, never an
-episode's) for the episodes' warm-up plus ``QUEUE_HISTORY_S``, drops what happened during the
-warm-up (the network filling up), and estimates each signal's queue-delay PMF on the ego's lane
-from the stop-bar and phase events (:func:`ecoacc.history.estimate.estimate_distributions`,
-stop-bar channel 1). A cycle whose queue had not cleared when the green ended (the ego could not
-cross in it) is put in the last bin the planner can still use: the green less ``BIN_S``, less
-the signal's largest red extension; how many were is returned. Results are cached in memory per
+scale, programs and SUMO step (``acc.dt_s``, drivers acting every step) as the episodes, on a
+SUMO seed of its own, ``HISTORY_SEED``, never an episode's) for the episodes' warm-up plus
+``QUEUE_HISTORY_S``, drops what happened during the warm-up (the network filling up), and
+estimates each signal's queue-delay PMF on the ego's lane from the stop-bar and phase events
+(:func:`ecoacc.history.estimate.estimate_distributions`, stop-bar channel 1). The step matters:
+at 0.5 s SUMO's queues discharge more slowly than at the episodes' 0.2 s (on Live Oak at full
+demand the mean delays are 12.5-17.9 s against 10.2-14.7 s). A cycle whose queue had not
+cleared when the green ended (the ego could not cross in it) is put in the last bin the
+scenario allows (a delay plus the signal's largest red extension shorter than its green); how
+many were is returned. Results are cached in memory per
 process and on disk (``<cache>/histories/queue-<key>.json`` next to the network cache), keyed by
 a hash of everything they depend on.
 """
@@ -26,6 +29,7 @@ import dataclasses
 import hashlib
 import json
 import logging
+import math
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,15 +39,14 @@ import numpy as np
 from ecoacc.config.scenario import Pmf, Scenario
 from ecoacc.history.atspm import DEFAULT_START, SignalLog
 from ecoacc.history.estimate import BIN_S, estimate_distributions, pmf_from_samples
-from ecoacc.history.sumo_recorder import HISTORY_STEP_S
 from ecoacc.io import atomic_write_text
 from ecoacc.models.actuated import HISTORY_SEED
 
 logger = logging.getLogger(__name__)
 
-CACHE_FORMAT = 1  # bump when what is stored or how it is learned changes
-# [s] one hour after the warm-up: 30-60 cycles a signal, about 5 s of SUMO on the Live Oak
-# corridor at full demand (a drawn corridor of 1-4 signals, 1-3 s)
+CACHE_FORMAT = 2  # bump when what is stored or how it is learned changes
+# [s] one hour after the warm-up: 30-60 cycles a signal, about 10 s of SUMO on the Live Oak
+# corridor at full demand and a 0.2 s step (a drawn corridor of 1-4 signals, 2-6 s)
 QUEUE_HISTORY_S = 3600.0
 _memory: dict[str, tuple[LearnedQueueDelay, ...]] = {}
 
@@ -65,7 +68,7 @@ def queue_history_key(scenario: Scenario, net_file: Path, route_file: Path, *, s
                       warmup_s: float, seed: int, duration_s: float) -> str:
     """16 hex digits of a SHA-256 of everything the learned delays depend on: the programs (as
     SUMO gets them), the network and demand files, the demand scale, warm-up, seed, length and
-    step, SUMO's version, and the bounds the delays are clipped to."""
+    step, SUMO's version, and the bins the delays are clipped to."""
     from ecoacc.envs.sumo import network as sn
     from ecoacc.envs.sumo.build import sumo_version
 
@@ -76,16 +79,18 @@ def queue_history_key(scenario: Scenario, net_file: Path, route_file: Path, *, s
             "format": CACHE_FORMAT, "programs": _digest(programs), "net": _digest(net_file),
             "routes": _digest(route_file), "signals": signals, "demand_scale": float(demand_scale),
             "warmup_s": float(warmup_s), "seed": int(seed), "duration_s": float(duration_s),
-            "step_s": HISTORY_STEP_S, "sumo": sumo_version(), "bin_s": BIN_S,
+            "step_s": float(scenario.acc.dt_s), "sumo": sumo_version(), "bin_s": BIN_S,
             "tops_s": [_usable_top_s(s) for s in scenario.signals],
         }
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _usable_top_s(sig) -> float:
-    """The longest queue delay the planner can use on ``sig``: the green less one bin, less the
-    signal's largest red extension (the scenario's rule: delay + extension < green)."""
-    return round(sig.green_s - BIN_S - (sig.red_extension_s.max if sig.adaptive else 0.0), 9)
+    """The last ``BIN_S`` bin of queue delay the scenario allows on ``sig``: the largest
+    multiple of the bin below the green less the signal's largest red extension (its rule:
+    delay + extension < green)."""
+    room = sig.green_s - (sig.red_extension_s.max if sig.adaptive else 0.0)
+    return round((math.ceil(round(room / BIN_S, 9)) - 1) * BIN_S, 9)
 
 
 def _cache_path(key: str) -> Path:
@@ -139,7 +144,8 @@ def _learn(scenario: Scenario, signals: str, demand_scale: float, warmup_s: floa
     from ecoacc.history.learn import EGO_LANE_CHANNEL
     from ecoacc.history.sumo_recorder import record_signal_events
 
-    rows = record_signal_events(scenario, warmup_s + duration_s, seed, signals=signals, demand_scale=demand_scale)
+    rows = record_signal_events(scenario, warmup_s + duration_s, seed, signals=signals, demand_scale=demand_scale,
+                                step_s=scenario.acc.dt_s)
     logs = [SignalLog.from_rows([r for r in per if r[0] >= warmup_s], start=DEFAULT_START) for per in rows]
     dists = estimate_distributions(logs, nominal_red_s=[s.red_s for s in scenario.signals],
                                    channels=[EGO_LANE_CHANNEL])
@@ -151,7 +157,8 @@ def _learn(scenario: Scenario, signals: str, demand_scale: float, warmup_s: floa
 
 
 def clip_to_usable(samples_s, top_s: float, bin_s: float = BIN_S) -> tuple[np.ndarray, int]:
-    """The delays with every one whose bin lies above ``top_s`` set to ``top_s``, and how many were."""
+    """The delays with every one whose bin lies above the bin ``top_s`` set to ``top_s``, and how
+    many were (a delay in the top bin itself is kept as measured)."""
     x = np.asarray(samples_s, dtype=float)
     over = np.round(x / bin_s) * bin_s > top_s + 1e-9
     return np.where(over, top_s, x), int(over.sum())

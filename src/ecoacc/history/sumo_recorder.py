@@ -77,6 +77,7 @@ def record_signal_events(
             "--scale", f"{demand_scale}", "--time-to-teleport", "-1",
             "--collision.action", "warn", "--no-step-log", "true", "--no-warnings", "true",
             "--duration-log.disable", "true", "--xml-validation", "never",
+            "--default.action-step-length", f"{step_s}",  # as the episodes: drivers act every step
         ]
         owner = object()
         sim = SumoProcess(resolve_backend("auto"), id(owner), cmd)
