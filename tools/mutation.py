@@ -125,8 +125,8 @@ NAMED: tuple[Named, ...] = (
           "            reseeded = stale or not self._trust_set\n", "            reseeded = not self._trust_set\n",
           ("tests/control/test_qp_daqp.py",)),
     Named("a drawn SUMO corridor's queue history at the base demand", "src/ecoacc/history/queue_history.py",
-          "seed, signals=signals, demand_scale=demand_scale)",
-          "seed, signals=signals, demand_scale=1.0)",
+          "seed, signals=signals, demand_scale=demand_scale,\n",
+          "seed, signals=signals, demand_scale=1.0,\n",
           ("tests/history/test_queue_history.py",)),
 )
 
