@@ -30,7 +30,6 @@ import hashlib
 import json
 import logging
 import math
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,28 +59,22 @@ class LearnedQueueDelay:
     clipped: int  # cycles whose queue outlasted what the planner can use (put in the last usable bin)
 
 
-def _digest(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def queue_history_key(scenario: Scenario, net_file: Path, route_file: Path, *, signals: str, demand_scale: float,
                       warmup_s: float, seed: int, duration_s: float) -> str:
     """16 hex digits of a SHA-256 of everything the learned delays depend on: the programs (as
     SUMO gets them), the network and demand files, the demand scale, warm-up, seed, length and
     step, SUMO's version, and the bins the delays are clipped to."""
     from ecoacc.envs.sumo import network as sn
+    from ecoacc.envs.sumo.actuated_history import file_digest, programs_digest
     from ecoacc.envs.sumo.build import sumo_version
 
-    with tempfile.TemporaryDirectory(prefix="ecoacc-queue-key-") as tmp:
-        programs = Path(tmp) / "programs.add.xml"
-        sn.write_signal_programs(scenario, sn.load_corridor(net_file), signals, 0.0, programs)
-        parts = {
-            "format": CACHE_FORMAT, "programs": _digest(programs), "net": _digest(net_file),
-            "routes": _digest(route_file), "signals": signals, "demand_scale": float(demand_scale),
-            "warmup_s": float(warmup_s), "seed": int(seed), "duration_s": float(duration_s),
-            "step_s": float(scenario.acc.dt_s), "sumo": sumo_version(), "bin_s": BIN_S,
-            "tops_s": [_usable_top_s(s) for s in scenario.signals],
-        }
+    parts = {
+        "format": CACHE_FORMAT, "programs": programs_digest(scenario, sn.load_corridor(net_file), signals),
+        "net": file_digest(net_file), "routes": file_digest(route_file), "signals": signals,
+        "demand_scale": float(demand_scale), "warmup_s": float(warmup_s), "seed": int(seed),
+        "duration_s": float(duration_s), "step_s": float(scenario.acc.dt_s), "sumo": sumo_version(),
+        "bin_s": BIN_S, "tops_s": [_usable_top_s(s) for s in scenario.signals],
+    }
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -46,25 +46,33 @@ _ARRAYS = ("green_s", "red_s", "excess_green_resting_s", "excess_green_called_s"
 _memory: dict[str, tuple[ActuatedHistory, ...]] = {}
 
 
-def _file_digest(path: Path) -> str:
+def file_digest(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def programs_digest(scenario, net, signals: str) -> str:
+    """SHA-256 of the signal programs SUMO gets for ``scenario`` on ``net`` (``signals`` mode),
+    as a history cache key reads them (written with no time shift: one hour samples every phase)."""
+    from ecoacc.envs.sumo import network as sn
+
+    with tempfile.TemporaryDirectory(prefix="ecoacc-hist-key-") as tmp:
+        programs = Path(tmp) / "programs.add.xml"
+        sn.write_signal_programs(scenario, net, signals, 0.0, programs)
+        return file_digest(programs)
 
 
 def history_key(corridor, seed: int, duration_s: float) -> str:
     """16 hex digits of a SHA-256 of everything the history depends on: the programs, network
     and demand files, the step, warm-up and demand scale, the seed and length, SUMO's version."""
-    from ecoacc.envs.sumo import network as sn
     from ecoacc.envs.sumo.build import sumo_version
 
-    with tempfile.TemporaryDirectory(prefix="ecoacc-hist-key-") as tmp:
-        programs = Path(tmp) / "programs.add.xml"
-        sn.write_signal_programs(corridor.scenario, corridor.net, "actuated", 0.0, programs)
-        parts = {
-            "format": CACHE_FORMAT, "programs": _file_digest(programs), "net": _file_digest(corridor.net.path),
-            "routes": _file_digest(corridor.route_file), "dt_s": corridor.dt_s,
-            "warmup_s": corridor.options.warmup_s, "demand_scale": corridor.options.demand_scale,
-            "seed": int(seed), "duration_s": float(duration_s), "step_s": HISTORY_STEP_S, "sumo": sumo_version(),
-        }
+    parts = {
+        "format": CACHE_FORMAT, "programs": programs_digest(corridor.scenario, corridor.net, "actuated"),
+        "net": file_digest(corridor.net.path), "routes": file_digest(corridor.route_file), "dt_s": corridor.dt_s,
+        "warmup_s": corridor.options.warmup_s, "demand_scale": corridor.options.demand_scale,
+        "seed": int(seed), "duration_s": float(duration_s), "step_s": HISTORY_STEP_S, "sumo": sumo_version(),
+    }
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:16]
 
 
