@@ -23,8 +23,9 @@ def guard():
     return ObservationGuard(sc.replace(road=RoadConfig(length_m=400.0, speed_limit_mps=15.0), signals=(sig,)))
 
 
-def obs(t, s, v, *, spat=(), radar=None):
-    return Observation(t_s=t, s_m=s, v_mps=v, a_mps2=0.0, radar=radar, spat=tuple(spat), done=False)
+def obs(t, s, v, *, spat=(), radar=None, cut_out=False):
+    return Observation(t_s=t, s_m=s, v_mps=v, a_mps2=0.0, radar=radar, spat=tuple(spat), done=False,
+                       radar_cut_out=cut_out)
 
 
 def green(t, ttc=30.0):
@@ -127,6 +128,36 @@ def test_a_lead_lost_while_crossing_an_intersection_is_coasted_not_kept_as_a_pha
     assert (late is not None) == phantom
     if phantom:
         assert guard.counts["phantom_radar"] == 1
+
+
+@pytest.mark.parametrize("cut_out", [False, True])
+def test_a_close_lead_seen_to_leave_the_lane_is_released_not_kept_as_a_phantom(guard, cut_out):
+    """A lead 12 m ahead at 8 m/s, 100 m past the line (no junction), lost: a blind radar's loss
+    is coasted 1 s then a phantom for 2 s; a cut-out (the radar saw it leave the lane) is
+    released at once, and stays released (the next steps pass None)."""
+    guard.filter(obs(0.0, 288.0, 8.0, radar=RadarTrack(gap_m=12.0, rel_speed_mps=0.0)))
+    first = guard.filter(obs(0.2, 289.6, 8.0, cut_out=cut_out)).radar
+    later = [guard.filter(obs(0.2 + 0.2 * k, 289.6 + 1.6 * k, 8.0)).radar for k in range(1, 10)]
+    if cut_out:
+        assert first is None and all(r is None for r in later)
+        assert guard.counts == {"released_cut_out": 1}
+    else:
+        assert first is not None and first.gap_m == pytest.approx(12.0)  # 0.2 s coast at 8 m/s, ego at 8 m/s
+        assert all(r is not None for r in later)  # coast until 1.2 s, then the phantom
+        assert guard.counts["phantom_radar"] >= 1
+
+
+def test_a_cut_out_with_a_new_target_in_view_passes_the_new_target():
+    """The old target leaves and the radar already tracks the next car 40 m on: that track is
+    passed unchanged, and a later loss of it is coasted as usual (the flag released only the old)."""
+    sc = load_scenario("arcadia")
+    g = ObservationGuard(sc.replace(road=RoadConfig(length_m=400.0, speed_limit_mps=15.0), signals=()))
+    g.filter(obs(0.0, 100.0, 10.0, radar=RadarTrack(gap_m=12.0, rel_speed_mps=0.0)))
+    new = RadarTrack(gap_m=40.0, rel_speed_mps=-1.0)
+    assert g.filter(obs(0.2, 102.0, 10.0, radar=new, cut_out=True)).radar == new
+    coasted = g.filter(obs(0.4, 104.0, 10.0)).radar
+    assert coasted is not None and coasted.gap_m == pytest.approx(40.0 - 0.2)
+    assert "released_cut_out" not in g.counts
 
 
 def test_invalid_radar_values_are_coasted(guard):

@@ -257,3 +257,32 @@ def test_a_collision_cannot_tunnel_through_a_car(v_mps):
     assert hits == 1
     # the oracle: the gap after the step is the cut-in gap minus the ego's travel in it
     assert first_contact_gap == pytest.approx(0.1 - v_mps * env.dt_s, abs=0.2)
+
+
+@pytest.mark.parametrize("turn_prob", [0.0, 0.5])
+def test_a_lead_that_turns_off_is_reported_as_a_radar_cut_out(turn_prob):
+    """Half the vehicles that cross a stop line turn off: a loss of the tracked lead within
+    radar range (no track, or the next one >= 5 m farther) is flagged ``radar_cut_out`` exactly
+    when it turned. Oracle: at the previous step the lead's front (ego + gap + its length) was
+    within the step's travel (its speed dt, + 1 m) before a stop line, where vehicles turn
+    (nothing else removes a vehicle here); with turn_prob 0 the radar never reports a cut-out."""
+    sc = _arcadia()
+    sc = sc.replace(traffic=dataclasses.replace(sc.traffic, side_inflow_veh_per_h=0.0, turn_prob=turn_prob))
+    env = BuiltinCorridorEnv(sc, options=EnvOptions(density_veh_per_km=40.0))
+    obs = env.reset(1)
+    policy = follow_driver(env)
+    lines = [s.position_m for s in sc.signals]
+    flagged = 0
+    while not obs.done and obs.t_s < 900.0:
+        prev = obs
+        obs, _info = env.step(policy(obs))
+        lost = prev.radar is not None and (obs.radar is None or obs.radar.gap_m > prev.radar.gap_m + 5.0)
+        turned = False
+        if lost and prev.radar.gap_m < 140.0:
+            front = prev.s_m + prev.radar.gap_m + sc.traffic.vehicle_length_m
+            v_lead = prev.radar.lead_speed_mps(prev.v_mps)
+            turned = any(-1.0 <= line - front <= v_lead * env.dt_s + 1.0 for line in lines)
+        assert obs.radar_cut_out == turned, (obs.t_s, prev.radar, obs.radar)
+        flagged += obs.radar_cut_out
+    assert obs.done
+    assert flagged >= (3 if turn_prob else 0) and (turn_prob or flagged == 0)

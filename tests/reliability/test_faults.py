@@ -123,3 +123,23 @@ def test_faults_do_not_change_the_environment_draws(corridor):
         _, i1 = clean.step(0.0)
         _, i2 = faulty.step(0.0)
         assert i1 == i2
+
+
+def test_a_blind_radar_reports_no_cut_out():
+    """A radar dropout covers every step (probability 1): the tracker sees nothing, so a cut-out
+    the environment reports is not passed on; without the dropout it is."""
+    from ecoacc.models.observation import RadarTrack
+
+    sc = load_scenario("arcadia")
+
+    class _CutOutEnv(BuiltinCorridorEnv):
+        def step(self, torque):
+            obs, info = super().step(torque)
+            return dataclasses.replace(obs, radar=RadarTrack(gap_m=20.0, rel_speed_mps=0.0), radar_cut_out=True), info
+
+    for prob, expect in ((1.0, False), (0.0, True)):
+        env = FaultyEnv(_CutOutEnv(sc, traffic="none", options=EnvOptions()), FaultSpec(radar_dropout_prob=prob))
+        env.reset(0)
+        obs = [env.step(0.0)[0] for _ in range(5)]
+        assert all(o.radar_cut_out is expect for o in obs)
+        assert all((o.radar is None) == (prob == 1.0) for o in obs)

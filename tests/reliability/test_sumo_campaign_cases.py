@@ -15,6 +15,11 @@ specs pinned in ``cases/`` (a change of the campaign's draws does not change the
   the lead 32 m ahead turned off at 6.7 m/s just past the stop line. The guard kept the lost
   track as a phantom braking at 6 m/s^2 to a stop inside the junction, the ACC braked behind
   it at up to 7 m/s^2 and crossed the line at 7.6 m/s just after the red onset.
+* run 184 of the paired campaign (eco-acc, actuated signals, no fault drawn): the lead 54 m ahead
+  changed lanes 35 m past the last stop line, outside the guard's junction zone. The guard kept
+  it as a phantom braking at 6 m/s^2; the ACC braked at up to 5.1 m/s^2 from 20.7 m/s with a
+  1 s negative jerk of 2.9 m/s^3 (limit 2.5) on a free road: a comfort failure. The radar now
+  reports the cut-out and the guard releases the track.
 """
 
 from __future__ import annotations
@@ -181,3 +186,25 @@ def test_a_lead_turning_off_in_the_junction_does_not_stop_the_ego_behind_the_lin
     assert line_m - JUNCTION_BEFORE_M <= last_lead_m <= line_m + JUNCTION_AFTER_M
     # no braking behind a phantom in the junction: within the yellow decision's 3.5 m/s^2
     assert a[window].min() >= -sc.acc.yellow_decel_mps2, a[window].min()
+
+
+def test_a_lead_changing_lanes_past_the_junction_is_released_not_braked_for():
+    spec = _spec(184)
+    assert spec["controller"] == "eco-acc" and not spec["fault_families"]
+    sc, _ = spec_parts(spec)
+    ep = run_spec(spec)
+    s, tr, ev = ep.result.summary.to_dict(), ep.result.trace, ep.evaluation
+    assert s["completed"] and s["collisions"] == 0 and s["red_light_violations"] == 0
+    t, pos, a = tr.array("t_s"), tr.array("s_m"), tr.array("a_mps2")
+    gap = np.nan_to_num(tr.array("gap_m"), nan=np.inf)
+    # the case is what it claims: the lead (within 3 s of time gap) is lost beyond the guard's
+    # junction zone of the last stop line, at 20 m/s, with no vehicle in the next 150 m
+    line_m = sc.signals[-1].position_m
+    lost = np.flatnonzero((gap[1:] > gap[:-1] + 100.0) & (gap[:-1] < 3.0 * tr.array("v_mps")[:-1]))
+    assert lost.size == 1, t[lost + 1]
+    k = int(lost[0])
+    assert pos[k] + gap[k] > line_m + JUNCTION_AFTER_M and gap[k + 1] > 150.0
+    # released: no braking for it (the phantom braked at 5.1 m/s^2), and the trip is comfortable
+    after = (t > t[k]) & (t <= t[k] + 5.0)
+    assert a[after].min() >= -sc.acc.comfort_decel_mps2, a[after].min()
+    assert not ev["comfort_exceedance"], ev["comfort_detail"]

@@ -66,8 +66,9 @@ def reference(draw: st.DrawFn) -> Reference:
 MESSAGES = st.one_of(
     st.builds(EgoState, **header, s_m=num, v_mps=nonneg, a_mps2=num,
               grade_rad=st.floats(-1.5, 1.5)),
-    st.builds(RadarTrack, **header, valid=st.just(True), gap_m=nonneg, rel_speed_mps=num, lead_v_mps=nonneg),
-    st.builds(RadarTrack, **header, valid=st.just(False)),
+    st.builds(RadarTrack, **header, valid=st.just(True), gap_m=nonneg, rel_speed_mps=num, lead_v_mps=nonneg,
+              cut_out=st.booleans()),
+    st.builds(RadarTrack, **header, valid=st.just(False), cut_out=st.booleans()),
     st.builds(Spat, **header, signals=st.lists(timing(), max_size=4).map(tuple)),
     reference(),
     st.builds(Command, **header, accel_mps2=num, source=st.sampled_from(COMMAND_SOURCES), enable=st.booleans(),
@@ -181,7 +182,23 @@ def test_radar_from_and_to_the_loop():
     assert (r.valid, r.gap_m, r.rel_speed_mps, r.lead_v_mps) == (True, 30.0, -2.5, 9.5)
     assert r.to_observation() == Observed(gap_m=30.0, rel_speed_mps=-2.5)
     none = RadarTrack.from_observation(None, 12.0, seq=1, stamp_s=0.0)
-    assert not none.valid and none.to_observation() is None
+    assert not none.valid and none.to_observation() is None and not none.cut_out
+
+
+def test_a_radar_cut_out_crosses_the_wire_into_the_acc_nodes_observation():
+    """Observation.radar_cut_out -> RadarTrack.cut_out (version 2) -> bytes -> the observation
+    the ACC node builds (node.observation_of): set only by a radar message of the state's instant."""
+    from ecoacc.config.scenario import load_scenario
+    from ecoacc.sil.node import observation_of
+
+    sc = load_scenario("arcadia")
+    msg = RadarTrack.from_observation(None, 12.0, seq=3, stamp_s=4.2, cut_out=True)
+    back = RadarTrack.from_bytes(msg.to_bytes())
+    assert back.cut_out and back.SCHEMA_VERSION == 2
+    state = EgoState(seq=3, stamp_s=4.2, s_m=100.0, v_mps=12.0, a_mps2=0.0, grade_rad=0.0)
+    assert observation_of(sc, state, back, None).radar_cut_out
+    late = EgoState(seq=4, stamp_s=4.4, s_m=102.4, v_mps=12.0, a_mps2=0.0, grade_rad=0.0)
+    assert not observation_of(sc, late, back, None).radar_cut_out  # a stale message says nothing
 
 
 def test_topics_and_schemas():

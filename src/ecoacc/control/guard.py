@@ -22,7 +22,10 @@ map of stop lines comes from the scenario):
   there when they turn, so it is only coasted. A phantom standing in the junction would make
   the ego brake behind the line it had decided to cross (a SUMO campaign run, actuated
   signals: a lead turning off at 6.7 m/s, the ego braking at up to 7 m/s^2 and crossing at
-  7.6 m/s just after the red onset);
+  7.6 m/s just after the red onset). A track the radar *saw* leave the lane
+  (``Observation.radar_cut_out``: a lane change, a turn, an exit) is released at once, neither
+  coasted nor kept as a phantom: a SUMO run without any fault braked at 5 m/s^2 from 20.7 m/s
+  for a phantom of a lead 54 m ahead that had changed lanes 35 m past a stop line;
 - each signal's last valid SPaT message is kept and aged (the signal logic corrects the time to
   change by the message age). **SPaT older than ``spat_max_age_s`` (1 s) means the signal ahead
   is treated as red**, with an unknown end (longer than the MPC horizon), **once it is within
@@ -133,11 +136,11 @@ class ObservationGuard:
         elif self._s is not None and _ok(v, nonneg=True) and t - self._s[0] <= o.sensor_hold_s + TIME_EPS_S:
             s = self._s[1] + float(v) * (t - self._s[0])
             self._count("held_s_m")
-        radar = self._radar(obs.radar, t, s, v)
+        radar = self._radar(obs.radar, t, s, v, cut_out=bool(obs.radar_cut_out))
         spat = self._spat_out(obs.spat, t, s, v)
         return dataclasses.replace(obs, t_s=t, v_mps=v, s_m=s, radar=radar, spat=spat)
 
-    def _radar(self, r: RadarTrack | None, t: float, s: float, v: float) -> RadarTrack | None:
+    def _radar(self, r: RadarTrack | None, t: float, s: float, v: float, *, cut_out: bool = False) -> RadarTrack | None:
         valid_ego = _ok(s) and _ok(v, nonneg=True)
         if r is not None and _ok(r.gap_m, nonneg=True) and _ok(r.rel_speed_mps):
             if valid_ego:
@@ -154,6 +157,11 @@ class ObservationGuard:
             return r
         if r is not None:
             self._count("invalid_radar")
+        elif cut_out and self._lead is not None:
+            # the radar saw its target leave the lane: released, neither coasted nor a phantom
+            self._lead = None
+            self._count("released_cut_out")
+            return None
         hold = self.options.radar_hold_s
         phantom = self._lead_close and self._lead is not None and not self._turning(*self._lead[1:])
         limit = hold + (self.options.radar_phantom_s if phantom else 0.0)

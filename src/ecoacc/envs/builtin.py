@@ -147,6 +147,7 @@ class _Episode:
     pending_events: list[TrafficEvent]
     dt_s: float
     remove_id: int | None = None  # the vehicle that collided with the ego, removed next step
+    radar_target: int | None = None  # id of the vehicle the radar tracked at the last step
     done: bool = False
 
     @property
@@ -437,6 +438,11 @@ class BuiltinCorridorEnv:
         radar = self._radar.measure(
             gap, (lead_v - ep.v_mps) if lead_v is not None else 0.0, ep.sensor_rng
         )
+        # the tracked vehicle turned off at a junction: the radar sees it leave the lane
+        lead_id = lead[0] if lead is not None else None
+        cut_out = (ep.radar_target is not None and lead_id != ep.radar_target and ep.traffic is not None
+                   and ep.radar_target in ep.traffic.turned_ids)
+        ep.radar_target = lead_id if radar is not None else None
         obs = Observation(
             t_s=ep.t_s,
             s_m=ep.s_m,
@@ -445,6 +451,7 @@ class BuiltinCorridorEnv:
             radar=radar,
             spat=self._receive_spat(clock, ep),
             done=ep.s_m >= self.scenario.road.length_m,
+            radar_cut_out=cut_out,
         )
         info = StepInfo(
             t_s=ep.t_s,

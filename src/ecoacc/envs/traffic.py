@@ -183,6 +183,7 @@ class CorridorTraffic:
         self._state = np.empty((0, N_COLS))
         self._next_id = 0
         self._pending = np.zeros(len(self._stops), dtype=int)
+        self.turned_ids: frozenset[int] = frozenset()  # the vehicles that turned off in the last step
 
     # -- population -------------------------------------------------------------------------
     @property
@@ -319,6 +320,7 @@ class CorridorTraffic:
         (front bumper) and ``ego_v_mps`` gate side-street entries: nobody enters behind or
         right in front of the ego. ``None``: no ego.
         """
+        self.turned_ids = frozenset()
         if self._state.shape[0]:
             self._move(t_s, dt_s, np.asarray(phases, dtype=int))
         self._side_entries(dt_s, ego_s_m, ego_v_mps)
@@ -339,6 +341,7 @@ class CorridorTraffic:
                     turn = np.zeros(st.shape[0], dtype=bool)
                     turn[crossed] = self._rng.random(int(crossed.sum())) < c.turn_prob
                     keep &= ~turn
+                    self.turned_ids = frozenset(int(x) for x in st[turn, VID])
         if not keep.all():
             st = st[keep]
         if st.shape[0] > 1 and np.any(st[1:, X] < st[:-1, X]):  # only after a collision

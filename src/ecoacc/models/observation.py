@@ -61,6 +61,10 @@ class Observation:
     radar: RadarTrack | None  # None: nothing within radar range
     spat: tuple[SpatMessage, ...]  # signals ahead of the ego (stop line beyond s_m), nearest first
     done: bool  # the ego reached the end of the road
+    # the radar's previous target left the ego's lane in this step, and the radar saw it go (a
+    # cut-out: a lane change, a turn, an exit): its tracker releases the target. False: no
+    # target was lost, or it vanished without being seen to leave (a dropout, a blind sensor)
+    radar_cut_out: bool = False
 
     def next_signal(self) -> SpatMessage | None:
         """The nearest signal ahead, or None past the last one."""

@@ -21,7 +21,8 @@ Fault models (:class:`FaultSpec`; in the order they act on a message)
 - **Loss** ``spat_loss_prob``: each signal's message is dropped independently per step.
 - **Outage**: no SPaT at all during ``[spat_outage_start_s, + spat_outage_s)``.
 - **Radar**: Gaussian noise on gap and relative speed; dropouts (``radar = None``) that start
-  with ``radar_dropout_prob`` per step and last ``radar_dropout_s``.
+  with ``radar_dropout_prob`` per step and last ``radar_dropout_s``; a blind radar reports no
+  cut-out (``Observation.radar_cut_out``) either.
 - **Invalid values**: with ``invalid_value_prob`` per step one sensor value (ego speed, ego
   position, radar gap or relative speed, the next signal's time to change or position) becomes
   NaN, +inf, -inf or negative.
@@ -195,7 +196,9 @@ class FaultyEnv:
         f = self.faults
         spat = self._spat(obs)
         radar = self._radar(obs)
-        out = dataclasses.replace(obs, spat=spat, radar=radar)
+        # a blind radar sees no target leave its lane either: the cut-out is lost with the track
+        blind = obs.t_s < self._dropout_until_s - TIME_EPS_S
+        out = dataclasses.replace(obs, spat=spat, radar=radar, radar_cut_out=obs.radar_cut_out and not blind)
         if f.invalid_value_prob > 0.0 and self._rng.random() < f.invalid_value_prob:
             out = self._invalid(out)
         return out

@@ -333,15 +333,19 @@ class RadarTrack(Message):
     """The closest vehicle ahead in the ego lane (``valid`` false: none within radar range)."""
 
     TOPIC: ClassVar[str] = "radar"
+    SCHEMA_VERSION: ClassVar[int] = 2  # 2: cut_out
     _UNITS: ClassVar[dict[str, str]] = {**_HEADER_UNITS, "valid": "a vehicle is tracked (false: gap and speeds are 0)",
                                         "gap_m": "bumper-to-bumper distance [m]",
                                         "rel_speed_mps": "lead speed minus ego speed (< 0: closing) [m/s]",
-                                        "lead_v_mps": "lead speed [m/s]"}
+                                        "lead_v_mps": "lead speed [m/s]",
+                                        "cut_out": "the previous target left the ego's lane since the last message "
+                                                   "(a lane change, a turn): the tracker released it"}
 
     valid: bool
     gap_m: float = 0.0
     rel_speed_mps: float = 0.0
     lead_v_mps: float = 0.0
+    cut_out: bool = False
 
     def _validate(self) -> None:
         if self.gap_m < 0.0:
@@ -354,13 +358,14 @@ class RadarTrack(Message):
 
     @classmethod
     def from_observation(cls, radar: ObservedRadar | None, ego_v_mps: float, *, seq: int, stamp_s: float,
-                         wall_ns: int | None = None) -> RadarTrack:
-        """The message of the loop's radar track (None: nothing tracked)."""
+                         wall_ns: int | None = None, cut_out: bool = False) -> RadarTrack:
+        """The message of the loop's radar track (None: nothing tracked; ``cut_out``:
+        ``Observation.radar_cut_out``)."""
         extra = {} if wall_ns is None else {"wall_ns": wall_ns}
         if radar is None:
-            return cls(seq=seq, stamp_s=stamp_s, valid=False, **extra)
+            return cls(seq=seq, stamp_s=stamp_s, valid=False, cut_out=bool(cut_out), **extra)
         return cls(seq=seq, stamp_s=stamp_s, valid=True, gap_m=radar.gap_m, rel_speed_mps=radar.rel_speed_mps,
-                   lead_v_mps=max(radar.lead_speed_mps(ego_v_mps), 0.0), **extra)
+                   lead_v_mps=max(radar.lead_speed_mps(ego_v_mps), 0.0), cut_out=bool(cut_out), **extra)
 
     def to_observation(self) -> ObservedRadar | None:
         return ObservedRadar(gap_m=self.gap_m, rel_speed_mps=self.rel_speed_mps) if self.valid else None

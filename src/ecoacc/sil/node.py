@@ -305,12 +305,13 @@ def observation_of(scenario: Scenario, state: EgoState, radar: RadarTrack | None
     """The closed loop's observation from the wire: the radar only if of the state's instant
     (a missing one is a lost track, which the guard coasts), the latest SPaT whatever its age
     (the guard judges it), of the signals still ahead."""
-    track = radar.to_observation() if radar is not None and abs(radar.stamp_s - state.stamp_s) < 1e-9 else None
+    current = radar is not None and abs(radar.stamp_s - state.stamp_s) < 1e-9
+    track = radar.to_observation() if current else None
     msgs: tuple[SpatMessage, ...] = ()
     if spat is not None:
         msgs = tuple(m for m in spat.to_observation() if m.position_m > state.s_m or spat.stamp_s == state.stamp_s)
     return Observation(t_s=state.stamp_s, s_m=state.s_m, v_mps=state.v_mps, a_mps2=state.a_mps2, radar=track,
-                       spat=msgs, done=state.s_m >= scenario.road.length_m)
+                       spat=msgs, done=state.s_m >= scenario.road.length_m, radar_cut_out=current and radar.cut_out)
 
 
 def timing_ms(values: list[float]) -> dict:

@@ -159,7 +159,7 @@ class TrafficNode(Node):
             seq=seq, stamp_s=obs.t_s, wall_ns=wall_ns, s_m=obs.s_m, v_mps=max(obs.v_mps, 0.0), a_mps2=obs.a_mps2,
             grade_rad=sc.road.grade_rad_at(min(max(obs.s_m, 0.0), sc.road.length_m))))
         radar = make("radar", lambda seq: RadarTrack.from_observation(radar_obs, obs.v_mps, seq=seq, stamp_s=obs.t_s,
-                                                                      wall_ns=wall_ns))
+                                                                      wall_ns=wall_ns, cut_out=obs.radar_cut_out))
         spat = make("spat", lambda seq: Spat.from_observation(obs.spat, seq=seq, stamp_s=obs.t_s, wall_ns=wall_ns))
         # SPaT and radar first: a consumer wakes on the state and finds them there
         for topic, msg in (("spat", spat), ("radar", radar), ("state", st)):

@@ -352,3 +352,60 @@ def test_sumo_broadcasts_the_queue_the_ego_stands_in():
     # in this trip the ego never stands first at a line (the built-in test has that case)
     assert queued > 20, (first, queued)
     assert all(m.queue_length_m is None for _, msgs in acc_only(base, 20.0).spat for m in msgs)
+
+
+class _Recorder:
+    """The environment, recording each step's observation and the vehicles on the ego's lane
+    sequence after it (SUMO's lane contents: ``lane.getLastStepVehicleIDs``)."""
+
+    def __init__(self, env):
+        self._env, self.steps = env, []
+
+    def __getattr__(self, name):
+        return getattr(self._env, name)
+
+    def reset(self, *a, **k):
+        obs = self._env.reset(*a, **k)
+        self.steps.append((obs, self._env.surrounding_vehicles()))
+        return obs
+
+    def step(self, *a, **k):
+        obs, info = self._env.step(*a, **k)
+        self.steps.append((obs, self._env.surrounding_vehicles()))
+        return obs, info
+
+
+def test_a_lead_leaving_the_egos_lane_is_a_radar_cut_out_and_nothing_else_is():
+    """ACC-only through SUMO traffic at 1.3 x demand (lane changes, turns). The radar's target is
+    the vehicle nearest ahead on the ego's lane sequence whose rear matches the radar's gap
+    (front - ego - gap within a vehicle length). When the radar loses its track within range (no
+    track, or the next one >= 5 m farther), a cut-out is flagged exactly when that target is gone
+    from every lane of the sequence (oracle: SUMO's lane contents, not the leader query the
+    radar uses; a turning car is still seen while in the junction); no other step is flagged,
+    and it happens at least once."""
+    sc = load_scenario("arcadia_sumo")
+    env = _Recorder(SumoCorridorEnv(sc, options=SumoOptions(demand_scale=1.3)))
+    try:
+        run_episode(sc, env, seed=3, options=LoopOptions(controller="acc-only", max_time_s=240.0))
+    finally:
+        env.close()
+    rng = env.options.radar_range_m
+    flagged = losses = 0
+    target = None
+    for (prev, cars_prev), (obs, cars) in zip(env.steps, env.steps[1:], strict=False):
+        if prev.radar is not None:
+            ahead = sorted((f, vid) for vid, f in zip(cars_prev.vehicle_id, cars_prev.s_m, strict=True)
+                           if f > prev.s_m)
+            if ahead and 0.0 < ahead[0][0] - prev.s_m - prev.radar.gap_m <= MAX_VEHICLE_LENGTH_M:
+                target = ahead[0][1]
+        lost = prev.radar is not None and prev.radar.gap_m < rng - 10.0 and (
+            obs.radar is None or obs.radar.gap_m > prev.radar.gap_m + 5.0)
+        if lost:
+            losses += 1
+            assert obs.radar_cut_out == (target is not None and target not in set(cars.vehicle_id)), (obs.t_s, target)
+        else:
+            assert not obs.radar_cut_out, obs.t_s
+        flagged += obs.radar_cut_out
+        if obs.radar is None or lost:
+            target = None
+    assert flagged >= 1 and losses >= flagged

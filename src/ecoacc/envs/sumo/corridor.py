@@ -13,12 +13,12 @@ checks collisions and records the red periods. Who drives the ego is its subclas
 
 Sensors: radar from ``vehicle.getLeader`` on the ego's lane (bumper-to-bumper gap: SUMO's
 distance plus the ego's ``minGap``, :meth:`SumoCorridor._ego_min_gap_m`; leader speed from
-``vehicle.getSpeed``), nothing beyond ``radar_range_m``; SPaT from the traffic lights: the state
-of the ego's through link, the time to its next change from ``trafficlight.getNextSwitch`` plus
-the durations of the following program phases in which that link keeps its phase (actuated
-phases count with ``minDur``: the earliest change); with actuated programs also the latest
-change (J2735 ``maxEndTime``): the current phase at its ``maxDur`` (``getSpentDuration``) and the
-following ones at theirs.
+``vehicle.getSpeed``), nothing beyond ``radar_range_m``, cut-outs (:mod:`~ecoacc.envs.sumo.radar`);
+SPaT from the traffic lights: the state of the ego's through link, the time to its next change
+from ``trafficlight.getNextSwitch`` plus the durations of the following program phases in which
+that link keeps its phase (actuated phases count with ``minDur``: the earliest change); with
+actuated programs also the latest change (J2735 ``maxEndTime``): the current phase at its
+``maxDur`` (``getSpentDuration``) and the following ones at theirs.
 
 Time: SUMO first runs ``warmup_s`` without the ego to fill the corridor; environment time 0 is
 SUMO time ``warmup_s`` (the programs' offsets are shifted accordingly). Crossings are
@@ -59,6 +59,7 @@ from ecoacc.envs.plant import PlantOptions
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.sumo import build as sumo_build
 from ecoacc.envs.sumo import network as sn
+from ecoacc.envs.sumo import radar as sumo_radar
 from ecoacc.envs.sumo.backend import BACKENDS, SumoProcess, resolve_backend
 from ecoacc.envs.sumo.geometry import bodies_overlap
 from ecoacc.envs.sumo.insertion import clear_start
@@ -135,6 +136,7 @@ class SumoEpisode:
     sensor_rng: np.random.Generator
     ttc_max_s: list[float] = dataclasses.field(default_factory=list)  # latest change (actuated programs) [s from now]
     lane_index: int = 0  # index into net.route_lanes of the ego's lane
+    radar_target: str | None = None  # SUMO id of the vehicle the radar tracked at the last step
     done: bool = False
 
 
@@ -554,19 +556,19 @@ class SumoCorridor:
 
     def _observe(self, crossings) -> tuple[Observation, StepInfo]:
         ep = self._ep
-        api, sim = ep.sim.api, ep.sim
+        sim = ep.sim
         t = self._t(ep)
-        gap = lead_v = None
         try:
-            lead = sim.call(api.vehicle.getLeader, EGO_ID, LEADER_LOOKAHEAD_M)
-            if lead and lead[0]:
-                gap = float(lead[1]) + self._ego_min_gap_m()
-                lead_v = float(sim.call(api.vehicle.getSpeed, lead[0]))
+            lead_id, gap, lead_v = sumo_radar.leader(sim, EGO_ID, LEADER_LOOKAHEAD_M, self._ego_min_gap_m()) or (
+                None, None, None)
+            cut_out = ep.radar_target not in (None, lead_id) and sumo_radar.left_lanes(
+                sim, ep.radar_target, self._lane_index)
         except BaseException:
             self._end_episode()
             raise
         radar = self._radar.measure(gap, (lead_v - ep.v_mps) if lead_v is not None else 0.0,
                                     ep.sensor_rng)
+        ep.radar_target = lead_id if radar is not None else None
         obs = Observation(
             t_s=t, s_m=ep.s_m, v_mps=ep.v_mps, a_mps2=ep.a_mps2, radar=radar,
             spat=self._spat.receive(self._stops, ep.phases, ep.ttc_s, ep.s_m, t,
@@ -574,6 +576,7 @@ class SumoCorridor:
                                     queue_length_m=self._queue_lengths_m(ep) if self.scenario.v2i.queue_length
                                     else None),
             done=ep.done,
+            radar_cut_out=cut_out,
         )
         info = StepInfo(t_s=t, s_m=ep.s_m, v_mps=ep.v_mps, applied_torque_nm=ep.torque_nm,
                         true_gap_m=gap, lead_v_mps=lead_v, crossings=crossings,
