@@ -128,6 +128,18 @@ NAMED: tuple[Named, ...] = (
           "seed, signals=signals, demand_scale=demand_scale,\n",
           "seed, signals=signals, demand_scale=1.0,\n",
           ("tests/history/test_queue_history.py",)),
+    Named("a lead the radar saw leave the lane kept as a phantom", "src/ecoacc/control/guard.py",
+          "        elif cut_out and self._lead is not None:
+",
+          "        elif False:
+",
+          ("tests/control/test_guard.py",)),
+    Named("an oversaturated signal planned on its overflowing queue", "src/ecoacc/history/queue_history.py",
+          "    if oversaturated(x, reliability):
+",
+          "    if False:
+",
+          ("tests/history/test_queue_history.py",)),
 )
 
 

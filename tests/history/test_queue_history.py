@@ -108,3 +108,29 @@ def test_the_scenario_gets_the_learned_delays_and_says_where_they_come_from(cach
         assert sig.queue_delay_s == x.pmf != old.queue_delay_s
         assert "this corridor's SUMO history" in sig.source and "demand x0.4" in sig.source
         assert dataclasses.replace(sig, queue_delay_s=old.queue_delay_s, source=old.source) == old
+
+
+@pytest.mark.parametrize(("clipped", "n", "eta", "over"), [
+    (3, 30, 0.9, False), (4, 30, 0.9, True),  # 1 - eta = 0.1 of 30 cycles: 3
+    (15, 30, 0.5, False), (16, 30, 0.5, True),
+    (0, 30, 1.0, False), (1, 30, 1.0, True),
+    (0, 0, 0.9, False),  # no cycle: nothing known, nothing oversaturated
+])
+def test_a_signal_is_oversaturated_when_more_than_1_minus_eta_of_its_cycles_overflowed(clipped, n, eta, over):
+    x = qh.LearnedQueueDelay(Pmf(values=(0.0, 5.0), probs=(0.5, 0.5)), n, clipped)
+    assert qh.oversaturated(x, eta) is over
+
+
+def test_an_oversaturated_signal_is_planned_without_a_queue_delay(cache, monkeypatch):
+    """Learned delays where signal 2 overflowed in 5 of 20 cycles (> 1 - 0.9): its PMF becomes a
+    point mass at 0 and its source says why; the others keep what was learned."""
+    sc = _arcadia()
+    learned = tuple(qh.LearnedQueueDelay(Pmf(values=(4.0, 9.0), probs=(0.5, 0.5)), 20, 5 if i == 2 else 1)
+                    for i in range(len(sc.signals)))
+    monkeypatch.setattr(qh, "learned_queue_delays", lambda *a, **k: learned)
+    out = qh.with_learned_queue_delays(sc)
+    for i, (sig, x) in enumerate(zip(out.signals, learned, strict=True)):
+        if i == 2:
+            assert sig.queue_delay_s == Pmf(values=(0.0,), probs=(1.0,)) and "oversaturated" in sig.source
+        else:
+            assert sig.queue_delay_s == x.pmf and "oversaturated" not in sig.source

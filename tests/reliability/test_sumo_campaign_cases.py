@@ -20,6 +20,12 @@ specs pinned in ``cases/`` (a change of the campaign's draws does not change the
   it as a phantom braking at 6 m/s^2; the ACC braked at up to 5.1 m/s^2 from 20.7 m/s with a
   1 s negative jerk of 2.9 m/s^3 (limit 2.5) on a free road: a comfort failure. The radar now
   reports the cut-out and the guard releases the track.
+* run 25 of the paired campaign (eco-acc, fixed-time, demand x1.10; it strands with its faults
+  and without): its second signal is 15.6 m before a third, and in 29 of its 31 history cycles
+  the queue on the ego's lane outlasted the green (spillback). The learned delay was the whole
+  green, the plan crawled at 2.3 m/s for 130 s to cross in its last second, and the car stood
+  in the growing queue until the time limit (306.5 s; ACC-only: 73.4 s). An oversaturated
+  signal's queue is now not planned (:mod:`ecoacc.history.queue_history`).
 """
 
 from __future__ import annotations
@@ -49,15 +55,16 @@ CASES = Path(__file__).with_name("cases")
 
 
 @functools.cache
-def _pinned(index: int) -> dict:
-    """The case's spec as pinned in cases/ (campaign run ``index``, faults removed)."""
-    doc = json.loads((CASES / f"sumo_run{index:06d}.json").read_text())
+def _pinned(index: int, paired: bool = False) -> dict:
+    """The case's spec as pinned in cases/ (campaign run ``index``, of the paired campaign if
+    ``paired``, faults removed)."""
+    doc = json.loads((CASES / f"sumo_{'paired_' if paired else ''}run{index:06d}.json").read_text())
     doc.pop("_about")
     return doc
 
 
-def _spec(index: int) -> dict:
-    return copy.deepcopy(_pinned(index))
+def _spec(index: int, paired: bool = False) -> dict:
+    return copy.deepcopy(_pinned(index, paired))
 
 
 def _longest_run_s(mask: np.ndarray, dt_s: float) -> float:
@@ -189,7 +196,7 @@ def test_a_lead_turning_off_in_the_junction_does_not_stop_the_ego_behind_the_lin
 
 
 def test_a_lead_changing_lanes_past_the_junction_is_released_not_braked_for():
-    spec = _spec(184)
+    spec = _spec(184, paired=True)
     assert spec["controller"] == "eco-acc" and not spec["fault_families"]
     sc, _ = spec_parts(spec)
     ep = run_spec(spec)
@@ -208,3 +215,26 @@ def test_a_lead_changing_lanes_past_the_junction_is_released_not_braked_for():
     after = (t > t[k]) & (t <= t[k] + 5.0)
     assert a[after].min() >= -sc.acc.comfort_decel_mps2, a[after].min()
     assert not ev["comfort_exceedance"], ev["comfort_detail"]
+
+
+def test_an_oversaturated_signal_is_joined_not_crawled_towards():
+    from ecoacc.history.queue_history import learned_queue_delays, oversaturated
+    from ecoacc.reliability.replay import planner_scenario
+
+    spec = _spec(25, paired=True)
+    assert spec["controller"] == "eco-acc" and spec["queue_delays"] == "learned"
+    sc, parts = spec_parts(spec)
+    eo = parts["env_options"]
+    learned = learned_queue_delays(sc, signals=eo.signals, demand_scale=eo.demand_scale, warmup_s=eo.warmup_s)
+    # the case is what it claims: signal 1 overflows in most cycles (29 of 31 when found), and
+    # it is the only oversaturated signal
+    assert [oversaturated(x, sc.eco.reliability) for x in learned] == [i == 1 for i in range(len(learned))]
+    assert learned[1].clipped >= 0.8 * learned[1].n_cycles
+    planned = planner_scenario(spec, sc, parts)
+    assert planned.signals[1].queue_delay_s.values == (0.0,) and "oversaturated" in planned.signals[1].source
+    # joined: it completes within 5 % of ACC-only's trip on the same SUMO seed and demand
+    eco = run_spec(spec).result.summary.to_dict()
+    acc_spec = dict(spec, controller="acc-only")
+    acc = run_spec(acc_spec).result.summary.to_dict()
+    assert eco["completed"] and eco["collisions"] == 0 and eco["red_light_violations"] == 0
+    assert eco["travel_time_s"] <= 1.05 * acc["travel_time_s"], (eco["travel_time_s"], acc["travel_time_s"])

@@ -18,7 +18,17 @@ at 0.5 s SUMO's queues discharge more slowly than at the episodes' 0.2 s (on Liv
 demand the mean delays are 12.5-17.9 s against 10.2-14.7 s). A cycle whose queue had not
 cleared when the green ended (the ego could not cross in it) is put in the last bin the
 scenario allows (a delay plus the signal's largest red extension shorter than its green); how
-many were is returned. Results are cached in memory per
+many were is returned.
+
+**Oversaturation.** Where more than ``1 - eta`` of the cycles overflowed (``eco.reliability``),
+the chance constraint has nothing to stand on: the eta quantile is the last usable second of
+the green, the plan crawls to arrive then, and the queue still does not let the car through (a
+paired SUMO draw, 29 of 31 cycles overflowing behind a signal 15.6 m downstream, stranded the car
+for 77 s). :func:`with_learned_queue_delays` then plans that signal without a queue delay (a
+point mass at 0): the car arrives with the green, joins the queue, and the ACC follows it
+through as ACC-only does; the signal's ``source`` says so.
+
+Results are cached in memory per
 process and on disk (``<cache>/histories/queue-<key>.json`` next to the network cache), keyed by
 a hash of everything they depend on.
 """
@@ -157,17 +167,30 @@ def clip_to_usable(samples_s, top_s: float, bin_s: float = BIN_S) -> tuple[np.nd
     return np.where(over, top_s, x), int(over.sum())
 
 
+def oversaturated(x: LearnedQueueDelay, reliability: float) -> bool:
+    """More than ``1 - reliability`` of the cycles overflowed (module docstring)."""
+    return x.n_cycles > 0 and x.clipped > (1.0 - reliability) * x.n_cycles + 1e-9
+
+
 def with_learned_queue_delays(scenario: Scenario, *, signals: str = "fixed", demand_scale: float = 1.0,
                               warmup_s: float = 240.0, seed: int = HISTORY_SEED,
                               duration_s: float = QUEUE_HISTORY_S) -> Scenario:
     """``scenario`` with every signal's ``queue_delay_s`` learned from its own SUMO history
-    (:func:`learned_queue_delays`), each signal's ``source`` saying so."""
+    (:func:`learned_queue_delays`), an :func:`oversaturated` one's at 0 s, each signal's
+    ``source`` saying so."""
     learned = learned_queue_delays(scenario, signals=signals, demand_scale=demand_scale, warmup_s=warmup_s,
                                    seed=seed, duration_s=duration_s)
     note = (f"queue delay learned from {duration_s / 3600.0:g} h of this corridor's SUMO history "
             f"({signals} programs, demand x{demand_scale:g}, seed {seed}")
+    eta = scenario.eco.reliability
     return scenario.replace(signals=tuple(
-        dataclasses.replace(sig, queue_delay_s=x.pmf,
-                            source=f"{note}, {x.n_cycles} cycles"
-                                   + (f", {x.clipped} clipped to the last usable bin" if x.clipped else "") + ")")
-        for sig, x in zip(scenario.signals, learned, strict=True)))
+        _learned_signal(sig, x, note, eta) for sig, x in zip(scenario.signals, learned, strict=True)))
+
+
+def _learned_signal(sig, x: LearnedQueueDelay, note: str, reliability: float):
+    source = f"{note}, {x.n_cycles} cycles" + (f", {x.clipped} clipped to the last usable bin" if x.clipped else "")
+    if oversaturated(x, reliability):
+        return dataclasses.replace(sig, queue_delay_s=Pmf(values=(0.0,), probs=(1.0,)), source=(
+            f"{source}: oversaturated (more than 1 - eta = {1.0 - reliability:.2g} of the cycles overflowed), "
+            "its queue is not planned, the ACC follows it)"))
+    return dataclasses.replace(sig, queue_delay_s=x.pmf, source=source + ")")
