@@ -129,16 +129,12 @@ NAMED: tuple[Named, ...] = (
           "seed, signals=signals, demand_scale=1.0,\n",
           ("tests/history/test_queue_history.py",)),
     Named("a lead the radar saw leave the lane kept as a phantom", "src/ecoacc/control/guard.py",
-          "        elif cut_out and self._lead is not None:
-",
-          "        elif False:
-",
+          "        elif cut_out and self._lead is not None:\n",
+          "        elif False:\n",
           ("tests/control/test_guard.py",)),
     Named("an oversaturated signal planned on its overflowing queue", "src/ecoacc/history/queue_history.py",
-          "    if oversaturated(x, reliability):
-",
-          "    if False:
-",
+          "    if oversaturated(x, reliability):\n",
+          "    if False:\n",
           ("tests/history/test_queue_history.py",)),
 )
 
