@@ -129,6 +129,34 @@ def test_resume_redoes_a_damaged_record_with_a_warning(base, tmp_path, damage):
     assert strip_timing(json.loads(rec_path.read_text())["evaluation"]) == strip_timing(good["evaluation"])
 
 
+def test_resume_into_a_folder_of_another_campaign_runs_again_what_was_made_for_other_specs(base, tmp_path):
+    """Records carry their spec's digest. Resuming with another seed into the same folder (the
+    same keys, other draws) runs every run again with a warning, instead of mixing the two
+    campaigns; resuming with the same seed runs nothing; a record without a digest (an older
+    version's) is run again."""
+    import warnings
+
+    out = tmp_path / "camp"
+    first = run_campaign(base, runs=2, seed=3, out_dir=out, workers=1)
+    recs = {p.name: json.loads(p.read_text()) for p in (out / "runs").iterdir()}
+    specs = {sp["key"]: sp for sp in campaign_specs(base, runs=2, seed=3)}
+    assert all(r["spec_digest"] == campaign.spec_digest(specs[r["key"]]) for r in recs.values())
+    assert run_campaign(base, runs=2, seed=3, out_dir=out, workers=1)["ran"] == 0
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        other = run_campaign(base, runs=2, seed=4, out_dir=out, workers=1)
+    assert other["ran"] == 2 and any("made for other specs" in str(w.message) for w in caught)
+    seeds = {json.loads(p.read_text())["seed"] for p in (out / "runs").iterdir()}
+    assert seeds == {sp["seed"] for sp in campaign_specs(base, runs=2, seed=4)} != {r["seed"] for r in recs.values()}
+    assert first["runs"] == other["runs"] == 2
+    path = out / "runs" / "run000000.json"
+    old = json.loads(path.read_text())
+    old.pop("spec_digest")
+    path.write_text(json.dumps(old))
+    with pytest.warns(UserWarning, match="made for other specs"):
+        assert run_campaign(base, runs=2, seed=4, out_dir=out, workers=1)["ran"] == 1
+
+
 def test_a_million_runs_are_streamed_not_drawn_up_front(base):
     """--runs 1,000,000: the specs come one at a time (the first within seconds), and more is
     refused in one line (was: 120 s and 800 MB before anything was written)."""
@@ -161,3 +189,19 @@ def test_replay_env_options_are_checked_field_by_field(base, key, value, name):
     spec["env_options"][key] = value
     with pytest.raises(ConfigError, match=name):
         run_spec(spec)
+
+
+def test_a_failed_runs_replay_file_carries_the_queue_delays_its_planner_ran_on(base, tmp_path, monkeypatch):
+    """A failed run's replay file is its spec, its reasons and, when its record has them, the
+    learned queue delays its planner ran on (a SUMO spec's; here put into the record by hand)."""
+    real = campaign.campaign_run
+    pmfs = [{"values": [3.0], "probs": [1.0], "source": "learned"}] * len(base.signals)
+
+    def failing(spec):
+        return {**real(spec), "failed": True, "reasons": ["made to fail"], "learned_queue_delays": pmfs}
+
+    monkeypatch.setattr(campaign, "campaign_run", failing)
+    run_campaign(base, runs=1, seed=3, out_dir=tmp_path, workers=1)
+    doc = json.loads((tmp_path / "replays" / "run000000.json").read_text())
+    assert doc["learned_queue_delays"] == pmfs and doc["reasons"] == ["made to fail"]
+    assert doc["scenario_toml"] == campaign_specs(base, runs=1, seed=3)[0]["scenario_toml"]

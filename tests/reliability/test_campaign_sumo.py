@@ -177,6 +177,7 @@ def test_a_planning_controller_learns_the_drawn_corridors_own_queue_delays(base,
     """SUMO specs ask for the draw's learned queue delays (built-in ones keep the scenario's);
     eco-acc's scenario gets the PMFs of the draw's own SUMO history (its programs and demand),
     acc-only's is the spec's as drawn (it plans nothing); a bad value names the field."""
+    from ecoacc.config.scenario import Pmf
     from ecoacc.history import queue_history as qh
     from ecoacc.reliability.replay import planner_scenario
 
@@ -194,7 +195,9 @@ def test_a_planning_controller_learns_the_drawn_corridors_own_queue_delays(base,
     assert (eo.signals, eo.demand_scale, eo.warmup_s) == ("actuated", 1.1, 150.0)
     learned = qh.learned_queue_delays(drawn, signals="actuated", demand_scale=1.1, warmup_s=150.0)
     got = planner_scenario(eco, drawn, parts)
-    assert [s.queue_delay_s for s in got.signals] == [x.pmf for x in learned]
+    zero = Pmf(values=(0.0,), probs=(1.0,))  # an oversaturated signal's (queue_history)
+    assert [s.queue_delay_s for s in got.signals] == [
+        zero if qh.oversaturated(x, drawn.eco.reliability) else x.pmf for x in learned]
     assert [s.queue_delay_s for s in got.signals] != [s.queue_delay_s for s in drawn.signals]
     for other in ({"signals": "fixed"}, {"warmup_s": 240.0}):  # (the demand: tests/history/test_queue_history.py)
         kw = {"signals": "actuated", "demand_scale": 1.1, "warmup_s": 150.0, **other}
@@ -214,3 +217,40 @@ def test_a_planning_controller_learns_the_drawn_corridors_own_queue_delays(base,
     builtin = campaign_specs(load_scenario("arcadia"), runs=1, seed=0)[0]
     with pytest.raises(ConfigError, match=r"replay\.queue_delays"):
         spec_parts(dict(builtin, queue_delays="learned"))
+
+
+def test_a_planning_runs_record_and_its_replay_carry_the_queue_delays_it_planned_on(base, tmp_path, monkeypatch):
+    """campaign_run records the PMFs the planner ran on (after the oversaturation rule); a
+    replay document that carries them plans on exactly those and runs no SUMO history; a
+    malformed one names the field and its index."""
+    from ecoacc.config.scenario import Pmf
+    from ecoacc.history import queue_history as qh
+    from ecoacc.reliability.campaign import campaign_run
+    from ecoacc.reliability.replay import planner_scenario
+
+    monkeypatch.setenv("ECOACC_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(qh, "_memory", {})
+    eco = next(sp for sp in campaign_specs(base, runs=10, seed=SEED, traffic="sumo", paired=True)
+               if sp["index"] == 9 and sp["controller"] == "eco-acc")
+    drawn, parts = spec_parts(eco)
+    planned = planner_scenario(eco, drawn, parts)
+    rec = campaign_run(eco)
+    assert rec["status"] == "ok"
+    assert [Pmf(values=tuple(r["values"]), probs=tuple(r["probs"])) for r in rec["learned_queue_delays"]] == [
+        s.queue_delay_s for s in planned.signals]
+    assert [r["source"] for r in rec["learned_queue_delays"]] == [s.source for s in planned.signals]
+    assert "learned_queue_delays" not in campaign_run(dict(eco, controller="acc-only"))
+    # a replay with recorded PMFs (here: made up, 4 s and 6 s) needs no history
+    made_up = [{"values": [4.0, 6.0], "probs": [0.5, 0.5], "source": "recorded"} for _ in drawn.signals]
+    monkeypatch.setattr(qh, "learned_queue_delays", lambda *a, **k: pytest.fail("the history was run"))
+    doc = dict(eco, learned_queue_delays=made_up)
+    got = planner_scenario(doc, *spec_parts(doc))
+    assert all(s.queue_delay_s == Pmf(values=(4.0, 6.0), probs=(0.5, 0.5)) and s.source == "recorded"
+               for s in got.signals)
+    for bad, field in ((made_up[:-1], r"replay\.learned_queue_delays"),
+                       ([*made_up[:-1], {"values": [1.0], "probs": [0.7]}], r"replay\.learned_queue_delays\[\d\]"),
+                       ([*made_up[:-1], "4 s"], r"replay\.learned_queue_delays\[\d\]")):
+        with pytest.raises(ConfigError, match=field):
+            spec_parts(dict(eco, learned_queue_delays=bad))
+    with pytest.raises(ConfigError, match=r"replay\.learned_queue_delays"):
+        spec_parts(dict(eco, queue_delays="scenario", learned_queue_delays=made_up))

@@ -56,6 +56,7 @@ too (:func:`~ecoacc.reliability.episode.evaluate`).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import time
@@ -75,7 +76,7 @@ from ecoacc.experiments.executor import WARNINGS_KEY, run_jobs
 from ecoacc.io import atomic_write_text, to_json
 from ecoacc.progress import ProgressBar, forward_warnings
 from ecoacc.reliability.draws import DRAWS, ECO_ACC_PROB, random_faults, traffic_error
-from ecoacc.reliability.replay import REPLAY_FORMAT, replay, replay_episode, run_spec, spec_parts
+from ecoacc.reliability.replay import PLANNING_CONTROLLERS, REPLAY_FORMAT, replay, replay_episode, run_spec, spec_parts
 
 __all__ = ["COUNTED", "MAX_RUNS", "REPLAY_FORMAT", "CampaignJob", "aggregate", "campaign_run", "campaign_specs",
            "failure_reasons", "iter_campaign_specs", "load_record", "replay", "replay_episode", "run_campaign",
@@ -179,7 +180,7 @@ def _chunks(items: Iterator[dict], n: int) -> Iterator[list[dict]]:
         yield chunk
 
 
-SLIM_DROPPED = ("summary", "traceback", "faults")  # record fields the aggregate does not read
+SLIM_DROPPED = ("summary", "traceback", "faults", "learned_queue_delays")  # record fields the aggregate does not read
 TRIP_FIELDS = ("completed", "travel_time_s", "wheel_energy_kwh_at_equal_final_speed")  # kept for paired_comparison
 
 
@@ -215,11 +216,18 @@ def failure_reasons(ev: dict) -> list[str]:
     return out
 
 
+def spec_digest(spec: dict) -> str:
+    """16 hex digits of a SHA-256 of the spec (every field, keys sorted): a record made for
+    another spec (another seed, scenario, draw or field) is never taken for this one's."""
+    return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
 def campaign_run(spec: dict) -> dict:
     """Run one campaign spec and return its record; never raises (worker entry point)."""
     t0 = time.perf_counter()
     rec = {k: spec.get(k) for k in ("key", "index", "seed", "controller", "fault_families", "faults", "traffic")}
     rec["queue_delays"] = spec.get("queue_delays", "scenario")
+    rec["spec_digest"] = spec_digest(spec)
     if spec.get("paired"):
         rec["paired"] = True
         rec["signal_control"] = (spec.get("env_options") or {}).get("signals")
@@ -228,6 +236,10 @@ def campaign_run(spec: dict) -> dict:
         ev = ep.evaluation
         summary = ep.result.summary.to_dict()
         reasons = failure_reasons(ev)
+        if rec["queue_delays"] == "learned" and spec.get("controller") in PLANNING_CONTROLLERS:
+            rec["learned_queue_delays"] = [  # what the planner ran on: its replay file carries them
+                {"values": list(sig.queue_delay_s.values), "probs": list(sig.queue_delay_s.probs), "source": sig.source}
+                for sig in ep.scenario.signals]
         rec.update(
             status="ok",
             failed=bool(reasons),
@@ -465,6 +477,8 @@ def run_campaign(
         rec["ecoacc_version"] = __version__
         if rec.get("failed"):
             doc = dict(by_key[rec["key"]], ecoacc_version=__version__, reasons=rec.get("reasons", []))
+            if rec.get("learned_queue_delays"):
+                doc["learned_queue_delays"] = rec["learned_queue_delays"]
             path = rep_dir / f"{rec['key']}.json"
             atomic_write_text(path, to_json(doc))
             rec["replay"] = str(path)
@@ -480,6 +494,14 @@ def run_campaign(
     try:
         for chunk in _chunks(specs, SPEC_CHUNK):
             by_key = {sp["key"]: sp for sp in chunk}
+            other = [sp["key"] for sp in chunk
+                     if sp["key"] in done and done[sp["key"]].get("spec_digest") != spec_digest(sp)]
+            if other:  # made for another spec (another seed or scenario, or an older version's draws)
+                warnings.warn(f"campaign: {len(other)} record(s) in {runs_dir} were made for other specs "
+                              f"(first {other[0]}); those runs are done again", stacklevel=2)
+                for k in other:
+                    del done[k]
+                n_done[0] -= len(other)
             todo = [sp for sp in chunk if sp["key"] not in done]
             if todo:
                 _execute(todo, workers, scheduler, on_done)

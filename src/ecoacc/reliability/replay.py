@@ -6,7 +6,9 @@ and turns it into the scenario and the arguments of
 :func:`~ecoacc.reliability.episode.run_faulty_episode`. With ``queue_delays = "learned"``
 (SUMO) a planning controller's scenario gets the queue delays of the corridor's own history
 (:func:`~ecoacc.history.queue_history.with_learned_queue_delays`: learned once, cached, the
-same for every replay).
+same for every replay), or, when the document records them (``learned_queue_delays``: a
+campaign's replay file of a failed run does), exactly those: a replay then needs no history run
+and does not depend on the SUMO version that learned them.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import tomllib
 from pathlib import Path
 
 from ecoacc.choices import CAMPAIGN_TRAFFIC_MODES
-from ecoacc.config.scenario import Scenario, scenario_from_mapping
+from ecoacc.config.scenario import Pmf, Scenario, scenario_from_mapping
 from ecoacc.envs.factory import env_options_type
 from ecoacc.errors import ConfigError
 from ecoacc.reliability.draws import DRAWS, QUEUE_DELAY_SOURCES, traffic_error
@@ -81,6 +83,10 @@ def spec_parts(spec: dict) -> tuple[Scenario, dict]:
     if queue_delays == "learned" and traffic != "sumo":
         raise ConfigError("replay.queue_delays", queue_delays,
                           "'scenario' with traffic " + repr(traffic) + " ('learned' needs traffic 'sumo')")
+    if "learned_queue_delays" in spec:
+        if queue_delays != "learned":
+            raise ConfigError("replay.learned_queue_delays", "...", "absent unless queue_delays is 'learned'")
+        recorded_queue_delays(spec, len(sc.signals))
     if not isinstance(spec["faults"], dict):
         raise ConfigError("replay.faults", spec["faults"], "a table of FaultSpec fields")
     parts = {
@@ -100,12 +106,39 @@ def run_spec(spec: dict) -> FaultyEpisode:
     return run_faulty_episode(planner_scenario(spec, sc, parts), **parts)
 
 
+def recorded_queue_delays(spec: dict, n_signals: int) -> list[tuple[Pmf, str]] | None:
+    """The document's ``learned_queue_delays`` as ``(PMF, source)`` per signal (None: absent);
+    a malformed one raises :class:`ConfigError` naming it."""
+    rows = spec.get("learned_queue_delays")
+    if rows is None:
+        return None
+    shape = "{'values': [s, ...], 'probs': [...], 'source': '...'}"
+    if not isinstance(rows, list) or len(rows) != n_signals:
+        got = f"a list of {len(rows)}" if isinstance(rows, list) else type(rows).__name__
+        raise ConfigError("replay.learned_queue_delays", got,
+                          f"a list of {n_signals} PMFs, one per signal, each {shape}")
+    out = []
+    for i, row in enumerate(rows):
+        try:
+            out.append((Pmf(values=tuple(float(x) for x in row["values"]), probs=tuple(float(x) for x in row["probs"])),
+                        str(row.get("source", "queue delay recorded with the replay"))))
+        except (TypeError, KeyError, ValueError, AttributeError, ConfigError):
+            raise ConfigError(f"replay.learned_queue_delays[{i}]", row, f"a PMF {shape} (probabilities summing to 1)"
+                              ) from None
+    return out
+
+
 def planner_scenario(spec: dict, scenario: Scenario, parts: dict) -> Scenario:
     """The scenario the run's controller gets: ``scenario``, or with ``queue_delays = "learned"``
-    and a planning controller, its queue delays learned from the corridor's own SUMO history."""
+    and a planning controller, its queue delays learned from the corridor's own SUMO history
+    (those the document records, if it does)."""
     planning = parts["loop_options"].controller in PLANNING_CONTROLLERS
     if spec.get("queue_delays", "scenario") != "learned" or not planning:
         return scenario
+    recorded = recorded_queue_delays(spec, len(scenario.signals))
+    if recorded is not None:
+        return scenario.replace(signals=tuple(dataclasses.replace(sig, queue_delay_s=pmf, source=source)
+                                              for sig, (pmf, source) in zip(scenario.signals, recorded, strict=True)))
     from ecoacc.history.queue_history import with_learned_queue_delays  # SUMO: imported on use
 
     eo = parts["env_options"]
