@@ -197,8 +197,8 @@ class FaultyEnv:
         spat = self._spat(obs)
         radar = self._radar(obs)
         # a blind radar sees no target leave its lane either: the cut-out is lost with the track
-        blind = obs.t_s < self._dropout_until_s - TIME_EPS_S
-        out = dataclasses.replace(obs, spat=spat, radar=radar, radar_cut_out=obs.radar_cut_out and not blind)
+        out = dataclasses.replace(obs, spat=spat, radar=radar,
+                                  radar_cut_out=obs.radar_cut_out and not self._radar_blind(obs.t_s))
         if f.invalid_value_prob > 0.0 and self._rng.random() < f.invalid_value_prob:
             out = self._invalid(out)
         return out
@@ -268,11 +268,15 @@ class FaultyEnv:
         return sorted(out, key=lambda m: m.position_m)
 
     # radar -----------------------------------------------------------------------------------------
+    def _radar_blind(self, t: float) -> bool:
+        """A dropout covers time ``t``."""
+        return t < self._dropout_until_s - TIME_EPS_S
+
     def _radar(self, obs: Observation) -> RadarTrack | None:
         f, t = self.faults, obs.t_s
         if f.radar_dropout_prob > 0.0 and self._rng.random() < f.radar_dropout_prob:
             self._dropout_until_s = max(self._dropout_until_s, t + max(f.radar_dropout_s, self.dt_s))
-        if t < self._dropout_until_s - TIME_EPS_S:
+        if self._radar_blind(t):
             if obs.radar is not None:
                 self._count("radar_dropout_steps")
             return None
