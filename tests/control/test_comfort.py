@@ -96,3 +96,32 @@ def test_comfort_rows_bound_the_first_step_and_an_emergency_lifts_them():
     hard = mpc.solve(_cut_in_inputs(False))
     assert hard.success, hard.status
     assert _first_accel(mpc, hard) < a0 - 1.0  # without the comfort rows the robust-set slack brakes harder
+
+
+def _reference_drop_inputs(comfort: bool) -> MpcInputs:
+    # a free road at 20 m/s, coasting, whose reference drops to 16 m/s at once (the controller's
+    # emergency flag set, e.g. from a noisy lead-deceleration estimate, with nothing to brake for)
+    return MpcInputs(x0=np.array([0.0, 0.0, 20.0]), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, 16.0),
+                     v_max_mps=22.0, lead_speed_mps=None, tl_mode=np.zeros(N + 1, dtype=int), comfort=comfort)
+
+
+def test_an_emergency_without_a_safety_need_brakes_less_for_the_reference_than_with_the_rows_dropped():
+    """In an emergency the comfort rows stay, at ``acc.w_comfort_emergency`` (10, a tenth of the
+    safety slack's weight): a reference drop alone (no lead, no red) is tracked within the 1 s
+    jerk limit (x comfort_fraction) from coasting without the emergency; with it, the first
+    step brakes at least 1 m/s^2 less than with the rows dropped (weight 0: measured -1.7
+    against -3.2 m/s^2), which brakes well beyond the limit. The cut-in above shows that a
+    safety need still overrides the rows (-7.0 m/s^2 at either weight)."""
+    first = {}
+    for w in (ACC.w_comfort_emergency, 0.0):
+        sc = SC.replace(acc=dataclasses.replace(ACC, max_solve_ms=10_000.0, w_comfort_emergency=w))
+        mpc = AccMpc(sc, enforce_deadline=False)
+        calm = mpc.solve(_reference_drop_inputs(True))
+        mpc.reset()
+        res = mpc.solve(_reference_drop_inputs(False))
+        assert calm.success and res.success, (calm.status, res.status)
+        first[w] = _first_accel(mpc, res)
+        floor = -ACC.comfort_fraction * float(jerk_limit_mps3(20.0)) * mpc.ts - mpc.roll_mps2 - mpc.kd_per_m * 400.0
+        assert _first_accel(mpc, calm) >= floor - A_TOL_MPS2
+    assert first[0.0] < floor - 1.0
+    assert first[ACC.w_comfort_emergency] >= first[0.0] + 1.0, first

@@ -38,8 +38,9 @@ the SPaT logic in :mod:`ecoacc.control.signal_logic`):
   of :mod:`ecoacc.models.comfort`; ``xi, zeta >= 0``. An exact penalty: the MPC brakes harder or
   builds braking up faster than comfort allows only when the hard constraints (``d_min``, a red
   line, the terminal sets) demand it. In an emergency (``MpcInputs.comfort`` false: the
-  controller found that comfort braking cannot keep ``d_min`` or stop at a red line) they are
-  dropped, so that the robust-safety slack gets the full brake authority;
+  controller found that comfort braking cannot keep ``d_min`` or stop at a red line) their
+  weight falls to ``acc.w_comfort_emergency``, below the robust-safety slack's ``w_safe``, so
+  that safety gets the full brake authority while the reference alone does not (0: dropped);
 - robust lead safety at ``k = 1``: ``(d_f,1, v_1)`` in ``C_f`` of the lead's *current* speed,
   with the lead's worst case over the first step (slack ``sigma``, an exact penalty: zero
   whenever the current state is in ``C_f``, which the set's invariance then keeps true);
@@ -589,11 +590,18 @@ class AccMpc:
         up[rows("phi_bounds")] = np.where(soft, INF, 0.0)  # soft: phi >= 0 relaxes "d_TL >= 0"
         q[L.var("phi")] = np.where(go, -acc.w_phi_lin, acc.w_phi_lin)
         lo[rows("terminal_stop")] = self._beta_set if inp.terminal_tl else -INF
-        if inp.comfort and acc.w_comfort > 0.0 and x0[2] >= COMFORT_MIN_SPEED_MPS:
+        w_comfort = acc.w_comfort if inp.comfort else min(acc.w_comfort_emergency, acc.w_comfort)
+        if w_comfort > 0.0 and x0[2] >= COMFORT_MIN_SPEED_MPS:
+            # an emergency keeps the rows at a weight below the safety slacks': braking harder than
+            # comfort where a safety row needs it, never for the reference alone (a paired SUMO draw
+            # with the rows dropped braked at 2.7 kN m at once behind a lead braking at 3 m/s^2
+            # 26 m ahead: a 1 s jerk of 4.2 against 2.5 m/s^3, not needed for the gap)
             frac = acc.comfort_fraction
             lo[rows("comfort_decel")] = -frac * decel_limit_mps2(vb) + path.resist_mps2 + self.kd_per_m * vb * vb
             lo[rows("comfort_jerk")] = -frac * jerk_limit_mps3(vb) * ts
             lo[L.r("comfort_jerk", 0)] += self.beta * inp.torque_prev_nm / NM_PER_KNM
+            q[L.var("xi")] = w_comfort
+            q[L.var("zeta")] = w_comfort
         else:
             lo[rows("comfort_decel")] = -INF
             lo[rows("comfort_jerk")] = -INF
