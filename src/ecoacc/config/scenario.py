@@ -470,9 +470,9 @@ class AccConfig:
         "[1/(m/s^2)]", ge=0.0)
     w_comfort_emergency: float = field(
         10.0, doc="weight of the comfort slacks in an emergency (the situation needs more than the comfort "
-        "deceleration): below the safety slacks' (w_safe), so any safety row overrides comfort, above what "
-        "tracking the reference is worth, so the ACC brakes no harder than safety needs; 0 drops the comfort "
-        "constraints in an emergency [1/(m/s^2)]", ge=0.0)
+        "deceleration): a tenth of w_safe, so a safety row overrides comfort while the reference alone buys "
+        "far less braking beyond it than with the rows dropped; 0 drops the comfort constraints in an "
+        "emergency [1/(m/s^2)]", ge=0.0)
     gap_open_speed_mps: float = field(
         2.0, doc="behind a lead closer than the time gap, the reference runs at most this much below the lead [m/s]",
         ge=0.0, le=10.0)
