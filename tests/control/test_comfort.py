@@ -125,3 +125,25 @@ def test_an_emergency_without_a_safety_need_brakes_less_for_the_reference_than_w
         assert _first_accel(mpc, calm) >= floor - A_TOL_MPS2
     assert first[0.0] < floor - 1.0
     assert first[ACC.w_comfort_emergency] >= first[0.0] + 1.0, first
+
+
+def test_an_emergency_stop_for_a_red_still_brakes_at_about_the_brake_limit_and_holds_the_line():
+    """A hard red 18 m ahead at 15 m/s needs 6.4 m/s^2, far beyond comfort. At the default
+    emergency weight the comfort rows stay, so the first step gives up a little braking to the
+    jerk row (measured: 4,434 of 4,500 N m), but no more than 5 % of the brake limit, every
+    torque stays within it and the red line's hard row holds (the bumper stops at least the
+    red-line margin short)."""
+    from ecoacc.control.mpc import RED_LINE_MARGIN_M
+
+    sc = SC.replace(acc=dataclasses.replace(ACC, max_solve_ms=10_000.0))
+    mpc = AccMpc(sc, enforce_deadline=False)
+    t_min = sc.vehicle.wheel_torque_min_nm
+    inp = MpcInputs(x0=np.array([18.0, 0.0, 15.0]), torque_prev_nm=0.0, v_ref_mps=np.full(N + 1, 15.0),
+                    v_max_mps=15.0, lead_speed_mps=None, tl_mode=np.r_[0, np.full(N, TL_HARD)], terminal_tl=True,
+                    comfort=False)
+    res = mpc.solve(inp)
+    assert res.success, res.status
+    assert res.torque_nm[0] <= 0.95 * t_min
+    assert np.all(res.torque_nm >= t_min - 1.0)
+    assert np.min(res.d_tl_m) >= RED_LINE_MARGIN_M - 1e-3
+    assert res.comfort_decel_slack_mps2.max() > 0.5  # the rows are there and exceeded

@@ -91,10 +91,16 @@ def test_free_road_accelerating_to_the_limit():
     assert np.max(res.v_mps) == pytest.approx(15.0, abs=ROW_TOL) and np.all(res.v_mps <= 15.0 + ROW_TOL)
 
 
+ROWS_DROPPED = SC.replace(acc=dataclasses.replace(ACC, w_comfort_emergency=0.0))
+
+
 def test_braking_from_above_the_limit_in_an_emergency_uses_the_brake_limit():
-    """At 15 m/s with a hard red 18 m ahead and comfort off (6.4 m/s^2 needed): full brake
-    torque, and the line held."""
-    mpc, inp, res = _solve([18.0, 0.0, 15.0], modes=np.full(N, TL_HARD), terminal=True, comfort=False)
+    """At 15 m/s with a hard red 18 m ahead in an emergency (6.4 m/s^2 needed), the comfort
+    rows dropped (``w_comfort_emergency = 0``, so nothing but the torque row limits the
+    braking): full brake torque, and the line held. At the default emergency weight the rows
+    stay, and the same case is checked in ``test_comfort``."""
+    mpc, inp, res = _solve([18.0, 0.0, 15.0], sc=ROWS_DROPPED, modes=np.full(N, TL_HARD), terminal=True,
+                           comfort=False)
     _check_dynamics(mpc, inp, res)
     assert res.torque_nm[0] == pytest.approx(VEH.wheel_torque_min_nm, abs=1.0)
     assert np.all(res.torque_nm >= VEH.wheel_torque_min_nm - 1.0)

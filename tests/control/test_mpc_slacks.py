@@ -66,19 +66,22 @@ def _eq17(acc, inp, res) -> float:
     phi, psi, sigma = res.stop_line_slack_m, res.time_gap_slack_m, res.safety_slack_m
     xi, zeta = res.comfort_decel_slack_mps2, res.comfort_jerk_slack_mps2
     go = np.asarray(inp.tl_mode)[1:] == TL_GO
+    # in an emergency (comfort off) the comfort slacks are weighted by w_comfort_emergency
+    w_comfort = acc.w_comfort if inp.comfort else min(acc.w_comfort_emergency, acc.w_comfort)
     return float(
         acc.w_v * np.sum((res.v_mps - inp.v_ref_mps) ** 2) + acc.w_u * np.sum(T**2)
         + acc.w_du * np.sum((T - T_prev) ** 2)
         + acc.w_phi * np.sum(phi**2) + acc.w_phi_lin * np.sum(np.where(go, -phi, phi))
         + acc.w_gap * np.sum(psi**2) + acc.w_gap_lin * np.sum(psi)
         + acc.w_safe * (sigma**2 + sigma)
-        + acc.w_comfort * np.sum(xi + zeta) + COMFORT_QUAD_WEIGHT * np.sum(xi**2 + zeta**2))
+        + w_comfort * np.sum(xi + zeta) + COMFORT_QUAD_WEIGHT * np.sum(xi**2 + zeta**2))
 
 
 def _constant(acc, inp) -> float:
     return float(acc.w_v * np.sum(np.asarray(inp.v_ref_mps) ** 2) + acc.w_du * (inp.torque_prev_nm / NM_PER_KNM) ** 2)
 
 
+ROWS_DROPPED = SC.replace(acc=dataclasses.replace(SC.acc, w_comfort_emergency=0.0))
 GAP_SC = SC.replace(acc=dataclasses.replace(SC.acc, w_gap=50.0, w_gap_lin=5.0))
 CASES = {
     # a soft yellow 5 m ahead at 15 m/s: crossing it costs phi > 0
@@ -92,6 +95,9 @@ CASES = {
     # 15 m/s, a hard red 30 m ahead: more than comfort braking, xi > 0
     "comfort": (dict(x0=[30.0, 0.0, 15.0], modes=np.full(N, TL_HARD), torque_prev_nm=-3000.0),
                 "comfort_decel_slack_mps2"),
+    # the same red 18 m ahead in an emergency: the comfort slack at w_comfort_emergency, xi > 0
+    "emergency comfort": (dict(x0=[18.0, 0.0, 15.0], modes=np.full(N, TL_HARD), comfort=False),
+                          "comfort_decel_slack_mps2"),
 }
 
 
@@ -130,14 +136,15 @@ def test_a_comfort_slack_is_the_deceleration_beyond_the_comfort_limit():
 @pytest.mark.parametrize("lead_accel_mps2", [0.0, -2.0], ids=["steady lead", "braking lead"])
 def test_the_robust_front_row_keeps_step_one_in_the_lead_worst_case_set(lead_accel_mps2):
     """Behind a lead at 10 m/s (steady, or braking at 2 m/s^2 in the prediction), the ego at
-    12 m/s pulled by a reference of 15, comfort off (so only the sets limit it): the smallest
+    12 m/s pulled by a reference of 15, in an emergency with the comfort rows dropped
+    (``w_comfort_emergency = 0``, so only the sets limit it): the smallest
     gap with a zero safety slack is found by bisection; 5 cm beyond it, at ``k = 1`` the gap less
     the lead's predicted first-step travel, less the offset of ``C_f`` at the lead's *current*
     speed, is in ``C_TL`` at ``v_1``, and this row binds (the ego brakes just enough)."""
     lead = np.maximum(10.0 + lead_accel_mps2 * TS * np.arange(N + 1), 0.0)
 
     def solve(gap_m):
-        return _solve([0.0, gap_m, 12.0], lead=lead, comfort=False)
+        return _solve([0.0, gap_m, 12.0], sc=ROWS_DROPPED, lead=lead, comfort=False)
 
     lo, hi = 8.0, 40.0  # sigma > 0 at lo (d_min is 3 m), 0 at hi
     assert solve(lo)[2].safety_slack_m > 1e-3 and solve(hi)[2].safety_slack_m < 1e-6

@@ -32,7 +32,7 @@ def test_grids_expand():
     assert len(fam.cases) == 6 * 3 * 2
     assert {c.events[0].gap_m for c in fam.cases} == {8.0, 15.0, 30.0}
     # the grid's known issue covers only the cases it names
-    assert [c.id for c in fam.cases if c.known_issue] == ["cut-in-14", "cut-in-20", "cut-in-29"]
+    assert [c.id for c in fam.cases if c.known_issue] == ["cut-in-14", "cut-in-20"]
 
 
 @pytest.mark.parametrize("family,case", CASES, ids=[f"{f}:{c.id}" for f, c in CASES])
