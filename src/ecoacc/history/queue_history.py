@@ -26,7 +26,10 @@ the green, the plan crawls to arrive then, and the queue still does not let the 
 paired SUMO draw, 29 of 31 cycles overflowing behind a signal 15.6 m downstream, stranded the car
 for 77 s). :func:`with_learned_queue_delays` then plans that signal without a queue delay (a
 point mass at 0): the car arrives with the green, joins the queue, and the ACC follows it
-through as ACC-only does; the signal's ``source`` says so.
+through as ACC-only does; the signal's ``source`` says so. The rule reads the scenario's own
+``eco.reliability`` when the scenario is built: a caller who plans at another eta sets
+``eco.reliability`` to it before calling (a campaign's spec carries its eta in its scenario, so
+its replays agree).
 
 Results are cached in memory per
 process and on disk (``<cache>/histories/queue-<key>.json`` next to the network cache), keyed by
