@@ -26,6 +26,12 @@ specs pinned in ``cases/`` (a change of the campaign's draws does not change the
   green, the plan crawled at 2.3 m/s for 130 s to cross in its last second, and the car stood
   in the growing queue until the time limit (306.5 s; ACC-only: 73.4 s). An oversaturated
   signal's queue is now not planned (:mod:`ecoacc.history.queue_history`).
+* run 141 of the paired campaign (acc-only, fixed-time), pinned *with* its faults (radar noise
+  of 0.3 m and 0.2 m/s, SPaT latency and loss, an MPC failure burst): behind a lead 28 m ahead
+  braking at about 3 m/s^2 from 22 m/s, the noisy deceleration estimate flags an emergency the
+  situation does not need; with the MPC's comfort rows dropped in an emergency it braked at
+  2.7 kN m at once for the reference drop (a 1 s jerk of 4.2 against 2.5 m/s^3 at 21.5 m/s).
+  The rows now stay at ``acc.w_comfort_emergency``.
 """
 
 from __future__ import annotations
@@ -238,3 +244,25 @@ def test_an_oversaturated_signal_is_joined_not_crawled_towards():
     acc = run_spec(acc_spec).result.summary.to_dict()
     assert eco["completed"] and eco["collisions"] == 0 and eco["red_light_violations"] == 0
     assert eco["travel_time_s"] <= 1.05 * acc["travel_time_s"], (eco["travel_time_s"], acc["travel_time_s"])
+
+
+def _with_acc_setting(spec: dict, line: str) -> dict:
+    """``spec`` with ``line`` (``key = value``) added to its scenario's ``[acc]`` table."""
+    toml = spec["scenario_toml"]
+    assert toml.count("\n[acc]\n") == 1
+    return dict(spec, scenario_toml=toml.replace("\n[acc]\n", f"\n[acc]\n{line}\n"))
+
+
+def test_a_false_emergency_behind_a_braking_lead_keeps_the_comfort_limits():
+    spec = _spec(141, paired=True)
+    assert spec["controller"] == "acc-only" and spec["faults"]["radar_speed_noise_std_mps"] > 0.0
+    # the case is what it claims: with the comfort rows dropped in an emergency the trip exceeds
+    # the 1 s jerk limit (4.2 against 2.5 m/s^3 when found) ...
+    dropped = run_spec(_with_acc_setting(spec, "w_comfort_emergency = 0.0")).evaluation
+    assert dropped["comfort_exceedance"] and "jerk" in dropped["comfort_detail"], dropped["comfort_detail"]
+    # ... with them kept it keeps every comfort limit, and it is as safe
+    ep = run_spec(spec)
+    s, ev = ep.result.summary.to_dict(), ep.evaluation
+    assert s["completed"] and s["collisions"] == 0 and s["red_light_violations"] == 0
+    assert not ev["comfort_exceedance"], ev["comfort_detail"]
+    assert ev["d_min_violations_avoidable"] == 0 and ev["d_min_violations_unavoidable"] == 0, ev["d_min_breaches"]
