@@ -231,7 +231,8 @@ class AccController:
 
     def emergency_decel_mps2(self, obs: Observation, stop: StopLinePlan, lead_decel_mps2: float = 0.0) -> float:
         """The deceleration the situation requires now [m/s^2]; above the comfort limit the MPC
-        drops its comfort constraints (an emergency, held ``EMERGENCY_HOLD_S``).
+        weights its comfort constraints by ``acc.w_comfort_emergency`` instead of ``acc.w_comfort``
+        (an emergency, held ``EMERGENCY_HOLD_S``).
 
         The largest of: keeping ``d_min`` behind a lead at its current speed,
         ``(v - v_L)^2 / (2 (gap - d_min))``; stopping ``d_min`` behind a lead that keeps braking
