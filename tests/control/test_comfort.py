@@ -15,7 +15,7 @@ import pytest
 
 from ecoacc.config.scenario import load_scenario
 from ecoacc.control.controller import AccController
-from ecoacc.control.mpc import TL_HARD, AccMpc, MpcInputs
+from ecoacc.control.mpc import RED_LINE_MARGIN_M, TL_HARD, AccMpc, MpcInputs
 from ecoacc.control.signal_logic import DECISION_STOP, StopLinePlan
 from ecoacc.models.comfort import decel_limit_mps2, jerk_limit_mps3
 from ecoacc.models.observation import Observation, RadarTrack
@@ -133,8 +133,6 @@ def test_an_emergency_stop_for_a_red_still_brakes_at_about_the_brake_limit_and_h
     jerk row (measured: 4,434 of 4,500 N m), but no more than 5 % of the brake limit, every
     torque stays within it and the red line's hard row holds (the bumper stops at least the
     red-line margin short)."""
-    from ecoacc.control.mpc import RED_LINE_MARGIN_M
-
     sc = SC.replace(acc=dataclasses.replace(ACC, max_solve_ms=10_000.0))
     mpc = AccMpc(sc, enforce_deadline=False)
     t_min = sc.vehicle.wheel_torque_min_nm

@@ -592,10 +592,7 @@ class AccMpc:
         lo[rows("terminal_stop")] = self._beta_set if inp.terminal_tl else -INF
         w_comfort = acc.w_comfort if inp.comfort else min(acc.w_comfort_emergency, acc.w_comfort)
         if w_comfort > 0.0 and x0[2] >= COMFORT_MIN_SPEED_MPS:
-            # an emergency keeps the rows at a weight below the safety slacks': braking harder than
-            # comfort where a safety row needs it, never for the reference alone (a paired SUMO draw
-            # with the rows dropped braked at 2.7 kN m at once behind a lead braking at 3 m/s^2
-            # 26 m ahead: a 1 s jerk of 4.2 against 2.5 m/s^3, not needed for the gap)
+            # an emergency keeps the rows at a weight below the safety slacks' (module docstring)
             frac = acc.comfort_fraction
             lo[rows("comfort_decel")] = -frac * decel_limit_mps2(vb) + path.resist_mps2 + self.kd_per_m * vb * vb
             lo[rows("comfort_jerk")] = -frac * jerk_limit_mps3(vb) * ts
