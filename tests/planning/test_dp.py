@@ -38,27 +38,30 @@ def random_corridor(base: Scenario, seed: int) -> Scenario:
 
 
 def tiny_scenario(arcadia: Scenario, *, window_s: tuple[float, float, float], dt_s: float,
-                  move_stages_max: int = 1, energy_weight: float = 0.0) -> Scenario:
+                  move_stages_max: int = 1, energy_weight: float = 0.0, max_wait_s: float = 120.0) -> Scenario:
     """60 m road, 1 signal at 30 m, coarse speed grid: small enough to enumerate."""
     cycle, red, offset = window_s
     sig = SignalConfig(position_m=30.0, cycle_s=cycle, red_s=red, yellow_s=2.0, offset_s=offset,
                        queue_delay_s=Pmf(values=(0.0,), probs=(1.0,)))
     eco = EcoConfig(lam=20.0, reliability=0.0, ds_m=10.0, dv_mps=1.0, dt_s=dt_s, trade_off="lambda",
                     max_travel_time_s=60.0, min_speed_mps=1.0, final_speed_mps=4.0,
-                    move_stages_max=move_stages_max, energy_weight=energy_weight,
+                    move_stages_max=move_stages_max, energy_weight=energy_weight, max_wait_s=max_wait_s,
                     crossing_hold_s=0.0)  # the windows of the program alone (the hold: test_dp_reference)
     road = RoadConfig(length_m=60.0, speed_limit_mps=6.0)
     return arcadia.replace(road=road, signals=(sig,), eco=eco)
 
 
-def brute_force(sc: Scenario) -> tuple[float, tuple[float, ...] | None]:
+def brute_force(sc: Scenario) -> tuple[float, tuple[float, ...] | None, float]:
     """Enumerate every trip of constant-acceleration moves; exact times, exact window check.
 
     A move goes one stage to any grid speed, or 2 .. ``move_stages_max`` stages to the next
     grid speed down or up without passing the stop line; each stage it passes is charged
-    ``T^2 ds^2 + lambda dt^2 + energy_weight * max(T, 0) ds [kJ]``. Independent of the DP code:
-    the moves are rebuilt from the vehicle model. Returns the least cost and the speeds of
-    that trip at every stage boundary after the start.
+    ``T^2 ds^2 + lambda dt^2 + energy_weight * max(T, 0) ds [kJ]``. The trip starts at rest and
+    may first wait any time ``w`` in ``[0, eco.max_wait_s]`` (continuous), charged as a first
+    stage ``w`` longer, ``lambda ((dt_1 + w)^2 - dt_1^2)``: for each trip and window the least
+    such ``w`` that crosses inside it and arrives by the deadline. Independent of the DP code:
+    the moves are rebuilt from the vehicle model. Returns the least cost, the speeds of that
+    trip at every stage boundary after the start, and its wait.
     """
     eco, veh = sc.eco, sc.vehicle
     model = VehicleModel(veh)
@@ -94,12 +97,20 @@ def brute_force(sc: Scenario) -> tuple[float, tuple[float, ...] | None]:
             v0 = v1
         return dt, cost, speeds
 
-    best: list = [math.inf, None]
+    best: list = [math.inf, None, 0.0]
 
-    def dfs(k: int, j: int, vi: float, t: float, cost: float, speeds: tuple[float, ...]) -> None:
+    def dfs(k: int, j: int, vi: float, t: float, cost: float, speeds: tuple[float, ...],
+            t_line: float = math.nan, dt_1: float = math.nan) -> None:
         if k == n:
-            if j == j_end and t <= eco.max_travel_time_s and cost < best[0]:
-                best[0], best[1] = cost, speeds
+            if j != j_end:
+                return
+            for a0, b0 in windows:
+                w = min(max(a0 - t_line, 0.0), eco.max_wait_s)  # the least wait that reaches the window
+                if not (a0 <= t_line + w <= b0) or t + w > eco.max_travel_time_s:
+                    continue
+                c = cost + eco.lam * (w * w + 2.0 * w * dt_1)
+                if c < best[0]:
+                    best[0], best[1], best[2] = c, speeds, w
             return
         moves = [(1, jj) for jj in (choices if k + 1 < n else [j_end])]
         for m in range(2, eco.move_stages_max + 1):
@@ -113,32 +124,36 @@ def brute_force(sc: Scenario) -> tuple[float, tuple[float, ...] | None]:
             if mv is None:
                 continue
             dt, c, sp = mv
-            if k < sig_k <= k + m:  # a one-stage move into the stop line: exact crossing time
-                if not any(a0 <= t + dt <= b0 for a0, b0 in windows):
-                    continue
-            dfs(k + m, jj, v[jj], t + dt, cost + c, (*speeds, *sp))
+            # a one-stage move into the stop line: exact crossing time (before any wait)
+            t_cross = t + dt if k < sig_k <= k + m else t_line
+            dfs(k + m, jj, v[jj], t + dt, cost + c, (*speeds, *sp), t_cross, dt if k == 0 else dt_1)
 
     dfs(0, 0, 0.0, 0.0, 0.0, ())
-    return best[0], best[1]
+    return best[0], best[1], best[2]
 
 
+@pytest.mark.parametrize("max_wait_s", [0.0, 120.0])
 @pytest.mark.parametrize(("window", "move_stages_max", "energy_weight"), [
     ((30.0, 20.0, 2.0), 1, 0.0), ((20.0, 12.0, 15.0), 1, 0.0), ((40.0, 30.0, 31.0), 1, 0.0),
     ((30.0, 20.0, 2.0), 4, 30.0), ((20.0, 12.0, 15.0), 3, 0.0), ((40.0, 30.0, 31.0), 4, 100.0),
 ])
-def test_dp_equals_brute_force_on_a_tiny_grid(arcadia, window, move_stages_max, energy_weight):
+def test_dp_equals_brute_force_on_a_tiny_grid(arcadia, window, move_stages_max, energy_weight, max_wait_s):
     sc = tiny_scenario(arcadia, window_s=window, dt_s=0.005, move_stages_max=move_stages_max,
-                       energy_weight=energy_weight)
-    best, speeds = brute_force(sc)
+                       energy_weight=energy_weight, max_wait_s=max_wait_s)
+    best, speeds, wait = brute_force(sc)
     assert speeds is not None, "the tiny problem must be feasible"
     res = EcoPlanner(sc).solve()
     assert res.feasible, res.message
     realised = res.torque_cost + sc.eco.lam * res.time_cost_s2 + energy_weight * res.wheel_energy_kwh * 3600.0
-    # the DP re-simulated plan is a feasible trip, so it cannot beat the enumeration;
-    # with a 5 ms time grid it must match it to 0.1 %
+    # the DP re-simulated plan is a feasible trip, so it cannot beat the enumeration (whose wait
+    # is continuous, the DP's a multiple of its time step); with a 5 ms time grid it must match
+    # it to 0.1 %
     assert realised >= best * (1 - 1e-9)
     assert realised == pytest.approx(best, rel=1e-3)
-    np.testing.assert_allclose(res.trajectory.v_mps[1:], speeds, atol=1e-9)
+    tr = res.trajectory
+    waited = len(tr.s_m) > 1 and tr.s_m[1] == tr.s_m[0]  # a wait: a second point at the start
+    assert (tr.t_s[1] - tr.t_s[0] if waited else 0.0) == pytest.approx(wait, abs=2 * sc.eco.dt_s)
+    np.testing.assert_allclose(tr.v_mps[1 + int(waited):], speeds, atol=1e-9)
     # the value function at the start agrees with the optimum up to the interpolation of the
     # penalty kinks at the window edges (at most penalty * dt / 4 per kink)
     assert res.cost == pytest.approx(best, rel=5e-2)

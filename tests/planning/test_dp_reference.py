@@ -13,7 +13,11 @@ grid and writes everything else from the paper, not from the planner's code:
   plus one ACC step: the ACC holds a line it approached on red that long);
 - the stage cost of eq. 4, ``T^2 ds^2 + lambda dt^2`` (torque in kN m), with the torque of eq. 1
   inverted for the move's acceleration at the stage's mean speed;
-- the bounds of eq. 5-8 (torque, acceleration, speed) and the arrival bound.
+- the bounds of eq. 5-8 (torque, acceleration, speed) and the arrival bound;
+- the trip starts at rest and may first wait any time ``w`` in ``[0, eco.max_wait_s]``
+  (continuous), charged as a first stage ``w`` longer, ``lambda ((dt_1 + w)^2 - dt_1^2)``: every
+  crossing moves ``w`` later, and for each trip the least ``w`` that puts every crossing inside
+  a window and arrives by the deadline is taken (the wait cost grows with ``w``).
 
 The DP's trip must be feasible for the reference, and its cost the reference's optimum to 0.1 %
 (a 5 ms time grid).
@@ -64,12 +68,12 @@ def windows(sig: SignalConfig, eta: float, yellow_margin_s: float, t_max_s: floa
     return out
 
 
-def scenario(eta: float, offsets: tuple[float, float], hold_s: float | None = None):
+def scenario(eta: float, offsets: tuple[float, float], hold_s: float | None = None, max_wait_s: float = 120.0):
     sigs = tuple(SignalConfig(position_m=p, cycle_s=24.0, red_s=12.0, yellow_s=2.0, offset_s=o, queue_delay_s=QUEUE)
                  for p, o in zip((20.0, 50.0), offsets, strict=True))
     eco = EcoConfig(lam=20.0, reliability=eta, ds_m=10.0, dv_mps=1.5, dt_s=0.005, trade_off="lambda",
                     max_travel_time_s=60.0, min_speed_mps=1.5, final_speed_mps=4.5, move_stages_max=1,
-                    energy_weight=0.0, yellow_margin_s=1.0, crossing_hold_s=hold_s)
+                    energy_weight=0.0, yellow_margin_s=1.0, crossing_hold_s=hold_s, max_wait_s=max_wait_s)
     return load_scenario("arcadia").replace(road=RoadConfig(length_m=70.0, speed_limit_mps=6.0), signals=sigs, eco=eco)
 
 
@@ -105,12 +109,22 @@ def reference(sc, shortfall_per_mps: float | None = None) -> tuple[float, tuple[
         dt = 2 * eco.ds_m / (vi + vj)
         return dt, (torque / NM_PER_KNM) ** 2 * eco.ds_m**2 + eco.lam * dt**2
 
-    def dfs(k, j, t, cost, speeds, crossings):
+    def least_wait(t_end: float, crossings: tuple[tuple[int, float], ...]) -> float | None:
+        """The least start wait that puts every crossing in a window and arrives in time."""
+        cands = sorted({0.0, *(a0 - t for k, t in crossings for a0, _ in lines[k] if 0.0 < a0 - t <= eco.max_wait_s)})
+        for w in cands:
+            if t_end + w <= eco.max_travel_time_s + 1e-12 and all(
+                    any(a0 - 1e-12 <= t + w <= b0 + 1e-12 for a0, b0 in lines[k]) for k, t in crossings):
+                return w
+        return None
+
+    def dfs(k, j, t, cost, speeds, crossings, dt_1):
         if cost >= best[0]:
-            return
+            return  # a wait only adds cost
         if k == n:
-            if t <= eco.max_travel_time_s:
-                best[:] = [cost, speeds, crossings]
+            w = least_wait(t, crossings)
+            if w is not None and cost + eco.lam * (w * w + 2.0 * w * dt_1) < best[0]:
+                best[:] = [cost + eco.lam * (w * w + 2.0 * w * dt_1), speeds, tuple(c + w for _, c in crossings)]
             return
         for jj in (choices if k + 1 < n else ends):
             st = stage(v[j], v[jj])
@@ -121,18 +135,17 @@ def reference(sc, shortfall_per_mps: float | None = None) -> tuple[float, tuple[
                 c += shortfall_per_mps * (v[j_end] - v[jj])
             cr = crossings
             if k + 1 in lines:
-                if not any(a0 <= t + dt <= b0 for a0, b0 in lines[k + 1]):
-                    continue
-                cr = (*crossings, t + dt)
-            dfs(k + 1, jj, t + dt, cost + c, (*speeds, v[jj]), cr)
+                cr = (*crossings, (k + 1, t + dt))
+            dfs(k + 1, jj, t + dt, cost + c, (*speeds, v[jj]), cr, dt if k == 0 else dt_1)
 
-    dfs(0, 0, 0.0, 0.0, (), ())
+    dfs(0, 0, 0.0, 0.0, (), (), math.nan)
     return best[0], best[1], best[2]
 
 
+@pytest.mark.parametrize("max_wait_s", [0.0, 120.0])
 @pytest.mark.parametrize(("eta", "offsets"), [(0.0, (6.0, 2.0)), (0.75, (6.0, 2.0)), (0.75, (-4.0, 10.0))])
-def test_dp_equals_the_reference_on_two_signals_with_a_chance_constraint(eta, offsets):
-    sc = scenario(eta, offsets)
+def test_dp_equals_the_reference_on_two_signals_with_a_chance_constraint(eta, offsets, max_wait_s):
+    sc = scenario(eta, offsets, max_wait_s=max_wait_s)
     best, speeds, crossings = reference(sc)
     assert speeds is not None, "the reference problem must be feasible"
     res = EcoPlanner(sc).solve()

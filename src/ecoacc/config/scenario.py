@@ -396,6 +396,12 @@ class EcoConfig:
     max_travel_time_s: float = field(
         400.0, doc="t_f: arrival at the road end no later than this [s] (at most a day)", gt=0.0, le=86_400.0)
     min_speed_mps: float = field(0.6, doc="v_min of the planner after the start [m/s]", gt=0.0)
+    max_wait_s: float = field(
+        120.0,
+        doc="longest wait at a standstill that a plan from a car slower than min_speed_mps may "
+            "begin with (standing at a red line or in a queue), before it moves off [s]; 0: every "
+            "plan moves off at once",
+        ge=0.0, le=600.0)
     final_speed_mps: float | None = field(None, doc="speed at the road end (default: the limit there) [m/s]", ge=0.0)
     replan_period_s: float = field(2.0, doc="online re-solve period of the closed loop [s]", gt=0.0)
     planner_latency_s: float = field(

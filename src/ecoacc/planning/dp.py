@@ -158,14 +158,21 @@ class Policy:
             raise RuntimeError("stale Policy: the planner has been re-solved since")  # pragma: no cover
 
     def control(self, s_m: float, v_mps: float, t_s: float) -> tuple[float, float, float]:
-        """``(v_next_target_mps, accel_mps2, wheel_torque_nm)`` of the optimal move from (s, v, t)."""
+        """``(v_next_target_mps, accel_mps2, wheel_torque_nm)`` of the optimal move from (s, v, t);
+        a wait at a standstill first (:func:`~ecoacc.planning.kernel.lookahead`) is ``(0, braking to
+        rest and its torque, or ``(0, 0, 0)`` at rest)``."""
         p = self.planner
         with p._lock:
             self._check()
             k = p.grid.stage_of(s_m)
-            j, _val, a, _dt, T, tk, *_ = kernel.lookahead(*p._look_args(k, s_m, v_mps, t_s))
+            j, _val, a, _dt, T, tk, *_, wait = kernel.lookahead(*p._look_args(k, s_m, v_mps, t_s))
+        veh = p.scenario.vehicle
+        if j >= 0 and wait > 0.0:  # wait at a standstill first: brake to rest, or stay there
+            if v_mps <= 0.0:
+                return 0.0, 0.0, 0.0  # the brakes hold the car: no wheel torque (as the plan's trajectory)
+            a = veh.accel_min_mps2
+            return 0.0, float(a), float(VehicleModel(veh).torque_for_accel_nm(a, v_mps))
         if j < 0:
-            veh = p.scenario.vehicle
             if tk == p.grid.n_stages:  # short of the end: head for the terminal speed
                 v_end = float(p.grid.v_mps[p.grid.terminal_j])
                 a = (v_end**2 - v_mps**2) / (2.0 * max(p.scenario.road.length_m - s_m, 1e-6))
@@ -339,7 +346,7 @@ class EcoPlanner:
         self._max_shift = int(math.ceil(dt_max / self.dt_grid)) + 2
         self._n_t = int(math.ceil((self.t_f + dt_max) / self.dt_grid)) + self._max_shift + 2 * RANGE_MARGIN_CELLS + 4
         self._base = np.zeros(n + 1, dtype=np.int64)
-        _, _, f_lo, f_hi = self._ranges(0, 0.0)
+        _, _, f_lo, f_hi = self._ranges(0, 0.0, None, 0.0)  # the default start: at rest
         self._width = int(np.max(f_hi - f_lo)) + 1 + WIDTH_SLACK_CELLS
         self._V = new_value_function((n + 1, n_v, self._width))
         self._lo = np.zeros(n + 1, dtype=np.int64)
@@ -391,10 +398,13 @@ class EcoPlanner:
         ws, we, wp, _ = self._windows
         return (g.signal_at, ws, we, wp, self._lo, self._hi, self.dt_grid, self.penalty, self.lam,
                 self._params, self._grade, self.scenario.eco.min_speed_mps, g.v_max_mps, g.terminal_lo_j, g.terminal_j,
-                g.move_stages_max, self.scenario.eco.energy_weight / J_PER_KJ)
+                g.move_stages_max, self.scenario.eco.energy_weight / J_PER_KJ, self.scenario.eco.max_wait_s)
 
-    def _ranges(self, k0: int, t0: float, bound: float | None = None):
+    def _ranges(self, k0: int, t0: float, bound: float | None = None, v0: float = math.inf):
         """Forward-reachable time ranges (cells) of every stage >= k0, capped by the deadline.
+
+        From a start slower than ``eco.min_speed_mps`` the first move may wait up to
+        ``eco.max_wait_s`` (:func:`ecoacc.planning.kernel.lookahead`): the ranges reach that much later.
 
         With a cost ``bound`` (an upper bound on the optimal cost from the start state), the
         ranges are also pruned by branch and bound: a path that reaches boundary ``k`` at time
@@ -408,7 +418,10 @@ class EcoPlanner:
         fill_lo = np.zeros(n + 1, dtype=np.int64)
         fill_hi = np.zeros(n + 1, dtype=np.int64)
         # a start at rest (v = 0) may take 2 ds / v_min per stage for the first moves
-        t_hi = t0 + 4.0 * float(np.max(np.diff(self.grid.s_m))) / self.scenario.eco.min_speed_mps
+        eco = self.scenario.eco
+        t_hi = t0 + 4.0 * float(np.max(np.diff(self.grid.s_m))) / eco.min_speed_mps
+        if v0 < eco.min_speed_mps - 1e-9:
+            t_hi += eco.max_wait_s
         top = self._n_t - self._max_shift - 4
         # a row is read by every stage that moves into it: the one before, and up to
         # move_stages_max before (moves over several stages take at most the slowest one-stage
@@ -661,7 +674,7 @@ class EcoPlanner:
             n = g.n_stages
             k0 = g.stage_of(state.s_m)
             windows = self._pack_windows(forecasts)
-            lo, hi, fill_lo, fill_hi = self._ranges(k0, state.t_s, bound)
+            lo, hi, fill_lo, fill_hi = self._ranges(k0, state.t_s, bound, state.v_mps)
             # deepest boundary whose value is still valid: after the last changed signal
             valid_from = self._valid_from
             for idx, sig in enumerate(windows[3]):
@@ -715,7 +728,7 @@ class EcoPlanner:
         violations: list[Violation] = []
         crossings: list[Crossing] = []
         length = g.s_m[-1]
-        n_max = g.n_stages + 2
+        n_max = g.n_stages + 3  # the boundaries, the start and a wait's end
         out = [np.empty(n_max) for _ in range(4)]
         n_sig = len(self.scenario.signals) + 1
         cr = [np.empty(n_sig, dtype=np.int64), np.empty(n_sig), np.empty(n_sig), np.empty(n_sig),

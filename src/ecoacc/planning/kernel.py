@@ -384,7 +384,8 @@ def _interp(row, b, t, dt_grid, lo_cell, hi_cell, penalty):
 
 @njit(cache=True, nogil=True, fastmath=True)
 def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_ptr, lo_cell, hi_cell,
-              dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_lo_j, terminal_j, m_max, w_energy):
+              dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_lo_j, terminal_j, m_max, w_energy,
+              wait_max):
     """Best admissible move from a continuous state (s, v, t) to a grid speed at a boundary.
 
     The nearest target boundary is ``k+1``, or ``k+2`` when less than half of stage ``k``
@@ -395,8 +396,17 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
     (:func:`move_profile`); a stop line passed on the way is charged at its exact crossing time.
 
     The stage cost is eq. 4 plus ``w_energy`` per J of positive wheel work, as in the tables.
-    Returns ``(j, value, accel, dt, torque, target_k, torque_cost, dt_sq, energy_j)`` (torque:
-    that of the first stage passed); ``j = -1`` when no admissible move exists.
+
+    Waiting at a standstill: from a state slower than ``v_min`` (the car stands, or creeps, at a
+    red line or in a queue; every grid state is at least ``v_min``) the first move may also
+    start ``w = m dt_grid`` later, ``0 < w <= wait_max``, within the target row's computed time
+    range. The wait is charged as the time term of a move that took ``w`` longer,
+    ``lam ((dt + w)^2 - dt^2)``, and costs no torque (the brakes hold the car); its crossing
+    times and the value it reaches are those of the move started at ``t + w``.
+
+    Returns ``(j, value, accel, dt, torque, target_k, torque_cost, dt_sq, energy_j, wait)``
+    (torque: that of the first stage passed; ``dt`` the move's own time, ``dt_sq`` with the
+    wait's term; ``wait`` 0 for a move at once); ``j = -1`` when no admissible move exists.
 
     ``params`` = (mass, R_w, g, C_r1, C_r2, drag_k, T_max, P_max, T_min, a_min, a_max).
     """
@@ -420,6 +430,9 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
     best_val = 1e38
     best = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     best_tk = tk0
+    best_wait = 0.0
+    can_wait = wait_max > 0.0 and v < v_min - 1e-9
+    m_wait = int(np.floor(wait_max / dt_grid + 1e-9)) if can_wait else 0
     for tk in range(tk0, tk_last + 1):
         if tk == tk0:
             j0, j1 = 0, n_v - 1
@@ -445,6 +458,8 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
             val = tc + lam * dt2 + w_energy * e
             if sig_t >= 0:
                 val += penalty * window_distance(t + dt, w_start, w_end, w_ptr[sig_t], w_ptr[sig_t + 1])
+            t_in = 0.0  # the crossing time (after the move's start) of a stop line inside the move
+            sig_in = -1
             for b in range(k + 1, tk):
                 sig_b = signal_at[b]
                 if sig_b < 0:
@@ -455,20 +470,47 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
                 else:
                     t_b = (np.sqrt(max(v * v + 2.0 * a * d_b, 0.0)) - v) / a
                 val += penalty * window_distance(t + t_b, w_start, w_end, w_ptr[sig_b], w_ptr[sig_b + 1])
+                t_in = t_b
+                sig_in = sig_b
             val += _interp(V[tk, j], base[tk], t + dt, dt_grid, lo_cell[tk], hi_cell[tk], penalty)
             if val < best_val:
                 best_val = val
                 best_j = j
                 best_tk = tk
+                best_wait = 0.0
                 best = (a, dt, trq[0], tc, dt2, e)
-    return best_j, best_val, best[0], best[1], best[2], best_tk, best[3], best[4], best[5]
+            # the same move after a wait at a standstill (a move has at most one stop line
+            # inside it: the longer moves end before one)
+            t_end = hi_cell[tk] * dt_grid
+            for m in range(1, m_wait + 1):
+                w = m * dt_grid
+                if t + w + dt > t_end:
+                    break  # past the row's range the value only grows by the deadline's slope
+                val = tc + lam * (dt2 + w * w + 2.0 * w * dt) + w_energy * e
+                if sig_t >= 0:
+                    val += penalty * window_distance(t + w + dt, w_start, w_end, w_ptr[sig_t], w_ptr[sig_t + 1])
+                if sig_in >= 0:
+                    val += penalty * window_distance(t + w + t_in, w_start, w_end, w_ptr[sig_in], w_ptr[sig_in + 1])
+                val += _interp(V[tk, j], base[tk], t + w + dt, dt_grid, lo_cell[tk], hi_cell[tk], penalty)
+                if val < best_val:
+                    best_val = val
+                    best_j = j
+                    best_tk = tk
+                    best_wait = w
+                    best = (a, dt, trq[0], tc, dt2 + w * w + 2.0 * w * dt, e)
+    return best_j, best_val, best[0], best[1], best[2], best_tk, best[3], best[4], best[5], best_wait
 
 
 @njit(cache=True, nogil=True, fastmath=True)
 def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_at, w_start, w_end, w_ptr,
                  lo_cell, hi_cell, dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_lo_j, terminal_j,
-                 m_max, w_energy):
+                 m_max, w_energy, wait_max):
     """Forward-simulate the policy in time steps of ``ctrl_dt`` (the MPC reference, Fig. 1).
+
+    A wait of the policy (:func:`lookahead`) brakes a creeping car to a standstill at comfort
+    deceleration and holds it there: the steps within the wait are not looked up again (the
+    wait from a later instant of it is the rest of the same wait), and the car moves off at the
+    step nearest the wait's end.
 
     Returns speeds at the n_steps + 1 prediction instants (the first is v0).
     """
@@ -479,20 +521,28 @@ def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_a
     t = t0
     length = s_grid[-1]
     n_stage = s_grid.shape[0] - 1
+    hold_until = -1.0  # a wait of the policy holds the car at rest until then
     for n in range(n_steps):
         if s >= length - 1e-6:
             out[n + 1] = v
+            continue
+        if v <= 0.0 and t + 0.5 * ctrl_dt < hold_until:
+            t += ctrl_dt
+            out[n + 1] = 0.0
             continue
         k = np.searchsorted(s_grid, s, side="right") - 1
         if k > n_stage - 1:
             k = n_stage - 1
         if k < 0:
             k = 0
-        j, val, a, dtm, T, tk, tc, dt2, e = lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start,
-                                                      w_end, w_ptr, lo_cell, hi_cell, dt_grid, penalty, lam,
-                                                      params, grade, v_min, v_max_b, terminal_lo_j, terminal_j,
-                                                      m_max, w_energy)
-        if j < 0:
+        j, val, a, dtm, T, tk, tc, dt2, e, wait = lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start,
+                                                            w_end, w_ptr, lo_cell, hi_cell, dt_grid, penalty, lam,
+                                                            params, grade, v_min, v_max_b, terminal_lo_j, terminal_j,
+                                                            m_max, w_energy, wait_max)
+        if j >= 0 and wait >= 0.5 * ctrl_dt:
+            hold_until = t + wait
+            a = params[9] if v > 0.0 else 0.0  # brake to rest, or stay there
+        elif j < 0:
             if tk == n_stage:
                 # too little road left to reach the terminal speed within the bounds (e.g. the
                 # ego was held up just before the end): head for it as fast as allowed

@@ -54,7 +54,7 @@ def time_ranges(k0, t0, t_hi0, dt_min, dt_max, rem_min, rem_sq_min, t_f, bound, 
 @njit(cache=True)
 def evaluate_plan(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_ptr, lo_cell, hi_cell,
                   dt_grid, penalty, lam, params, grade, v_min, v_max_b, terminal_lo_j, terminal_j, m_max, w_energy,
-                  window_tol,
+                  wait_max, window_tol,
                   out_s, out_t, out_v, out_torque, cr_sig, cr_s, cr_t, cr_v, cr_win, cr_dist):
     """Re-simulate the policy from ``(s, v, t)`` in stage ``k`` to the road end (the loop of
     ``EcoPlanner._evaluate``): each move of :func:`lookahead`, the boundaries a move over
@@ -63,8 +63,10 @@ def evaluate_plan(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end
     Writes the trajectory into ``out_s``, ``out_t``, ``out_v`` (boundaries) and ``out_torque``
     (the torque of each stage), the crossings into ``cr_*`` (``cr_win``: index of the window
     within ``window_tol`` of the crossing time, -1 for none, then ``cr_dist`` its distance to
-    the nearest window). Returns ``(n_points, n_torques, n_crossings, stuck, cost, energy_j,
-    torque_cost, time_sq, s, v, t)``; ``stuck``: no admissible move from the returned ``(s, v)``.
+    the nearest window). A wait at a standstill adds a point at the same position, the wait
+    later, with zero torque (the brakes hold the car). Returns ``(n_points, n_torques,
+    n_crossings, stuck, cost, energy_j, torque_cost, time_sq, s, v, t)``; ``stuck``: no
+    admissible move from the returned ``(s, v)``.
     """
     length = s_grid[-1]
     n_stage = s_grid.shape[0] - 1
@@ -81,15 +83,23 @@ def evaluate_plan(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end
     stuck = False
     stage_torque = np.empty(m_max + 1)
     while s < length - 1e-9:
-        j, val, a, dt, T, tk, tc, dt2, e_j = lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start,
-                                                      w_end, w_ptr, lo_cell, hi_cell, dt_grid, penalty, lam,
-                                                      params, grade, v_min, v_max_b, terminal_lo_j, terminal_j,
-                                                      m_max, w_energy)
+        j, val, a, dt, T, tk, tc, dt2, e_j, wait = lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at,
+                                                            w_start, w_end, w_ptr, lo_cell, hi_cell, dt_grid,
+                                                            penalty, lam, params, grade, v_min, v_max_b,
+                                                            terminal_lo_j, terminal_j, m_max, w_energy, wait_max)
         if j < 0:
             stuck = True
             break
         if np.isnan(cost):
             cost = val
+        if wait > 0.0:
+            t = t + wait
+            out_s[n_pts] = s
+            out_t[n_pts] = t
+            out_v[n_pts] = v
+            n_pts += 1
+            out_torque[n_trq] = 0.0
+            n_trq += 1
         v_next = v_grid[j]
         for b in range(k + 1, tk + 1):
             sig = signal_at[b]
