@@ -303,6 +303,12 @@ CASES = [
         esc("eco.min_speed_mps: got 15.0; allowed: a speed below every speed limit"),
     ),
     BadScenario(
+        "a wait longer than the planner allows",
+        set_("eco.max_wait_s", 900.0),
+        "eco.max_wait_s",
+        esc("eco.max_wait_s: got 900.0; allowed: a number >= 0.0 and <= 600.0"),
+    ),
+    BadScenario(
         "planner decel the brakes can't deliver",
         set_("vehicle.accel_min_mps2", -8.0),
         "vehicle.accel_min_mps2",
