@@ -455,8 +455,12 @@ class AccNode(Node):
             out = np.empty(n + 1)
             x = st.s_m
             out[0] = st.v_mps
+            # a plan's speed over position is below the planner's speed floor only where it starts
+            # from rest or waits there, which it cannot say without time: from the floor the car
+            # moves off along the profile (the MPC's stop line holds a red)
+            floor = self.scenario.eco.min_speed_mps
             for k in range(1, n + 1):
-                v = float(np.interp(x, s_p, v_p))
+                v = max(float(np.interp(x, s_p, v_p)), floor)
                 out[k] = v
                 x += v * self.dt_s
             return "plan", out
