@@ -107,7 +107,7 @@ NAMED: tuple[Named, ...] = (
           "        if need > limit:\n", "        if False:\n",
           ("tests/control/test_controller_rules.py", "tests/control/test_comfort.py")),
     Named("the planner never waits at a standstill", "src/ecoacc/planning/kernel.py",
-          "    can_wait = wait_max > 0.0 and v < v_min - 1e-9\n", "    can_wait = False\n",
+          "    can_wait = wait_max > 0.0 and v <= STANDSTILL_MPS\n", "    can_wait = False\n",
           ("tests/planning/test_dp_wait.py",)),
     Named("an emergency drops the comfort rows", "src/ecoacc/control/mpc.py",
           "        w_comfort = acc.w_comfort if inp.comfort else min(acc.w_comfort_emergency, acc.w_comfort)\n",

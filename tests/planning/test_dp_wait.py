@@ -86,13 +86,18 @@ def test_the_reference_holds_the_car_at_rest_until_the_wait_ends(arcadia):
     assert t_line >= _window_start(arcadia, sig, t0) - CTRL_DT_S
 
 
-def test_the_policy_at_a_wait_holds_at_rest_or_brakes_a_creeping_car(arcadia):
+def test_only_a_standing_car_waits(arcadia):
+    """The policy holds a car at rest (no torque: the brakes), brakes one that still rolls at
+    standstill speed (``kernel.STANDSTILL_MPS``), and never stops a car already moving off: its
+    move would start again from rest, not from its speed."""
     sig = arcadia.signals[0]
-    planner = EcoPlanner(arcadia)
-    res = planner.solve(PlannerState(sig.position_m - 0.6, 0.0, 30.0))
-    assert res.policy.control(sig.position_m - 0.6, 0.0, 30.0) == (0.0, 0.0, 0.0)
-    v_next, a, torque = res.policy.control(sig.position_m - 0.6, 0.3, 30.0)
+    s0 = sig.position_m - 0.6
+    res = EcoPlanner(arcadia).solve(PlannerState(s0, 0.0, 30.0))
+    assert res.policy.control(s0, 0.0, 30.0) == (0.0, 0.0, 0.0)
+    v_next, a, torque = res.policy.control(s0, 0.04, 30.0)
     assert v_next == 0.0 and a == arcadia.vehicle.accel_min_mps2 and torque < 0.0
+    v_next, a, _ = res.policy.control(s0, 0.3, 30.0)
+    assert v_next >= arcadia.eco.min_speed_mps and a > 0.0
 
 
 # --- closed loop: the car starts 5 m before a line that is red until 25 s -------------------------

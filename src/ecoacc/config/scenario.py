@@ -398,9 +398,8 @@ class EcoConfig:
     min_speed_mps: float = field(0.6, doc="v_min of the planner after the start [m/s]", gt=0.0)
     max_wait_s: float = field(
         120.0,
-        doc="longest wait at a standstill that a plan from a car slower than min_speed_mps may "
-            "begin with (standing at a red line or in a queue), before it moves off [s]; 0: every "
-            "plan moves off at once",
+        doc="longest wait that a plan from a standing car (at most 0.05 m/s: at a red line or in "
+            "a queue) may begin with before it moves off [s]; 0: every plan moves off at once",
         ge=0.0, le=600.0)
     final_speed_mps: float | None = field(None, doc="speed at the road end (default: the limit there) [m/s]", ge=0.0)
     replan_period_s: float = field(2.0, doc="online re-solve period of the closed loop [s]", gt=0.0)

@@ -403,8 +403,8 @@ class EcoPlanner:
     def _ranges(self, k0: int, t0: float, bound: float | None = None, v0: float = math.inf):
         """Forward-reachable time ranges (cells) of every stage >= k0, capped by the deadline.
 
-        From a start slower than ``eco.min_speed_mps`` the first move may wait up to
-        ``eco.max_wait_s`` (:func:`ecoacc.planning.kernel.lookahead`): the ranges reach that much later.
+        From a standing start the first move may wait up to ``eco.max_wait_s``
+        (:func:`ecoacc.planning.kernel.lookahead`): the ranges reach that much later.
 
         With a cost ``bound`` (an upper bound on the optimal cost from the start state), the
         ranges are also pruned by branch and bound: a path that reaches boundary ``k`` at time
@@ -420,7 +420,7 @@ class EcoPlanner:
         # a start at rest (v = 0) may take 2 ds / v_min per stage for the first moves
         eco = self.scenario.eco
         t_hi = t0 + 4.0 * float(np.max(np.diff(self.grid.s_m))) / eco.min_speed_mps
-        if v0 < eco.min_speed_mps - 1e-9:
+        if v0 <= kernel.STANDSTILL_MPS:
             t_hi += eco.max_wait_s
         top = self._n_t - self._max_shift - 4
         # a row is read by every stage that moves into it: the one before, and up to

@@ -22,6 +22,7 @@ from numba import njit
 from ecoacc.jit_cache import register_kernels
 
 BIG = np.float32(1e30)  # value of cells that can never be entered
+STANDSTILL_MPS = 0.05  # [m/s] a car at most this fast stands: its plan may begin with a wait
 
 
 @njit(cache=True, nogil=True, fastmath=True, inline="always")
@@ -397,12 +398,14 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
 
     The stage cost is eq. 4 plus ``w_energy`` per J of positive wheel work, as in the tables.
 
-    Waiting at a standstill: from a state slower than ``v_min`` (the car stands, or creeps, at a
-    red line or in a queue; every grid state is at least ``v_min``) the first move may also
-    start ``w = m dt_grid`` later, ``0 < w <= wait_max``, within the target row's computed time
-    range. The wait is charged as the time term of a move that took ``w`` longer,
+    Waiting at a standstill: from a car that stands (``v <= STANDSTILL_MPS``, at a red line or in
+    a queue; every grid state is at least ``v_min``) the first move may also start
+    ``w = m dt_grid`` later, ``0 < w <= wait_max``, within the target row's computed time range.
+    The wait is charged as the time term of a move that took ``w`` longer,
     ``lam ((dt + w)^2 - dt^2)``, and costs no torque (the brakes hold the car); its crossing
-    times and the value it reaches are those of the move started at ``t + w``.
+    times and the value it reaches are those of the move started at ``t + w``. A car already
+    moving off does not wait: its move would start again from rest, not from its speed (a
+    re-plan 0.6 s into a launch at 0.1 m/s stopped the car for 0.5 s).
 
     Returns ``(j, value, accel, dt, torque, target_k, torque_cost, dt_sq, energy_j, wait)``
     (torque: that of the first stage passed; ``dt`` the move's own time, ``dt_sq`` with the
@@ -431,7 +434,7 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
     best = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     best_tk = tk0
     best_wait = 0.0
-    can_wait = wait_max > 0.0 and v < v_min - 1e-9
+    can_wait = wait_max > 0.0 and v <= STANDSTILL_MPS
     m_wait = int(np.floor(wait_max / dt_grid + 1e-9)) if can_wait else 0
     for tk in range(tk0, tk_last + 1):
         if tk == tk0:
@@ -507,10 +510,9 @@ def rollout_time(V, base, s_grid, v_grid, s0, v0, t0, ctrl_dt, n_steps, signal_a
                  m_max, w_energy, wait_max):
     """Forward-simulate the policy in time steps of ``ctrl_dt`` (the MPC reference, Fig. 1).
 
-    A wait of the policy (:func:`lookahead`) brakes a creeping car to a standstill at comfort
-    deceleration and holds it there: the steps within the wait are not looked up again (the
-    wait from a later instant of it is the rest of the same wait), and the car moves off at the
-    step nearest the wait's end.
+    A wait of the policy (:func:`lookahead`, from a standing car) holds it at rest: the steps
+    within the wait are not looked up again (the wait from a later instant of it is the rest of
+    the same wait), and the car moves off at the step nearest the wait's end.
 
     Returns speeds at the n_steps + 1 prediction instants (the first is v0).
     """

@@ -14,6 +14,12 @@ from numba import njit
 from ecoacc.jit_cache import register_kernels
 from ecoacc.planning.kernel import lookahead, move_profile, window_distance
 
+# numba keys its on-disk cache of a kernel on the source of the kernel's own module only, and the
+# kernels here compile in those of ecoacc.planning.kernel: a change there alone would leave them
+# cached with the old ones (after an upgrade in place, or a checkout). The SHA-256 of that module's
+# source makes this one change with it (tests/planning/test_kernel_cache.py checks it).
+KERNEL_SOURCE_SHA256 = "66cd1ebd369b9e9a42543837929900e9edf7ff5363efd85465af2d2c84e4f68c"
+
 
 @njit(cache=True)
 def time_ranges(k0, t0, t_hi0, dt_min, dt_max, rem_min, rem_sq_min, t_f, bound, lam, dtg, margin, top, reach,
