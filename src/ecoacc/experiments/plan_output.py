@@ -7,7 +7,9 @@
   the violations, the package version and the resolved scenario as TOML text
   (``scenario_toml``; it loads back with :func:`ecoacc.config.scenario.load_scenario` and
   reproduces the plan: outputs record their inputs);
-- ``plan.csv``: the trajectory at the stage boundaries, ``s_m,t_s,v_mps,wheel_torque_nm``;
+- ``plan.csv``: the trajectory at the stage boundaries, ``s_m,t_s,v_mps,wheel_torque_nm`` (a
+  plan from a standing car that waits first has a second row at the start position, the wait
+  later);
 - ``plan.png``: the time-space diagram and the speed profile (:func:`ecoacc.plotting.plot_plan`).
 
 Every file is first written to a temporary file in the same directory and then moved into

@@ -39,6 +39,12 @@ Method
     *exact* times and every constraint is checked on it: a plan that still violates is
     reported infeasible with the constraint, the position and the amount, never raised.
 
+Waiting at a standstill
+    Every move is at least ``eco.min_speed_mps`` fast, so from a standing car (a red line just
+    ahead, a queue) every plan would cross within seconds. Its first move may also begin after
+    a wait of up to ``eco.max_wait_s`` (:func:`ecoacc.planning.kernel.lookahead`), charged as a
+    first stage that much longer; the time ranges of a standing start reach that much later.
+
 Re-solving
     ``V[k]`` depends only on the windows of the stop lines beyond boundary ``k``. The planner
     remembers the windows and the time ranges of its last solve; a re-solve recomputes only
@@ -134,7 +140,9 @@ class Crossing:
 
 @dataclass(frozen=True)
 class Trajectory:
-    """The plan at the stage boundaries (torque is that of the stage that starts there)."""
+    """The plan at the stage boundaries (torque is that of the stage that starts there); a plan
+    that waits at a standstill first has a second point at the start position, the wait later
+    (zero torque: the brakes hold the car)."""
 
     s_m: np.ndarray
     t_s: np.ndarray
