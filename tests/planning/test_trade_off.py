@@ -3,7 +3,8 @@
 Facts checked: the fastest pass is no slower than any plan; the energy pass arrives within the
 budget and is no worse on eq. 4 than the fastest plan (which is feasible for it); a small lambda
 that picks a whole green window later in lambda mode is held to the budget; a re-solve behind
-schedule moves the deadline and stays feasible; a window ends ``yellow_margin_s`` before red.
+schedule moves the deadline and stays feasible, news that makes the trip faster moves it earlier;
+a window ends ``yellow_margin_s`` before red.
 """
 
 from __future__ import annotations
@@ -66,6 +67,41 @@ def test_a_resolve_behind_schedule_moves_the_deadline_and_stays_feasible(arcadia
     assert res.deadline_s == pytest.approx(
         late.t_s + max(res.fastest_travel_time_s * (1 + arcadia.eco.max_delay_pct / 100),
                        res.fastest_travel_time_s + BUDGET_TOL_S), abs=1e-6)
+
+
+QUEUED_SIGNAL = SignalConfig(  # green [20, 47), yellow [47, 50), red [50, 80); learned queue delay 25 s
+    position_m=100.0, cycle_s=60.0, red_s=30.0, yellow_s=3.0, offset_s=20.0,
+    queue_delay_s=Pmf(values=(25.0,), probs=(1.0,)))
+
+
+def test_news_that_makes_the_trip_faster_sets_the_deadline_again(arcadia):
+    """From rest 100 m before a line that turns green at 20 s, the learned queue delay (25 s)
+    opens its window at 45 s; the radar then shows the lane empty (a seen queue delay of 0:
+    the window opens at the ACC's hold). The fastest arrival moves about 20 s earlier, and the
+    deadline with it, to the budget from there (not the first deadline, which would hand the
+    energy pass those 20 s as slack); a re-solve without news from a state on that plan keeps
+    it (the budget is not granted again)."""
+    sc = arcadia.replace(road=RoadConfig(length_m=500.0, speed_limit_mps=15.0), signals=(QUEUED_SIGNAL,)).with_eco(
+        max_travel_time_s=200.0)
+    planner = EcoPlanner(sc)
+    first = planner.solve(PlannerState(0.0, 0.0, 0.0), [SignalForecast(QUEUED_SIGNAL)])
+    assert first.feasible and first.crossings[0].time_s >= 45.0 - 1e-6
+    seen = [SignalForecast(QUEUED_SIGNAL, seen_queue_s=0.0, seen_at_s=0.2)]
+    state = PlannerState(0.0, 0.0, 0.2)
+    res = planner.solve(state, seen)
+    assert res.feasible, res.message
+    earliest = state.t_s + res.fastest_travel_time_s
+    assert earliest < first.deadline_s - 15.0  # the news: about 20 s earlier
+    budget = max(res.fastest_travel_time_s * sc.eco.max_delay_pct / 100.0, BUDGET_TOL_S)
+    assert res.deadline_s == pytest.approx(earliest + budget, abs=1e-6)
+    assert state.t_s + res.travel_time_s <= res.deadline_s + 1e-6
+    assert res.crossings[0].time_s < 45.0
+    # from the plan's own states the deadline stays where it is (then the budget's 1 s floor:
+    # a plan that spends its slack early has less than a second of it left two thirds on)
+    tr = res.trajectory
+    for k in (2, 5):
+        on_plan = PlannerState(float(tr.s_m[k]), float(tr.v_mps[k]), float(tr.t_s[k]))
+        assert planner.solve(on_plan, seen).deadline_s == res.deadline_s
 
 
 def test_a_bad_trade_off_names_the_field(arcadia):

@@ -321,6 +321,7 @@ class EcoPlanner:
         self.yellow_margin_s = eco.yellow_margin_s
         self._fastest: EcoPlanner | None = None  # the time budget's fastest pass (built on first use)
         self._budget_deadline_s: float | None = None  # the time budget's deadline (absolute) [s]
+        self._budget_earliest_s = math.inf  # the fastest arrival when that deadline was set (absolute) [s]
         self.terminal = terminal
         self._relaxed: EcoPlanner | None = None  # the relaxed-terminal planner (built on first use)
         self._probe: EcoPlanner | None = None  # the deadline diagnosis's planner (built on first use)
@@ -525,7 +526,16 @@ class EcoPlanner:
         The first solve sets ``deadline = t0 + (1 + max_delay_pct / 100) * fastest``; a re-solve
         keeps it while the fastest arrival from the new state is at least ``BUDGET_TOL_S``
         earlier, and otherwise (a delay in traffic, a later green) moves it to the same budget
-        from the new state. With a live actuated signal (``SignalForecast.live``) it is set from
+        from the new state. It also moves it there when the fastest arrival is earlier than it was
+        when the deadline was set, by more than the budget (and ``BUDGET_TOL_S``). Following a
+        plan never makes the fastest arrival earlier (every trip from the new state is one from
+        the old); news does (the radar shows the lane empty where the learned queue delay had
+        shut the green's first seconds, an earlier onset), and the old deadline would hand the
+        energy pass that whole gain as slack (paired SUMO draw 160: its first plan, made at rest
+        before the radar saw the lane, set a deadline 190 s past the fastest arrival of the next
+        re-plan; the trip took 512 s, 418 s with the deadline set again). Otherwise the deadline
+        is kept, so the budget is spent once over the trip, not granted again at every re-plan.
+        With a live actuated signal (``SignalForecast.live``) it is set from
         every new state: the fastest arrival moves by whole cycles both ways as the broadcast
         changes, and a kept deadline would ratchet up to the latest pessimistic forecast and stay
         there. The fastest plan is itself a plan of this grid, so the energy pass
@@ -547,10 +557,12 @@ class EcoPlanner:
             live = forecasts is not None and any(fc.is_live for fc in forecasts)
             new = state.t_s + max(fast.travel_time_s * (1.0 + self.max_delay_pct / 100.0),
                                   fast.travel_time_s + BUDGET_TOL_S)
-            keep = deadline is not None and deadline >= earliest + BUDGET_TOL_S and (
-                not live or abs(new - deadline) <= BUDGET_TOL_S)  # live: kept only within a second
+            keep = (deadline is not None and deadline >= earliest + BUDGET_TOL_S
+                    and earliest >= self._budget_earliest_s - max(new - earliest, BUDGET_TOL_S)
+                    and (not live or abs(new - deadline) <= BUDGET_TOL_S))  # live: kept only within a second
             if not keep:
                 deadline = self._budget_deadline_s = new
+                self._budget_earliest_s = earliest
             deadline = min(deadline, max_tf)
         self._set_deadline(deadline)
         return fast if fast.feasible else None
