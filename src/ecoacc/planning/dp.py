@@ -105,6 +105,7 @@ COARSE_DT_FACTOR = 4  # [-] time step of the bounding pre-solve, in fine time st
 WINDOW_HORIZON_PAD_S = 300.0  # [s] windows are listed up to t_f + this
 LAMBDA_FASTEST = 1000.0  # [-] lambda of the time budget's fastest pass (the largest a user may set)
 BUDGET_TOL_S = 1.0  # [s] a time budget closer than this to the fastest arrival is widened
+BUDGET_NEWS_FRACTION = 0.1  # [-] news bringing the fastest arrival this share of the trip earlier resets the deadline
 TERMINAL_SHORTFALL_S_PER_MPS = 1.0  # [s/(m/s)] relaxed terminal: a m/s short costs as a second outside a window
 
 
@@ -527,14 +528,18 @@ class EcoPlanner:
         keeps it while the fastest arrival from the new state is at least ``BUDGET_TOL_S``
         earlier, and otherwise (a delay in traffic, a later green) moves it to the same budget
         from the new state. It also moves it there when the fastest arrival is earlier than it was
-        when the deadline was set, by more than the budget (and ``BUDGET_TOL_S``). Following a
-        plan never makes the fastest arrival earlier (every trip from the new state is one from
-        the old); news does (the radar shows the lane empty where the learned queue delay had
-        shut the green's first seconds, an earlier onset), and the old deadline would hand the
-        energy pass that whole gain as slack (paired SUMO draw 160: its first plan, made at rest
-        before the radar saw the lane, set a deadline 190 s past the fastest arrival of the next
-        re-plan; the trip took 512 s, 418 s with the deadline set again). Otherwise the deadline
-        is kept, so the budget is spent once over the trip, not granted again at every re-plan.
+        when the deadline was set by more than ``BUDGET_NEWS_FRACTION`` of the fastest trip from
+        the new state (and the budget). Following a plan never makes the fastest arrival earlier
+        (every trip from the new state is one from the old); news does (the radar shows the lane
+        empty where the learned queue delay had shut the green's first seconds, an earlier
+        onset), and a kept deadline hands the energy pass that gain as slack. A gain of seconds
+        is left to it (on the drawn corridors, setting the deadline again at every gain above
+        the budget cost up to 9 points of saving at a few tenths of a per cent of time); a
+        green window the news brings a cycle earlier is not (paired SUMO draw 160: its first
+        plan, made at rest before the radar saw the lane, set a deadline 190 s past the fastest
+        arrival of the next re-plan; the trip took 512 s, 417 s with the deadline set again).
+        Otherwise the deadline is kept, so the budget is spent once over the trip, not granted
+        again at every re-plan.
         With a live actuated signal (``SignalForecast.live``) it is set from
         every new state: the fastest arrival moves by whole cycles both ways as the broadcast
         changes, and a kept deadline would ratchet up to the latest pessimistic forecast and stay
@@ -557,8 +562,9 @@ class EcoPlanner:
             live = forecasts is not None and any(fc.is_live for fc in forecasts)
             new = state.t_s + max(fast.travel_time_s * (1.0 + self.max_delay_pct / 100.0),
                                   fast.travel_time_s + BUDGET_TOL_S)
+            news_s = max(new - earliest, BUDGET_TOL_S, BUDGET_NEWS_FRACTION * fast.travel_time_s)  # a larger gain: news
             keep = (deadline is not None and deadline >= earliest + BUDGET_TOL_S
-                    and earliest >= self._budget_earliest_s - max(new - earliest, BUDGET_TOL_S)
+                    and earliest >= self._budget_earliest_s - news_s
                     and (not live or abs(new - deadline) <= BUDGET_TOL_S))  # live: kept only within a second
             if not keep:
                 deadline = self._budget_deadline_s = new
