@@ -110,7 +110,7 @@ NAMED: tuple[Named, ...] = (
           "    can_wait = wait_max > 0.0 and v <= STANDSTILL_MPS\n", "    can_wait = False\n",
           ("tests/planning/test_dp_wait.py",)),
     Named("a time budget's deadline never set again on news", "src/ecoacc/planning/dp.py",
-          "            news_s = max(new - earliest, BUDGET_TOL_S, BUDGET_NEWS_FRACTION * fast.travel_time_s)",
+          "            news_s = max(new - earliest, BUDGET_TOL_S, BUDGET_NEWS_FRACTION * self._budget_trip_s)",
           "            news_s = math.inf",
           ("tests/planning/test_trade_off.py",)),
     Named("an emergency drops the comfort rows", "src/ecoacc/control/mpc.py",

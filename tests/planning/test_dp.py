@@ -321,6 +321,7 @@ def test_resolve_reuses_stages_beyond_the_changed_signal(arcadia):
     fresh_planner = EcoPlanner(arcadia)
     fresh_planner._budget_deadline_s = planner._budget_deadline_s
     fresh_planner._budget_earliest_s = planner._budget_earliest_s
+    fresh_planner._budget_trip_s = planner._budget_trip_s
     fresh = fresh_planner.solve(state, fcs)
     assert fresh.deadline_s == again.deadline_s
     np.testing.assert_allclose(again.trajectory.v_mps, fresh.trajectory.v_mps, atol=1e-9)

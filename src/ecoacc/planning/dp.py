@@ -105,7 +105,7 @@ COARSE_DT_FACTOR = 4  # [-] time step of the bounding pre-solve, in fine time st
 WINDOW_HORIZON_PAD_S = 300.0  # [s] windows are listed up to t_f + this
 LAMBDA_FASTEST = 1000.0  # [-] lambda of the time budget's fastest pass (the largest a user may set)
 BUDGET_TOL_S = 1.0  # [s] a time budget closer than this to the fastest arrival is widened
-BUDGET_NEWS_FRACTION = 0.1  # [-] news bringing the fastest arrival this share of the trip earlier resets the deadline
+BUDGET_NEWS_FRACTION = 0.1  # [-] news bringing the fastest arrival this share of the trip earlier resets it
 TERMINAL_SHORTFALL_S_PER_MPS = 1.0  # [s/(m/s)] relaxed terminal: a m/s short costs as a second outside a window
 
 
@@ -323,6 +323,7 @@ class EcoPlanner:
         self._fastest: EcoPlanner | None = None  # the time budget's fastest pass (built on first use)
         self._budget_deadline_s: float | None = None  # the time budget's deadline (absolute) [s]
         self._budget_earliest_s = math.inf  # the fastest arrival when that deadline was set (absolute) [s]
+        self._budget_trip_s = 0.0  # the fastest trip then [s]
         self.terminal = terminal
         self._relaxed: EcoPlanner | None = None  # the relaxed-terminal planner (built on first use)
         self._probe: EcoPlanner | None = None  # the deadline diagnosis's planner (built on first use)
@@ -528,8 +529,8 @@ class EcoPlanner:
         keeps it while the fastest arrival from the new state is at least ``BUDGET_TOL_S``
         earlier, and otherwise (a delay in traffic, a later green) moves it to the same budget
         from the new state. It also moves it there when the fastest arrival is earlier than it was
-        when the deadline was set by more than ``BUDGET_NEWS_FRACTION`` of the fastest trip from
-        the new state (and the budget). Following a plan never makes the fastest arrival earlier
+        when the deadline was set by more than ``BUDGET_NEWS_FRACTION`` of the fastest trip then
+        (and the budget). Following a plan never makes the fastest arrival earlier
         (every trip from the new state is one from the old); news does (the radar shows the lane
         empty where the learned queue delay had shut the green's first seconds, an earlier
         onset), and a kept deadline hands the energy pass that gain as slack. A gain of seconds
@@ -562,13 +563,13 @@ class EcoPlanner:
             live = forecasts is not None and any(fc.is_live for fc in forecasts)
             new = state.t_s + max(fast.travel_time_s * (1.0 + self.max_delay_pct / 100.0),
                                   fast.travel_time_s + BUDGET_TOL_S)
-            news_s = max(new - earliest, BUDGET_TOL_S, BUDGET_NEWS_FRACTION * fast.travel_time_s)  # a larger gain: news
+            news_s = max(new - earliest, BUDGET_TOL_S, BUDGET_NEWS_FRACTION * self._budget_trip_s)  # more: news
             keep = (deadline is not None and deadline >= earliest + BUDGET_TOL_S
                     and earliest >= self._budget_earliest_s - news_s
                     and (not live or abs(new - deadline) <= BUDGET_TOL_S))  # live: kept only within a second
             if not keep:
                 deadline = self._budget_deadline_s = new
-                self._budget_earliest_s = earliest
+                self._budget_earliest_s, self._budget_trip_s = earliest, fast.travel_time_s
             deadline = min(deadline, max_tf)
         self._set_deadline(deadline)
         return fast if fast.feasible else None
