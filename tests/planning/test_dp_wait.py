@@ -13,6 +13,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from test_dp_reference import quantile
 
 from ecoacc.config.scenario import Pmf, RoadConfig, SignalConfig, load_scenario
 from ecoacc.envs.builtin import BuiltinCorridorEnv
@@ -30,17 +31,10 @@ def arcadia():
 def _window_start(sc, sig, t_s: float) -> float:
     """The next green onset after ``t_s`` plus the chance constraint's margin: the program's onset
     ``offset + n cycle``, then at least the ACC's hold and the eta-quantile of the queue delay
-    (sorted here, independently of the planner)."""
+    (the two-signal reference's quantile, independent of the planner's)."""
     n = np.ceil((t_s - sig.offset_s) / sig.cycle_s)
     onset = sig.offset_s + n * sig.cycle_s
-    acc = 0.0
-    q = max(sig.queue_delay_s.values)
-    for x, p in sorted(zip(sig.queue_delay_s.values, sig.queue_delay_s.probs, strict=True)):
-        acc += p
-        if acc >= sc.eco.reliability - 1e-12:
-            q = x
-            break
-    return onset + max(q, sc.crossing_hold_s)
+    return onset + max(quantile(sig.queue_delay_s, sc.eco.reliability), sc.crossing_hold_s)
 
 
 @pytest.mark.parametrize("t_s", [30.0, 40.0])

@@ -167,9 +167,10 @@ class Policy:
             raise RuntimeError("stale Policy: the planner has been re-solved since")  # pragma: no cover
 
     def control(self, s_m: float, v_mps: float, t_s: float) -> tuple[float, float, float]:
-        """``(v_next_target_mps, accel_mps2, wheel_torque_nm)`` of the optimal move from (s, v, t);
-        a wait at a standstill first (:func:`~ecoacc.planning.kernel.lookahead`) is ``(0, braking to
-        rest and its torque, or ``(0, 0, 0)`` at rest)``."""
+        """``(v_next_target_mps, accel_mps2, wheel_torque_nm)`` of the optimal move from (s, v, t).
+
+        Where the policy first waits at a standstill (:func:`~ecoacc.planning.kernel.lookahead`):
+        ``(0, 0, 0)`` at rest (the brakes hold the car), else 0 with comfort braking to rest."""
         p = self.planner
         with p._lock:
             self._check()
