@@ -67,6 +67,33 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_sil)
 
 
+# faults that silence the ACC's commands at the vehicle interface: its watchdog's stop is theirs
+COMMAND_FAULTS = (("kill", "acc"), ("restart", "acc"), ("bus-off", "acc"), ("drop", "can"))
+
+
+def timing_note(sil: dict) -> str | None:
+    """What a user should know when a real-time trip did not keep its time scale, or None.
+
+    A realtime-clock trip whose commands reached the plant after their tick (deadline misses)
+    ran slower than ``--time-scale`` allowed on this machine at that moment; when the vehicle
+    interface's watchdog stopped the car and no injected fault silenced the ACC's commands
+    (``COMMAND_FAULTS``), the late commands are what stopped it, not the controller."""
+    misses = int(sil.get("deadline_misses") or 0)
+    if sil.get("clock", "realtime") != "realtime" or misses <= 0:
+        return None
+    scale, step_ms = sil.get("time_scale"), sil.get("step_wall_ms")
+    deg = sil.get("degradation") or {}
+    silenced = any((f.get("kind"), f.get("target")) in COMMAND_FAULTS for f in sil.get("faults") or ())
+    budget = f"at time scale {scale:g} a step has {step_ms:.0f} ms of wall time" if scale and step_ms else ""
+    if deg.get("safe_stop_at_s") is not None and not silenced:
+        return (f"the vehicle interface's watchdog stopped the car with no injected fault silencing the "
+                f"ACC: {misses} commands came after their tick ({budget}); this machine did not keep the "
+                "time scale: run with a lower --time-scale, or --clock lockstep for a trip that does not "
+                "depend on the load")
+    return (f"{misses} commands came after their tick and the previous one was held ({budget}); a lower "
+            "--time-scale leaves more")
+
+
 def format_sil(sil: dict) -> str:
     """The SIL figures of one trip, for stdout."""
 
@@ -100,6 +127,9 @@ def format_sil(sil: dict) -> str:
         else:
             when = f"not injected ({f.get('note', 'never reached')})"
         lines.append(f"  fault            {f['spec']}: {when}")
+    note = timing_note(sil)
+    if note is not None:
+        lines.append(f"  note             {note}")
     if sil.get("failure"):
         lines.append(f"  FAILED           {sil['failure']}")
     return "\n".join(lines)
