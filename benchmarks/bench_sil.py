@@ -14,6 +14,10 @@ to the wall clock: on the real-time clock run nothing else meanwhile). Three par
   ``bus-off`` (at a drawn 20-70 % of the trip), ``delay:spat=150ms`` and ``drop:radar=30%`` on
   ``--fault-count`` drawn builtin corridors.
 
+Before each trip the calibration workload of ``calibration.py`` is timed (``calibration_ms``,
+printed and per part in the summary): the timing figures of a real-time trip move with the
+host's speed, which on a shared VM drifts between periods.
+
 Each trip is compared with the deterministic loop (:mod:`ecoacc.sil.equivalence`). Prints the
 distributions and the worst case, writes ``benchmarks/results/sil.json``.
 
@@ -47,6 +51,9 @@ from ecoacc.reliability.campaign import campaign_specs
 from ecoacc.sil.equivalence import compare_episodes, deterministic_reference
 from ecoacc.sil.launcher import SilOptions, run_sil
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from calibration import calibrate  # noqa: E402
+
 RESULTS = Path(__file__).resolve().parent / "results"
 FAULTS_TIMED = ("kill:planner", "kill:acc", "restart:planner", "bus-off")
 FAULTS_WHOLE = ("delay:spat=150ms", "drop:radar=30%")
@@ -78,6 +85,9 @@ LOCKSTEP_SCALE = 50.0
 
 def trip(name: str, sc, *, traffic: str, controller: str, seed: int, scale: float, env_options=None,
          max_time_s=None, faults=(), reference=None) -> dict:
+    # the host's speed just before the trip (benchmarks/calibration.py): this shared VM drifts by
+    # up to 3x between periods, and every timing figure of a real-time trip moves with it
+    cal = calibrate()["calibration_ms"]
     t0 = time.perf_counter()
     steal0, total0 = _cpu_times()
     clock = CLOCK["clock"]
@@ -87,7 +97,7 @@ def trip(name: str, sc, *, traffic: str, controller: str, seed: int, scale: floa
                                  faults=tuple(faults), env_options=env_options, max_time_s=max_time_s))
     row = {"name": name, "traffic": traffic, "controller": controller, "seed": seed, "time_scale": scale,
            "clock": clock, "faults": list(faults), "ok": res.ok, "message": res.message,
-           "wall_s": time.perf_counter() - t0}
+           "wall_s": time.perf_counter() - t0, "calibration_ms": cal}
     steal1, total1 = _cpu_times()
     # the hypervisor's share of the CPUs during the trip: a noisy host shows here, not in the code
     row["cpu_steal_pct"] = 100.0 * (steal1 - steal0) / (total1 - total0) if total1 > total0 else None
@@ -111,7 +121,8 @@ def trip(name: str, sc, *, traffic: str, controller: str, seed: int, scale: floa
             row["equivalence"]["time_diff_s"] = (row["equivalence"]["travel_time_s"]
                                                  - row["equivalence"]["reference_travel_time_s"])
             row["reference_collisions"] = reference.summary.collisions
-    print(f"  {name:<28} {traffic:<7} x{scale:g} {row['outcome']!s:<10} steal {row['cpu_steal_pct'] or 0:.0f} % "
+    print(f"  {name:<28} {traffic:<7} x{scale:g} {row['outcome']!s:<10} cal {cal:.1f} ms steal "
+          f"{row['cpu_steal_pct'] or 0:.0f} % "
           f"misses {row['deadline_misses']} "
           f"jitter p99 {row['jitter_p99_ms'] or float('nan'):.1f} ms, latency p99 "
           f"{row['latency_p99_ms'] or float('nan'):.1f} ms"
@@ -138,6 +149,7 @@ def summarise(rows: list[dict]) -> dict:
         out[part] = {
             "trips": len(rs), "failed": sum(not r["ok"] for r in rs),
             "cpu_steal_pct": _dist(r.get("cpu_steal_pct") for r in rs),
+            "calibration_ms": _dist(r.get("calibration_ms") for r in rs),
             "jitter_p99_ms": _dist(r["jitter_p99_ms"] for r in rs),
             "deadline_misses": _dist(r["deadline_misses"] for r in rs),
             "latency_p99_ms": _dist(r["latency_p99_ms"] for r in rs),
