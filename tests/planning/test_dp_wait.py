@@ -54,6 +54,36 @@ def test_a_car_standing_before_a_red_line_waits_for_the_window(arcadia, t_s):
     assert tr.t_s[1] <= crossing.time_s <= tr.t_s[1] + 3.0
 
 
+@pytest.mark.parametrize("s_m", [37.75, 37.85, 37.9, 40.0])
+def test_the_wait_lengthens_the_stage_the_car_stands_in(arcadia, s_m):
+    """Eq. 4's time term is the sum of the stages' squared times; a wait at a standstill adds to
+    the stage the car stands in. Standing in the back half of arcadia's stage 32..42 m (the first
+    move then goes on to 52 m), the plan's reported time term equals the sum over its stages of
+    (t at the stage's end - t at its start)^2, the wait inside the first, to 1e-9 relative.
+    (The wait used to be charged on the whole two-stage move: 82 s^2 too much at 37.85 m.)"""
+    sc = arcadia.with_eco(trade_off="lambda")
+    res = EcoPlanner(sc).solve(PlannerState(s_m, 0.0, 30.0))
+    assert res.feasible, res.message
+    tr = res.trajectory
+    assert tr.s_m[1] == tr.s_m[0] and tr.t_s[1] > tr.t_s[0] + 1.0  # it waits
+    moved = np.r_[True, np.diff(tr.s_m) > 0.0]
+    t_ends = np.asarray(tr.t_s)[moved]
+    stage_s = np.diff(np.r_[tr.t_s[0], t_ends[1:]])  # the first stage from the start, wait included
+    assert res.time_cost_s2 == pytest.approx(float(np.sum(stage_s ** 2)), rel=1e-9)
+
+
+def test_the_value_of_a_standing_car_has_no_step_where_its_first_move_reaches_further(arcadia):
+    """10 cm either side of the point where the first move from rest goes on to the next
+    boundary (37.8 m, the middle of the stage before the 42 m line), standing at a red line, the
+    plan's cost moves by less than 0.5 % (it moved by 1.9 % when the wait was charged on the
+    whole move)."""
+    sc = arcadia.with_eco(trade_off="lambda")
+    planner = EcoPlanner(sc)
+    a, b = (planner.solve(PlannerState(s, 0.0, 30.0)) for s in (37.75, 37.85))
+    assert a.feasible and b.feasible
+    assert abs(b.cost - a.cost) <= 0.005 * a.cost
+
+
 def test_without_the_wait_the_same_car_has_no_plan(arcadia):
     """The case is what it claims: with ``eco.max_wait_s = 0`` every plan crosses early."""
     sc = arcadia.with_eco(max_wait_s=0.0)

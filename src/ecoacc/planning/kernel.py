@@ -401,9 +401,12 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
     Waiting at a standstill: from a car that stands (``v <= STANDSTILL_MPS``, at a red line or in
     a queue; every grid state is at least ``v_min``) the first move may also start
     ``w = m dt_grid`` later, ``0 < w <= wait_max``, within the target row's computed time range.
-    The wait is charged as the time term of a move that took ``w`` longer,
-    ``lam ((dt + w)^2 - dt^2)``, and costs no torque (the brakes hold the car); its crossing
-    times and the value it reaches are those of the move started at ``t + w``. A car already
+    The wait is charged as the time term of the first stage passed taking ``w`` longer,
+    ``lam ((dt_1 + w)^2 - dt_1^2)`` (``dt_1``: the move's time to boundary ``k + 1``; the time
+    term of a move is the sum of its stages' squared times, so a wait belongs to the stage the
+    car stands in, also when the move goes on to ``k + 2``), and costs no torque (the brakes
+    hold the car); its crossing times and the value it reaches are those of the move started at
+    ``t + w``. A car already
     moving off does not wait: its move would start again from rest, not from its speed (a
     re-plan 0.6 s into a launch at 0.1 m/s stopped the car for 0.5 s).
 
@@ -485,11 +488,16 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
             # the same move after a wait at a standstill (a move has at most one stop line
             # inside it: the longer moves end before one)
             t_end = hi_cell[tk] * dt_grid
+            dt1 = dt  # the time of the first stage passed (the wait lengthens it)
+            if m_wait > 0 and tk > k + 1:
+                x1 = s_grid[k + 1] - s
+                v1 = np.sqrt(max(v * v + 2.0 * a * x1, 0.0))
+                dt1 = 2.0 * x1 / (v + v1) if v + v1 > 0.0 else dt
             for m in range(1, m_wait + 1):
                 w = m * dt_grid
                 if t + w + dt > t_end:
                     break  # past the row's range the value only grows by the deadline's slope
-                val = tc + lam * (dt2 + w * w + 2.0 * w * dt) + w_energy * e
+                val = tc + lam * (dt2 + w * w + 2.0 * w * dt1) + w_energy * e
                 if sig_t >= 0:
                     val += penalty * window_distance(t + w + dt, w_start, w_end, w_ptr[sig_t], w_ptr[sig_t + 1])
                 if sig_in >= 0:
@@ -500,7 +508,7 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
                     best_j = j
                     best_tk = tk
                     best_wait = w
-                    best = (a, dt, trq[0], tc, dt2 + w * w + 2.0 * w * dt, e)
+                    best = (a, dt, trq[0], tc, dt2 + w * w + 2.0 * w * dt1, e)
     return best_j, best_val, best[0], best[1], best[2], best_tk, best[3], best[4], best[5], best_wait
 
 

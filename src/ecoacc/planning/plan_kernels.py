@@ -18,7 +18,7 @@ from ecoacc.planning.kernel import lookahead, move_profile, window_distance
 # kernels here compile in those of ecoacc.planning.kernel: a change there alone would leave them
 # cached with the old ones (after an upgrade in place, or a checkout). The SHA-256 of that module's
 # source makes this one change with it (tests/planning/test_kernel_cache.py checks it).
-KERNEL_SOURCE_SHA256 = "66cd1ebd369b9e9a42543837929900e9edf7ff5363efd85465af2d2c84e4f68c"
+KERNEL_SOURCE_SHA256 = "c71477bc62fe29a19be3d14e90fa9aa09fce8519491533f811f5ecd6c6461305"
 
 
 @njit(cache=True)
