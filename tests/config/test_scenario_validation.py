@@ -303,6 +303,12 @@ CASES = [
         esc("eco.min_speed_mps: got 15.0; allowed: a speed below every speed limit"),
     ),
     BadScenario(
+        "a wait shorter than one time step of the planner",
+        set_("eco.max_wait_s", 0.1),
+        "eco.max_wait_s",
+        esc("eco.max_wait_s: got 0.1; allowed: 0 (no wait) or at least eco.dt_s (0.25 s), the planner's time step"),
+    ),
+    BadScenario(
         "a wait longer than the planner allows",
         set_("eco.max_wait_s", 900.0),
         "eco.max_wait_s",

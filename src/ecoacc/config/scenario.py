@@ -399,7 +399,8 @@ class EcoConfig:
     max_wait_s: float = field(
         120.0,
         doc="longest wait that a plan from a standing car (at most 0.05 m/s: at a red line or in "
-            "a queue) may begin with before it moves off [s]; 0: every plan moves off at once",
+            "a queue) may begin with before it moves off [s], in whole steps of dt_s; 0: every plan "
+            "moves off at once (between 0 and dt_s: refused)",
         ge=0.0, le=600.0)
     final_speed_mps: float | None = field(None, doc="speed at the road end (default: the limit there) [m/s]", ge=0.0)
     replan_period_s: float = field(2.0, doc="online re-solve period of the closed loop [s]", gt=0.0)
@@ -413,6 +414,13 @@ class EcoConfig:
         doc="largest planner (grid and value function, estimated before it is built) [GiB]; a "
             "scenario whose planner would need more is refused with the estimate",
         gt=0.0, le=1024.0)
+
+    def __post_init__(self) -> None:
+        # a wait is a whole number of time cells (ecoacc.planning.kernel.lookahead): a shorter one
+        # would be no wait at all, silently
+        if 0.0 < self.max_wait_s < self.dt_s:
+            raise ConfigError("max_wait_s", self.max_wait_s,
+                              f"0 (no wait) or at least eco.dt_s ({self.dt_s:g} s), the planner's time step")
 
 
 @dataclass(frozen=True, kw_only=True)
