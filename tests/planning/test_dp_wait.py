@@ -84,6 +84,31 @@ def test_the_value_of_a_standing_car_has_no_step_where_its_first_move_reaches_fu
     assert abs(b.cost - a.cost) <= 0.005 * a.cost
 
 
+def test_a_car_creeping_at_the_standstill_speed_is_planned_at_rest(arcadia):
+    """A car at 0.05 m/s stands (``kernel.STANDSTILL_MPS``): its plan is that of the car at rest,
+    point for point, and the offline reference that follows the plan's speed over time
+    (``offline_reference``, eco-offline's) is 0 after its first entry until the wait ends and reaches the line
+    no earlier than the window. (The plan used to keep 0.05 m/s through the wait, and the
+    offline reference rolled the car to the line 0.6 s before the window, at 51.6 s.)"""
+    from ecoacc.sim.eco_task import offline_reference
+
+    sc = arcadia.with_eco(trade_off="lambda")
+    sig = sc.signals[0]
+    s0, t0 = sig.position_m - 0.6, 30.0
+    rest, creep = (EcoPlanner(sc).solve(PlannerState(s0, v0, t0)) for v0 in (0.0, 0.05))
+    assert rest.feasible and creep.feasible
+    np.testing.assert_allclose(creep.trajectory.v_mps, rest.trajectory.v_mps, atol=1e-12)
+    np.testing.assert_allclose(creep.trajectory.t_s, rest.trajectory.t_s, atol=1e-12)
+    assert creep.cost == pytest.approx(rest.cost, rel=1e-12)
+    wait_end = creep.trajectory.t_s[1]
+    ref = offline_reference(creep, t0, 0.05, CTRL_DT_S, 150)
+    t = t0 + CTRL_DT_S * np.arange(len(ref))
+    assert ref[0] == pytest.approx(0.05)  # the reference's first entry is the car's own speed
+    assert np.all(ref[1:][t[1:] < wait_end - 1e-9] == 0.0)
+    s = s0 + np.concatenate([[0.0], np.cumsum(0.5 * (ref[1:] + ref[:-1]) * CTRL_DT_S)])
+    assert t[np.argmax(s >= sig.position_m)] >= _window_start(sc, sig, t0) - 1e-6
+
+
 def test_without_the_wait_the_same_car_has_no_plan(arcadia):
     """The case is what it claims: with ``eco.max_wait_s = 0`` every plan crosses early."""
     sc = arcadia.with_eco(max_wait_s=0.0)

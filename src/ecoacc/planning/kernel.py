@@ -399,7 +399,9 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
     The stage cost is eq. 4 plus ``w_energy`` per J of positive wheel work, as in the tables.
 
     Waiting at a standstill: from a car that stands (``v <= STANDSTILL_MPS``, at a red line or in
-    a queue; every grid state is at least ``v_min``) the first move may also start
+    a queue; every grid state is at least ``v_min``), whose moves start from rest (``v = 0``: a
+    car creeping at 0.05 m/s is held, not planned to roll through its wait), the first move may
+    also start
     ``w = m dt_grid`` later, ``0 < w <= wait_max``, within the target row's computed time range.
     The wait is charged as the time term of the first stage passed taking ``w`` longer,
     ``lam ((dt_1 + w)^2 - dt_1^2)`` (``dt_1``: the move's time to boundary ``k + 1``; the time
@@ -438,6 +440,8 @@ def lookahead(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end, w_
     best_tk = tk0
     best_wait = 0.0
     can_wait = wait_max > 0.0 and v <= STANDSTILL_MPS
+    if can_wait:
+        v = 0.0  # a standing car's moves start from rest, at once or after its wait (the brakes hold it)
     m_wait = int(np.floor(wait_max / dt_grid + 1e-9)) if can_wait else 0
     for tk in range(tk0, tk_last + 1):
         if tk == tk0:

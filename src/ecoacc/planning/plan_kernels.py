@@ -12,13 +12,13 @@ import numpy as np
 from numba import njit
 
 from ecoacc.jit_cache import register_kernels
-from ecoacc.planning.kernel import lookahead, move_profile, window_distance
+from ecoacc.planning.kernel import STANDSTILL_MPS, lookahead, move_profile, window_distance
 
 # numba keys its on-disk cache of a kernel on the source of the kernel's own module only, and the
 # kernels here compile in those of ecoacc.planning.kernel: a change there alone would leave them
 # cached with the old ones (after an upgrade in place, or a checkout). The SHA-256 of that module's
 # source makes this one change with it (tests/planning/test_kernel_cache.py checks it).
-KERNEL_SOURCE_SHA256 = "c71477bc62fe29a19be3d14e90fa9aa09fce8519491533f811f5ecd6c6461305"
+KERNEL_SOURCE_SHA256 = "618892a52f9e24ca692829a3b76fc15f32cf6b8bab582c058eeec5220132c2ad"
 
 
 @njit(cache=True)
@@ -76,6 +76,8 @@ def evaluate_plan(V, base, s_grid, v_grid, k, s, v, t, signal_at, w_start, w_end
     """
     length = s_grid[-1]
     n_stage = s_grid.shape[0] - 1
+    if wait_max > 0.0 and v <= STANDSTILL_MPS:
+        v = 0.0  # as lookahead: a standing car is planned at rest (held by its brakes), not creeping
     out_s[0] = s
     out_t[0] = t
     out_v[0] = v
