@@ -118,7 +118,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if not d.is_dir():
         raise ConfigError("DIR", args.directory,
                           "an existing folder written by sweep, compare, run, campaign or experiment")
-    path = build_report(d)
+    try:
+        path = build_report(d)
+    except OSError as exc:
+        raise ConfigError("DIR", args.directory,
+                          f"a folder report.html can be written into ({exc.strerror or exc})") from None
     print(f"wrote {path}")
     return EXIT_OK
 
@@ -145,6 +149,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     from ecoacc.experiments.paper import run_experiment
 
     scenario = load_scenario_arg(args)
+    out = out_dir_arg("--out", args.out)  # a file there or an unwritable folder: refused before the runs
     options: dict = {}
     if args.traffic is not None:
         options["traffic"] = args.traffic
@@ -154,7 +159,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
     n = len(EXPERIMENTS) if args.name == "all" else 1
     with progress_bar(args, n, desc=f"experiment {args.name}", unit="experiments") as bar:
-        results = run_experiment(args.name, scenario, Path(args.out), progress=not args.quiet,
+        results = run_experiment(args.name, scenario, out, progress=not args.quiet,
                                  on_done=lambda name, done, total: bar.set(done, name), **options)
     for r in results:
         for line in _describe(r):

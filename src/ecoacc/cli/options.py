@@ -217,6 +217,13 @@ def load_scenario_arg(args: argparse.Namespace):
         scenario = scenario.replace(v2i=dataclasses.replace(scenario.v2i, queue_length=True))
     if getattr(args, "signal_control", None) is not None:
         scenario = scenario.with_signal_control(args.signal_control)
+    traffic = getattr(args, "traffic", None)
+    if isinstance(traffic, str):  # what the environment would refuse, refused before any worker or node starts
+        from ecoacc.choices import TRAFFIC_MODES
+        from ecoacc.envs.factory import check_signal_controls
+
+        for mode in {m.strip() for m in traffic.split(",")} & set(TRAFFIC_MODES):
+            check_signal_controls(scenario, mode)
     return scenario
 
 
@@ -231,7 +238,7 @@ def add_v2i_options(p: argparse.ArgumentParser) -> None:
                    "(default: each signal's control in the scenario)")
     add_number_option(p, "--v2i-range", dest="v2i_range", metavar="M", gt=0.0, le=V2I_RANGE_MAX_M,
                       help="SPaT only from signals at most M metres ahead (default: the scenario's "
-                      "v2i.range_m; none: every signal ahead)")
+                      "v2i.range_m, where leaving it out means every signal ahead)")
     p.add_argument("--v2i-queue-length", dest="v2i_queue_length", action="store_true",
                    help="the roadside units also broadcast each approach's standing queue (J2735 queueLength; "
                    "default: the scenario's v2i.queue_length)")
@@ -269,6 +276,8 @@ def out_dir_arg(option: str, raw: str | None) -> Path | None:
     another ecoacc process writes into is a one-line error."""
     if raw is None:
         return None
+    if not raw.strip():
+        raise ConfigError(option, raw, "a folder path (an empty one would write into the current directory)")
     out = Path(raw)
     if out.exists() and not out.is_dir():
         raise ConfigError(option, raw, "a directory (created if missing), not a file")

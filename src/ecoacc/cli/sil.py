@@ -135,10 +135,26 @@ def format_sil(sil: dict) -> str:
     return "\n".join(lines)
 
 
+def _check_socketcan(channel: str) -> None:
+    """Open and close the SocketCAN channel once; a machine without it is a ``--can-channel`` error."""
+    from ecoacc.errors import SimulatorError
+    from ecoacc.sil.can import CanLinkConfig
+
+    try:
+        CanLinkConfig(channel=channel, interface="socketcan").open_bus().shutdown()
+    except ConfigError as exc:
+        raise ConfigError("--can-channel", channel, exc.allowed) from None
+    except SimulatorError as exc:
+        raise ConfigError("--can-channel", channel, "a SocketCAN interface of this machine "
+                          f"(ip link add dev {channel} type vcan; {exc})") from None
+
+
 def _cmd_sil(args: argparse.Namespace) -> int:
     from ecoacc.experiments.runs import format_summary, with_fuel, write_run
     from ecoacc.sil.launcher import SilOptions, run_sil
 
+    if args.can_interface == "socketcan":  # the nodes would each fail to open it: one line, before they start
+        _check_socketcan(args.can_channel)
     out = out_dir_arg("--out", args.out)
     scenario = load_scenario_arg(args)
     options = SilOptions(controller=args.controller, traffic=args.traffic, seed=int(args.seed),

@@ -63,7 +63,7 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
                       help="seed of traffic, adaptive signals and sensors (default 0)")
     p.add_argument("--realtime", action="store_true",
                    help="run the planner concurrently and pace the loop to the wall clock; reports deadline misses")
-    add_number_option(p, "--time-scale", dest="time_scale", default=1.0, gt=0.0, le=1000.0, metavar="X",
+    add_number_option(p, "--time-scale", dest="time_scale", default=None, gt=0.0, le=1000.0, metavar="X",
                       help="with --realtime: simulated seconds per wall-clock second (default 1)")
     p.add_argument("--replay", metavar="FILE", default=None,
                    help="re-run a campaign replay file exactly (its scenario, options, faults and seed)")
@@ -76,6 +76,9 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
 def _cmd_run(args: argparse.Namespace) -> int:
     from ecoacc.experiments.runs import format_summary, run_one, write_run
 
+    if args.time_scale is not None and not args.realtime:
+        raise ConfigError("--time-scale", args.time_scale,
+                          "only with --realtime (the deterministic loop has no wall clock to scale)")
     out = out_dir_arg("--out", args.out)
     if args.replay is not None:
         return _run_replay(args, out)
@@ -84,7 +87,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       unit="m") as bar:
         result = run_one(scenario, controller=args.controller, traffic=args.traffic, seed=int(args.seed),
                          lam=args.lam, reliability=args.reliability, realtime=args.realtime,
-                         time_scale=float(args.time_scale), progress=lambda s_m, _len_m: bar.set(round(s_m)))
+                         time_scale=float(args.time_scale or 1.0), progress=lambda s_m, _len_m: bar.set(round(s_m)))
     print(format_summary(result.summary.to_dict()))
     if out is not None:
         try:

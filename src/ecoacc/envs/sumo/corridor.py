@@ -160,14 +160,10 @@ class SumoCorridor:
         self.scenario = scenario
         self.dt_s = scenario.acc.dt_s
         self.options = options if options is not None else SumoOptions()
-        controls = {sg.control for sg in scenario.signals}
-        if controls - {"fixed"}:  # the scenario asks for actuated signals: SUMO's actuated programs
-            if controls != {"actuated"}:
-                raise ConfigError(
-                    "signals[].control", sorted(controls),
-                    "with SUMO every signal 'fixed' (the programs of options.signals) or every signal "
-                    "'actuated' (SUMO's actuated programs); 'coordinated' and mixed corridors run in the "
-                    "built-in environment")
+        from ecoacc.envs.factory import check_signal_controls
+
+        check_signal_controls(scenario, "sumo")
+        if {sg.control for sg in scenario.signals} - {"fixed"}:  # actuated signals: SUMO's actuated programs
             self.options = dataclasses.replace(self.options, signals="actuated")
         opt = self.options
         net_file, self.route_file = sumo_build.corridor_files(scenario, opt.net_file, opt.route_file)
