@@ -220,7 +220,7 @@ def load_scenario_arg(args: argparse.Namespace):
     traffic = getattr(args, "traffic", None)
     if isinstance(traffic, str):  # what the environment would refuse, refused before any worker or node starts
         from ecoacc.choices import TRAFFIC_MODES
-        from ecoacc.envs.factory import check_signal_controls
+        from ecoacc.envs.controls import check_signal_controls
 
         for mode in {m.strip() for m in traffic.split(",")} & set(TRAFFIC_MODES):
             check_signal_controls(scenario, mode)

@@ -46,23 +46,6 @@ def make_env(scenario: Scenario, traffic: str, options: Any = None) -> Environme
     return BuiltinCorridorEnv(scenario, traffic=traffic, options=opt)
 
 
-def check_signal_controls(scenario: Scenario, traffic: str) -> None:
-    """Refuse, before any environment is built, a corridor whose signal controls ``traffic``
-    cannot run: SUMO runs every signal on the programs of ``options.signals`` (``fixed``) or on
-    its actuated programs, not ``coordinated`` nor a mix (those run in the built-in environment).
-    The CLI calls it before it starts workers or nodes, so that the error is one line."""
-    _check(traffic)
-    if traffic != "sumo":
-        return
-    controls = {sg.control for sg in scenario.signals}
-    if controls - {"fixed"} and controls != {"actuated"}:
-        raise ConfigError(
-            "signals[].control", sorted(controls),
-            "with SUMO every signal 'fixed' (the programs of options.signals) or every signal "
-            "'actuated' (SUMO's actuated programs); 'coordinated' and mixed corridors run in the "
-            "built-in environment")
-
-
 def _check(traffic: str) -> None:
     if traffic not in TRAFFIC_MODES:
         raise ConfigError("--traffic", traffic, "one of " + ", ".join(TRAFFIC_MODES))

@@ -160,7 +160,7 @@ class SumoCorridor:
         self.scenario = scenario
         self.dt_s = scenario.acc.dt_s
         self.options = options if options is not None else SumoOptions()
-        from ecoacc.envs.factory import check_signal_controls
+        from ecoacc.envs.controls import check_signal_controls
 
         check_signal_controls(scenario, "sumo")
         if {sg.control for sg in scenario.signals} - {"fixed"}:  # actuated signals: SUMO's actuated programs
