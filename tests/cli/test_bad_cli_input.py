@@ -85,3 +85,11 @@ def test_sil_on_a_socketcan_channel_the_machine_lacks_is_refused_before_the_node
     err = _run(["sil", "arcadia", "--can-interface", "socketcan", "--can-channel", "vcan0", "--out", str(out)], capsys)
     assert_one_line_error(err, "--can-channel", "got 'vcan0'", "a SocketCAN interface of this machine")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", [["sweep", "arcadia", "--lambda", "5"], ["campaign", "--runs", "1"]])
+def test_a_malformed_dask_scheduler_address_is_a_one_line_error(command, capsys, tmp_path):
+    """``notanaddress`` used to end in dask's ``ValueError: missing port number`` traceback."""
+    pytest.importorskip("distributed")
+    err = _run([*command, "--scheduler", "notanaddress", "--out", str(tmp_path / "out")], capsys)
+    assert_one_line_error(err, "scheduler", "got 'notanaddress'", "a running Dask scheduler")

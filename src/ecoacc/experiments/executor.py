@@ -147,7 +147,11 @@ def dask_client(scheduler: Any) -> tuple[Any, bool]:
     if isinstance(scheduler, distributed.Client):
         return scheduler, False
     if isinstance(scheduler, str):
-        return distributed.Client(scheduler), True
+        try:
+            return distributed.Client(scheduler), True
+        except (ValueError, OSError, TimeoutError) as exc:  # a malformed address, or no scheduler there
+            raise ConfigError("scheduler", scheduler,
+                              f"the address of a running Dask scheduler, e.g. tcp://host:8786 ({exc})") from None
     if hasattr(scheduler, "scheduler_address"):  # LocalCluster, SpecCluster, ...
         return distributed.Client(scheduler), True
     raise ConfigError(
