@@ -149,7 +149,7 @@ def dask_client(scheduler: Any) -> tuple[Any, bool]:
     if isinstance(scheduler, str):
         try:
             return distributed.Client(scheduler), True
-        except (ValueError, OSError, TimeoutError) as exc:  # a malformed address, or no scheduler there
+        except (ValueError, OSError) as exc:  # a malformed address, or no scheduler there (a timeout is an OSError)
             raise ConfigError("scheduler", scheduler,
                               f"the address of a running Dask scheduler, e.g. tcp://host:8786 ({exc})") from None
     if hasattr(scheduler, "scheduler_address"):  # LocalCluster, SpecCluster, ...

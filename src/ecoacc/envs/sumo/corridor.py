@@ -55,6 +55,7 @@ import numpy as np
 from ecoacc.config.scenario import Scenario
 from ecoacc.config.schema import check_field_bounds, field
 from ecoacc.envs.base import SignalCrossing, StepInfo, SurroundingVehicles, crossing_offset_s
+from ecoacc.envs.controls import check_signal_controls
 from ecoacc.envs.plant import PlantOptions
 from ecoacc.envs.sensors import DEFAULT_RADAR_RANGE_M, Radar, SpatReceiver
 from ecoacc.envs.sumo import build as sumo_build
@@ -160,8 +161,6 @@ class SumoCorridor:
         self.scenario = scenario
         self.dt_s = scenario.acc.dt_s
         self.options = options if options is not None else SumoOptions()
-        from ecoacc.envs.controls import check_signal_controls
-
         check_signal_controls(scenario, "sumo")
         if {sg.control for sg in scenario.signals} - {"fixed"}:  # actuated signals: SUMO's actuated programs
             self.options = dataclasses.replace(self.options, signals="actuated")
